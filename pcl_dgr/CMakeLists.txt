@@ -1,0 +1,57 @@
+# The library is built in rooms whose dependencies point one way:
+#   registration (PCL-facing classes) -> core (DGR math, Eigen only) -> sparse (engine, Eigen only)
+#   frontend (voxels, FPFH, matching; PCL), io (files; PCL), synth (scene generator), train.
+# sparse and core know nothing of PCL; they are object libraries so that their tests build without it.
+
+set(PCL_DGR_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+function(pcl_dgr_room_defaults target)
+  target_compile_options(${target} PRIVATE ${PCL_DGR_WARNINGS})
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${PCL_DGR_INCLUDE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(${target} PUBLIC Eigen3::Eigen)
+  if(PCL_DGR_USE_OPENMP)
+    target_link_libraries(${target} PUBLIC OpenMP::OpenMP_CXX)
+  endif()
+endfunction()
+
+include(src/sparse/sources.cmake)   # sets PCL_DGR_SPARSE_SOURCES
+include(src/core/sources.cmake)     # sets PCL_DGR_CORE_SOURCES
+include(src/synth/sources.cmake)    # sets PCL_DGR_SYNTH_SOURCES
+
+# An object library per PCL-free room (an empty one still gets a target, so links never break).
+foreach(room sparse core synth)
+  string(TOUPPER ${room} _room)
+  add_library(pcl_dgr_${room} OBJECT ${PCL_DGR_${_room}_SOURCES} src/room_anchor.cpp)
+  pcl_dgr_room_defaults(pcl_dgr_${room})
+endforeach()
+target_link_libraries(pcl_dgr_core PUBLIC pcl_dgr_sparse)
+
+include(src/frontend/sources.cmake) # sets PCL_DGR_FRONTEND_SOURCES
+include(src/io/sources.cmake)       # sets PCL_DGR_IO_SOURCES
+include(src/registration/sources.cmake) # sets PCL_DGR_REGISTRATION_SOURCES
+include(src/train/sources.cmake)    # sets PCL_DGR_TRAIN_SOURCES
+
+add_library(pcl_dgr SHARED
+  src/version.cpp
+  $<TARGET_OBJECTS:pcl_dgr_sparse>
+  $<TARGET_OBJECTS:pcl_dgr_core>
+  $<TARGET_OBJECTS:pcl_dgr_synth>
+  ${PCL_DGR_FRONTEND_SOURCES}
+  ${PCL_DGR_IO_SOURCES}
+  ${PCL_DGR_REGISTRATION_SOURCES}
+  ${PCL_DGR_TRAIN_SOURCES})
+add_library(pcl_dgr::pcl_dgr ALIAS pcl_dgr)
+pcl_dgr_room_defaults(pcl_dgr)
+set_target_properties(pcl_dgr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_compile_definitions(pcl_dgr PRIVATE PCL_DGR_VERSION="${PROJECT_VERSION}")
+target_include_directories(pcl_dgr PUBLIC ${PCL_INCLUDE_DIRS})
+target_link_libraries(pcl_dgr PUBLIC
+  pcl_common pcl_kdtree pcl_search pcl_features pcl_filters pcl_registration pcl_io pcl_sample_consensus)
+
+install(TARGETS pcl_dgr EXPORT pcl_dgrTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

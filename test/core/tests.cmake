@@ -1,0 +1,1 @@
+# Tests of the core room (paths relative to test/).

@@ -1,0 +1,1 @@
+# Tests of the frontend room (paths relative to test/).

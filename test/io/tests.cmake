@@ -1,0 +1,1 @@
+# Tests of the io room (paths relative to test/).

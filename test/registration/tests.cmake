@@ -1,0 +1,1 @@
+# Tests of the registration room (paths relative to test/).

@@ -1,0 +1,1 @@
+# Tests of the sparse room (paths relative to test/).

@@ -1,0 +1,1 @@
+# Tests of the synth room (paths relative to test/).

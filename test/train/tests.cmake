@@ -1,0 +1,1 @@
+# Tests of the train room (paths relative to test/).

@@ -1,3 +1,8 @@
-# Sources of the core room, relative to pcl_dgr/.
+# Sources of the core room (DGR math on Eigen types; no PCL), relative to pcl_dgr/.
 set(PCL_DGR_CORE_SOURCES
+  src/core/rigid_transform.cpp
+  src/core/weighted_procrustes.cpp
+  src/core/rotation_6d.cpp
+  src/core/robust_refinement.cpp
+  src/core/correspondence_ransac.cpp
 )

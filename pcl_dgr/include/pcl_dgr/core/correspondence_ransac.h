@@ -1,0 +1,50 @@
+#pragma once
+/// @file RANSAC over putative correspondences: DGR's safeguard (dgr-reference.md 1.10).
+
+#include <pcl_dgr/core/rigid_transform.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace pcl_dgr {
+namespace core {
+
+/// @brief Options of correspondence RANSAC. The defaults are the reference's safeguard
+/// (80 000 hypotheses of 4 correspondences drawn with replacement, no pre-rejection, no refit),
+/// except the threshold, which callers set to 2 x voxel size.
+struct RansacOptions {
+  double inlier_threshold = 0.10;
+  int max_hypotheses = 80000;
+  int sample_size = 4;
+  /// Pre-rejection of a sample before it is scored (Open3D's edge-length checker): every pair of
+  /// sampled correspondences must satisfy min(|x_a-x_b|, |y_a-y_b|) >= s * max(...). 0 disables it.
+  double edge_length_similarity = 0.0;
+  /// Stop once the probability of having missed a better all-inlier sample is below 1 - confidence
+  /// (checked at block boundaries, so the result does not depend on the thread count). 1 disables it.
+  double confidence = 1.0;
+  /// Re-estimate the best hypothesis on all its inliers (least squares), repeated while it gains inliers.
+  bool refine_on_inliers = false;
+  std::uint64_t seed = 0;
+};
+
+/// @brief Outcome of correspondence RANSAC.
+struct RansacResult {
+  bool ok = false;                ///< a hypothesis with at least sample_size inliers was found
+  RigidTransform transform;
+  int num_inliers = 0;
+  double fitness = 0.0;           ///< inlier fraction over all correspondences
+  double inlier_rmse = 0.0;       ///< RMSE of the inlier residuals (metres)
+  int hypotheses_generated = 0;
+  int hypotheses_scored = 0;      ///< generated minus those pre-rejected
+  std::vector<int> inliers;       ///< indices of the inlier correspondences of the best hypothesis
+};
+
+/// @brief Robustly fits a rigid transform to correspondences (column i of source <-> column i of
+/// target). Deterministic for a given seed, independent of the number of OpenMP threads.
+RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                                  const RansacOptions& options = {});
+
+} // namespace core
+} // namespace pcl_dgr

@@ -1,0 +1,52 @@
+#pragma once
+/// @file Counter-based random numbers: a stream per (seed, counter), so parallel loops draw the
+/// same numbers whatever the thread count and schedule.
+
+#include <cstdint>
+
+namespace pcl_dgr {
+namespace core {
+
+/// @brief SplitMix64 finaliser: a bijective 64-bit mix with good avalanche.
+inline std::uint64_t splitMix64(std::uint64_t x)
+{
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+/// @brief A small generator whose stream is fixed by (seed, counter). Deterministic on every
+/// platform, unlike the standard distributions.
+class CounterRng {
+public:
+  CounterRng(std::uint64_t seed, std::uint64_t counter)
+      : state_(splitMix64(seed ^ splitMix64(counter + 0x632BE59BD9B4E019ull)))
+  {
+  }
+
+  /// @brief Next raw 64-bit value.
+  std::uint64_t next()
+  {
+    state_ += 0x9E3779B97F4A7C15ull;
+    std::uint64_t z = state_;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+
+  /// @brief Uniform integer in [0, n) by multiply-shift (bias below 2^-32 for n < 2^32).
+  std::uint64_t uniformIndex(std::uint64_t n)
+  {
+    return static_cast<std::uint64_t>((static_cast<unsigned __int128>(next()) * n) >> 64);
+  }
+
+  /// @brief Uniform double in [0, 1) with 53 random bits.
+  double uniform() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
+
+private:
+  std::uint64_t state_;
+};
+
+} // namespace core
+} // namespace pcl_dgr

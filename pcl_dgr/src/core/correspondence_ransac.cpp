@@ -1,0 +1,253 @@
+#include <pcl_dgr/core/correspondence_ransac.h>
+
+#include <pcl_dgr/core/random.h>
+#include <pcl_dgr/core/weighted_procrustes.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+namespace pcl_dgr {
+namespace core {
+
+namespace {
+
+// Points in structure-of-arrays float form: scoring is the hot loop and vectorises this way.
+struct PointsSoA {
+  std::vector<float> x, y, z;
+  explicit PointsSoA(const Eigen::Matrix3Xd& m)
+      : x(static_cast<size_t>(m.cols())), y(static_cast<size_t>(m.cols())), z(static_cast<size_t>(m.cols()))
+  {
+    for (Eigen::Index i = 0; i < m.cols(); ++i) {
+      x[static_cast<size_t>(i)] = static_cast<float>(m(0, i));
+      y[static_cast<size_t>(i)] = static_cast<float>(m(1, i));
+      z[static_cast<size_t>(i)] = static_cast<float>(m(2, i));
+    }
+  }
+};
+
+struct Score {
+  int inliers = -1;
+  double sse = std::numeric_limits<double>::infinity();
+  long long index = std::numeric_limits<long long>::max();
+
+  // More inliers first, then lower squared error, then earlier hypothesis.
+  bool betterThan(const Score& o) const
+  {
+    if (inliers != o.inliers)
+      return inliers > o.inliers;
+    if (sse != o.sse)
+      return sse < o.sse;
+    return index < o.index;
+  }
+};
+
+constexpr int kChunk = 256;
+
+// Counts inliers of a hypothesis. Gives up (returns -1) as soon as it cannot reach `must_reach`
+// inliers, which never changes the winner because `must_reach` only grows.
+int countInliers(const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
+                 float threshold_sq, const std::atomic<int>& must_reach, double* sse_out)
+{
+  const int n = static_cast<int>(src.x.size());
+  const float r00 = static_cast<float>(R(0, 0)), r01 = static_cast<float>(R(0, 1)), r02 = static_cast<float>(R(0, 2));
+  const float r10 = static_cast<float>(R(1, 0)), r11 = static_cast<float>(R(1, 1)), r12 = static_cast<float>(R(1, 2));
+  const float r20 = static_cast<float>(R(2, 0)), r21 = static_cast<float>(R(2, 1)), r22 = static_cast<float>(R(2, 2));
+  const float t0 = static_cast<float>(t[0]), t1 = static_cast<float>(t[1]), t2 = static_cast<float>(t[2]);
+  int count = 0;
+  double sse = 0.0;
+  for (int begin = 0; begin < n; begin += kChunk) {
+    const int end = std::min(n, begin + kChunk);
+    int chunk_count = 0;
+    float chunk_sse = 0.0f;
+    for (int i = begin; i < end; ++i) {
+      const float ex = r00 * src.x[i] + r01 * src.y[i] + r02 * src.z[i] + t0 - tgt.x[i];
+      const float ey = r10 * src.x[i] + r11 * src.y[i] + r12 * src.z[i] + t1 - tgt.y[i];
+      const float ez = r20 * src.x[i] + r21 * src.y[i] + r22 * src.z[i] + t2 - tgt.z[i];
+      const float d2 = ex * ex + ey * ey + ez * ez;
+      const bool in = d2 < threshold_sq;
+      chunk_count += in ? 1 : 0;
+      chunk_sse += in ? d2 : 0.0f;
+    }
+    count += chunk_count;
+    sse += chunk_sse;
+    if (count + (n - end) < must_reach.load(std::memory_order_relaxed))
+      return -1;
+  }
+  *sse_out = sse;
+  return count;
+}
+
+bool edgeLengthsAgree(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const int* idx, int k,
+                      double similarity)
+{
+  for (int a = 0; a < k; ++a)
+    for (int b = a + 1; b < k; ++b) {
+      const double ds = (source.col(idx[a]) - source.col(idx[b])).norm();
+      const double dt = (target.col(idx[a]) - target.col(idx[b])).norm();
+      if (std::min(ds, dt) < similarity * std::max(ds, dt))
+        return false;
+    }
+  return true;
+}
+
+Eigen::Matrix3Xd gather(const Eigen::Matrix3Xd& m, const std::vector<int>& idx)
+{
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(idx.size()));
+  for (size_t i = 0; i < idx.size(); ++i)
+    out.col(static_cast<Eigen::Index>(i)) = m.col(idx[i]);
+  return out;
+}
+
+std::vector<int> inliersOf(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const RigidTransform& T,
+                           double threshold, double* sse)
+{
+  std::vector<int> idx;
+  *sse = 0.0;
+  const double thr2 = threshold * threshold;
+  for (Eigen::Index i = 0; i < source.cols(); ++i) {
+    const double d2 = (T.apply(source.col(i)) - target.col(i)).squaredNorm();
+    if (d2 < thr2) {
+      idx.push_back(static_cast<int>(i));
+      *sse += d2;
+    }
+  }
+  return idx;
+}
+
+} // namespace
+
+RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                                  const RansacOptions& options)
+{
+  RansacResult result;
+  const int n = static_cast<int>(source.cols());
+  const int k = options.sample_size;
+  if (target.cols() != n || n < 3 || k < 3 || k > 16 || options.max_hypotheses <= 0 ||
+      !(options.inlier_threshold > 0.0) || !source.allFinite() || !target.allFinite())
+    return result;
+
+  const PointsSoA src(source), tgt(target);
+  const float thr2 = static_cast<float>(options.inlier_threshold * options.inlier_threshold);
+  const double thr2d = options.inlier_threshold * options.inlier_threshold;
+  const Eigen::VectorXd unit = Eigen::VectorXd::Ones(k);
+  const long long block = 1024;
+
+  Score best;
+  std::atomic<int> must_reach{k};
+  std::atomic<long long> scored{0};
+  long long generated = 0;
+  const long long total = options.max_hypotheses;
+
+  while (generated < total) {
+    const long long begin = generated, end = std::min(total, generated + block);
+    Score block_best;
+#pragma omp parallel
+    {
+      Score local;
+      long long local_scored = 0;
+      int idx[16];
+      Eigen::Matrix3Xd xs(3, k), ys(3, k);
+#pragma omp for schedule(static) nowait
+      for (long long h = begin; h < end; ++h) {
+        CounterRng rng(options.seed, static_cast<std::uint64_t>(h));
+        for (int j = 0; j < k; ++j)
+          idx[j] = static_cast<int>(rng.uniformIndex(static_cast<std::uint64_t>(n)));
+        if (options.edge_length_similarity > 0.0 &&
+            !edgeLengthsAgree(source, target, idx, k, options.edge_length_similarity))
+          continue;
+        for (int j = 0; j < k; ++j) {
+          xs.col(j) = source.col(idx[j]);
+          ys.col(j) = target.col(idx[j]);
+        }
+        const ProcrustesResult fit = weightedProcrustes(xs, ys, unit);
+        if (!fit.ok())
+          continue;
+        if (options.edge_length_similarity > 0.0) {
+          // Open3D's distance checker: every sampled pair must be an inlier of its own model.
+          bool all_in = true;
+          for (int j = 0; j < k && all_in; ++j)
+            all_in = (fit.transform.apply(xs.col(j)) - ys.col(j)).squaredNorm() < thr2d;
+          if (!all_in)
+            continue;
+        }
+        ++local_scored;
+        double sse = 0.0;
+        const int count = countInliers(src, tgt, fit.transform.rotation, fit.transform.translation, thr2, must_reach, &sse);
+        if (count < 0)
+          continue;
+        Score s{count, sse, h};
+        if (s.betterThan(local)) {
+          local = s;
+          int cur = must_reach.load(std::memory_order_relaxed);
+          while (count > cur && !must_reach.compare_exchange_weak(cur, count, std::memory_order_relaxed)) {
+          }
+        }
+      }
+      scored += local_scored;
+#pragma omp critical(pcl_dgr_ransac_merge)
+      if (local.betterThan(block_best))
+        block_best = local;
+    }
+    if (block_best.betterThan(best))
+      best = block_best;
+    generated = end;
+
+    if (options.confidence < 1.0 && best.inliers > 0) {
+      const double ratio = static_cast<double>(best.inliers) / n;
+      const double p_all = std::pow(ratio, k);
+      if (p_all >= 1.0)
+        break;
+      if (p_all > 0.0) {
+        const double needed = std::log(1.0 - options.confidence) / std::log(1.0 - p_all);
+        if (static_cast<double>(generated) >= needed)
+          break;
+      }
+    }
+  }
+
+  result.hypotheses_generated = static_cast<int>(generated);
+  result.hypotheses_scored = static_cast<int>(scored.load());
+  if (best.inliers < k)
+    return result;
+
+  // Regenerate the winning hypothesis (cheaper than storing every model).
+  {
+    CounterRng rng(options.seed, static_cast<std::uint64_t>(best.index));
+    Eigen::Matrix3Xd xs(3, k), ys(3, k);
+    for (int j = 0; j < k; ++j) {
+      const int i = static_cast<int>(rng.uniformIndex(static_cast<std::uint64_t>(n)));
+      xs.col(j) = source.col(i);
+      ys.col(j) = target.col(i);
+    }
+    result.transform = weightedProcrustes(xs, ys, unit).transform;
+  }
+  double sse = 0.0;
+  result.inliers = inliersOf(source, target, result.transform, options.inlier_threshold, &sse);
+  if (options.refine_on_inliers) {
+    for (int round = 0; round < 5 && result.inliers.size() >= 3; ++round) {
+      const Eigen::Matrix3Xd xs = gather(source, result.inliers), ys = gather(target, result.inliers);
+      const ProcrustesResult fit =
+          weightedProcrustes(xs, ys, Eigen::VectorXd::Ones(static_cast<Eigen::Index>(result.inliers.size())));
+      if (!fit.ok())
+        break;
+      double new_sse = 0.0;
+      std::vector<int> new_inliers = inliersOf(source, target, fit.transform, options.inlier_threshold, &new_sse);
+      if (new_inliers.size() < result.inliers.size() ||
+          (new_inliers.size() == result.inliers.size() && new_sse >= sse))
+        break;
+      result.transform = fit.transform;
+      result.inliers = std::move(new_inliers);
+      sse = new_sse;
+    }
+  }
+  result.num_inliers = static_cast<int>(result.inliers.size());
+  result.fitness = static_cast<double>(result.num_inliers) / n;
+  result.inlier_rmse = result.num_inliers > 0 ? std::sqrt(sse / result.num_inliers) : 0.0;
+  result.ok = result.num_inliers >= k;
+  return result;
+}
+
+} // namespace core
+} // namespace pcl_dgr

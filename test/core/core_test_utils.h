@@ -1,0 +1,70 @@
+#pragma once
+// Synthetic correspondence problems for the core tests.
+#include <pcl_dgr/core/random.h>
+#include <pcl_dgr/core/rigid_transform.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+
+namespace pcl_dgr_test {
+
+inline Eigen::Vector3d randomUnitVector(pcl_dgr::core::CounterRng& rng)
+{
+  Eigen::Vector3d v;
+  do {
+    v << 2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1;
+  } while (v.squaredNorm() > 1.0 || v.squaredNorm() < 1e-6);
+  return v.normalized();
+}
+
+inline Eigen::Matrix3d rotationAbout(const Eigen::Vector3d& axis, double angle_rad)
+{
+  return Eigen::AngleAxisd(angle_rad, axis.normalized()).toRotationMatrix();
+}
+
+inline pcl_dgr::core::RigidTransform randomTransform(pcl_dgr::core::CounterRng& rng, double max_angle_rad,
+                                                     double max_translation)
+{
+  pcl_dgr::core::RigidTransform T;
+  T.rotation = rotationAbout(randomUnitVector(rng), max_angle_rad * rng.uniform());
+  T.translation = max_translation * randomUnitVector(rng) * rng.uniform();
+  return T;
+}
+
+/// Gaussian sample by Box-Muller (deterministic across standard libraries).
+inline double gaussian(pcl_dgr::core::CounterRng& rng)
+{
+  const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+struct Problem {
+  Eigen::Matrix3Xd source, target;
+  Eigen::VectorXi inlier; // 1 for inliers
+};
+
+/// Points in a box of side `extent`, moved by T with Gaussian noise; a fraction of targets replaced
+/// by uniform outliers.
+inline Problem makeProblem(int n, const pcl_dgr::core::RigidTransform& T, double noise, double outlier_ratio,
+                           std::uint64_t seed, double extent = 2.0)
+{
+  pcl_dgr::core::CounterRng rng(seed, 1);
+  Problem p;
+  p.source.resize(3, n);
+  p.target.resize(3, n);
+  p.inlier.resize(n);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d x(extent * rng.uniform(), extent * rng.uniform(), extent * rng.uniform());
+    p.source.col(i) = x;
+    const bool outlier = rng.uniform() < outlier_ratio;
+    p.inlier[i] = outlier ? 0 : 1;
+    if (outlier)
+      p.target.col(i) = T.apply(Eigen::Vector3d(extent * rng.uniform(), extent * rng.uniform(), extent * rng.uniform()));
+    else
+      p.target.col(i) = T.apply(x) + noise * Eigen::Vector3d(gaussian(rng), gaussian(rng), gaussian(rng));
+  }
+  return p;
+}
+
+} // namespace pcl_dgr_test

@@ -38,6 +38,15 @@ if(CMAKE_CXX_FLAGS MATCHES "march=native|-mavx")
 endif()
 
 set(PCL_DGR_WARNINGS -Wall -Wextra)
+# GCC 12 reports -Warray-bounds inside Eigen's SSE loads wherever PCL's TransformationEstimationSVD
+# (pulled in by ICP and SampleConsensusPrerejective) is instantiated: a known false positive of that
+# compiler (Eigen reads a Vector3f through a masked 16-byte packet). Only the translation units that
+# instantiate it are exempted, by name, so the warning stays on everywhere else.
+function(pcl_dgr_allow_eigen_svd_false_positive)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12)
+    set_source_files_properties(${ARGN} DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+  endif()
+endfunction()
 if(PCL_DGR_SANITIZE)
   add_compile_options(-fsanitize=${PCL_DGR_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${PCL_DGR_SANITIZE})

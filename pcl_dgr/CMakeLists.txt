@@ -45,7 +45,7 @@ add_library(pcl_dgr::pcl_dgr ALIAS pcl_dgr)
 pcl_dgr_room_defaults(pcl_dgr)
 set_target_properties(pcl_dgr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_compile_definitions(pcl_dgr PRIVATE PCL_DGR_VERSION="${PROJECT_VERSION}")
-target_include_directories(pcl_dgr PUBLIC ${PCL_INCLUDE_DIRS})
+target_include_directories(pcl_dgr SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(pcl_dgr PUBLIC
   pcl_common pcl_kdtree pcl_search pcl_features pcl_filters pcl_registration pcl_io pcl_sample_consensus)
 
@@ -55,3 +55,5 @@ install(TARGETS pcl_dgr EXPORT pcl_dgrTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+pcl_dgr_allow_eigen_svd_false_positive(src/registration/dgr_registration.cpp)

@@ -1,1 +1,6 @@
-# Tests of the registration room (paths relative to test/).
+# Tests of the registration room: the PCL-facing classes, on real scans (paths relative to test/).
+pcl_dgr_add_test_executable(test_registration LABEL registration
+  SOURCES registration/test_weighted_procrustes_estimation.cpp registration/test_dgr_registration_api.cpp
+          registration/test_dgr_registration_real.cpp
+  LINK pcl_dgr)
+pcl_dgr_allow_eigen_svd_false_positive(registration/test_weighted_procrustes_estimation.cpp)

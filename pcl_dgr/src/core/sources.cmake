@@ -5,4 +5,5 @@ set(PCL_DGR_CORE_SOURCES
   src/core/rotation_6d.cpp
   src/core/robust_refinement.cpp
   src/core/correspondence_ransac.cpp
+  src/core/dgr_solver.cpp
 )

@@ -1,3 +1,5 @@
-# Sources of the frontend room, relative to pcl_dgr/.
+# Sources of the frontend room (voxels, FPFH, feature matching; PCL), relative to pcl_dgr/.
 set(PCL_DGR_FRONTEND_SOURCES
+  src/frontend/fpfh_features.cpp
+  src/frontend/feature_matching.cpp
 )

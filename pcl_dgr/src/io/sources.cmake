@@ -1,3 +1,5 @@
-# Sources of the io room, relative to pcl_dgr/.
+# Sources of the io room (files; PCL), relative to pcl_dgr/.
 set(PCL_DGR_IO_SOURCES
+  src/io/point_cloud_io.cpp
+  src/io/pair_list.cpp
 )

@@ -1,0 +1,203 @@
+// pcl_dgr_register: register SRC onto TGT with pcl::DGRRegistration and print the pose.
+#include "common/cli.h"
+
+#include <pcl_dgr/core/rigid_transform.h>
+#include <pcl_dgr/io/pair_list.h>
+#include <pcl_dgr/io/point_cloud_io.h>
+#include <pcl_dgr/registration/dgr_registration.h>
+#include <pcl_dgr/version.h>
+
+#include <pcl/common/transforms.h>
+#include <pcl/console/print.h>
+
+#include <filesystem>
+#include <iostream>
+
+using namespace pcl_dgr_cli;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage = R"(Usage: pcl_dgr_register SRC TGT [options]
+
+Registers the point cloud SRC onto TGT with Deep Global Registration and prints the 4x4
+transformation T (row-major, p_tgt = T p_src). SRC and TGT are PLY or PCD files, ASCII or binary,
+with float or double coordinates.
+
+Options:
+  --preset NAME        indoor (5 cm voxels, default) or outdoor (30 cm)
+  --voxel METRES       voxel size (overrides the preset; every radius scales with it)
+  --weighting NAME     default | none | uniform | oracle (oracle needs a ground truth)
+  --safeguard NAME     ransac (default) | prerejective
+  --no-safeguard       never fall back to sample consensus (DGR path only)
+  --refinement NAME    adam (the reference's optimiser) | irls | none
+  --no-icp             skip the final ICP
+  --mutual             keep only mutual nearest neighbours in feature space
+  --seed N             seed of the random choices (default 0)
+  --threads N          OpenMP threads (default: all)
+  --gt FILE            ground-truth matrix file (16 or 12 numbers, p_tgt = T p_src): print RE/TE
+  --gt-pairs FILE      look SRC TGT up in a pairs.txt and use its ground truth
+  --save-aligned FILE  write SRC transformed by the estimate (PLY, or PCD if FILE ends in .pcd)
+  --json               print one JSON object instead of text
+  --quiet              no PCL warnings on stderr
+  --version            print the version
+  -h, --help           this help
+
+Exit status: 0 converged, 3 ran but did not converge, 1 runtime error, 2 usage error.
+)";
+
+bool samePath(const std::string& a, const std::string& b)
+{
+  std::error_code ec;
+  return fs::equivalent(a, b, ec) && !ec;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  try {
+    const Args args(argc, argv, {"help", "json", "no-safeguard", "no-icp", "mutual", "quiet", "version"},
+                    {"preset", "voxel", "weighting", "safeguard", "refinement", "seed", "threads", "gt", "gt-pairs",
+                     "save-aligned"});
+    if (args.has("help")) {
+      std::cout << kUsage;
+      return kOk;
+    }
+    if (args.has("version")) {
+      std::cout << "pcl_dgr_register " << pcl_dgr::version() << "\n";
+      return kOk;
+    }
+    if (args.positional().size() != 2)
+      throw UsageError("expected SRC and TGT, got " + std::to_string(args.positional().size()) + " file argument(s)");
+    if (args.has("gt") && args.has("gt-pairs"))
+      throw UsageError("use either --gt or --gt-pairs, not both");
+    const std::string src_path = args.positional()[0], tgt_path = args.positional()[1];
+    if (args.has("quiet") || args.has("json"))
+      pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+
+    pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::preset(args.get("preset", "indoor"));
+    params.voxel_size = args.getDouble("voxel", params.voxel_size);
+    params.use_safeguard = !args.has("no-safeguard");
+    const std::string refinement = args.get("refinement", pcl_dgr::core::toString(params.refinement.solver));
+    if (refinement == "none")
+      params.use_refinement = false;
+    else if (refinement == "adam")
+      params.refinement.solver = pcl_dgr::core::RefinementSolver::Adam;
+    else if (refinement == "irls")
+      params.refinement.solver = pcl_dgr::core::RefinementSolver::Irls;
+    else
+      throw UsageError("--refinement must be 'adam', 'irls' or 'none'");
+    params.use_icp = !args.has("no-icp");
+    params.mutual_filter = args.has("mutual");
+    params.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
+    params.num_threads = static_cast<int>(args.getInt("threads", 0));
+    const std::string safeguard = args.get("safeguard", "ransac");
+    if (safeguard == "ransac")
+      params.safeguard_method = pcl_dgr::SafeguardMethod::CorrespondenceRansac;
+    else if (safeguard == "prerejective")
+      params.safeguard_method = pcl_dgr::SafeguardMethod::Prerejective;
+    else
+      throw UsageError("--safeguard must be 'ransac' or 'prerejective'");
+    if (const std::string problem = params.validate(); !problem.empty())
+      throw UsageError(problem);
+
+    // Ground truth, if any.
+    bool have_gt = false;
+    Eigen::Matrix4d gt = Eigen::Matrix4d::Identity();
+    if (args.has("gt")) {
+      gt = pcl_dgr::io::readMatrix(args.get("gt"));
+      have_gt = true;
+    } else if (args.has("gt-pairs")) {
+      for (const auto& p : pcl_dgr::io::readPairList(args.get("gt-pairs")))
+        if (samePath(p.source_path, src_path) && samePath(p.target_path, tgt_path)) {
+          gt = p.ground_truth;
+          have_gt = true;
+          break;
+        }
+      if (!have_gt)
+        throw std::runtime_error("no line for '" + src_path + "' -> '" + tgt_path + "' in " + args.get("gt-pairs"));
+    }
+
+    const std::string weighting = args.get("weighting", "default");
+    using Registration = pcl::DGRRegistration<pcl::PointXYZ>;
+    Registration dgr(params);
+    if (weighting == "none")
+      dgr.setWeighting(nullptr);
+    else if (weighting == "uniform")
+      dgr.setWeighting(std::make_shared<pcl_dgr::core::UniformWeighting>());
+    else if (weighting == "oracle") {
+      if (!have_gt)
+        throw UsageError("--weighting oracle needs --gt or --gt-pairs");
+      dgr.setWeighting(std::make_shared<pcl_dgr::core::GroundTruthWeighting>(gt));
+    } else if (weighting != "default")
+      throw UsageError("unknown weighting '" + weighting + "'");
+
+    const auto src = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(src_path);
+    const auto tgt = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(tgt_path);
+    if (src->empty())
+      throw std::runtime_error("'" + src_path + "' contains no points");
+    if (tgt->empty())
+      throw std::runtime_error("'" + tgt_path + "' contains no points");
+
+    dgr.setInputSource(src);
+    dgr.setInputTarget(tgt);
+    pcl::PointCloud<pcl::PointXYZ> aligned;
+    dgr.align(aligned);
+    const pcl_dgr::DGRResult& r = dgr.getResult();
+
+    if (args.has("save-aligned") && r.converged)
+      pcl_dgr::io::savePointCloud(args.get("save-aligned"), aligned);
+
+    double re = 0, te = 0;
+    if (have_gt) {
+      re = pcl_dgr::core::rotationErrorDeg(r.transformation.topLeftCorner<3, 3>(),
+                                           pcl_dgr::core::projectToRotation(gt.topLeftCorner<3, 3>()));
+      te = pcl_dgr::core::translationError(r.transformation.topRightCorner<3, 1>(), gt.topRightCorner<3, 1>());
+    }
+
+    if (args.has("json")) {
+      JsonObject timings;
+      for (const auto& s : r.timings.stages)
+        timings.num(s.first, s.second);
+      JsonObject out;
+      out.str("source", src_path).str("target", tgt_path);
+      out.raw("transformation", Json::matrix(r.transformation));
+      out.boolean("converged", r.converged).str("path", pcl_dgr::core::toString(r.path)).str("message", r.message);
+      out.str("weighting", r.weighting);
+      out.num("num_source_points", static_cast<double>(r.num_source_points));
+      out.num("num_target_points", static_cast<double>(r.num_target_points));
+      out.num("num_correspondences", static_cast<double>(r.correspondences.size()));
+      out.num("weight_sum", r.weight_sum).num("num_valid_weights", r.num_valid_weights);
+      out.num("inlier_ratio", r.inlier_ratio).num("fitness", r.fitness);
+      out.raw("timings_s", timings.dump());
+      if (have_gt) {
+        out.num("rotation_error_deg", re).num("translation_error_m", te);
+        out.boolean("success_3dmatch", re < 15.0 && te < 0.3);
+      }
+      std::cout << out.dump() << "\n";
+    } else {
+      std::cout << std::fixed << std::setprecision(6);
+      std::cout << "transformation (p_tgt = T p_src):\n" << r.transformation << "\n";
+      std::cout << "converged: " << (r.converged ? "yes" : "no") << "\npath: " << pcl_dgr::core::toString(r.path)
+                << " (" << r.message << ")\n";
+      std::cout << "weighting: " << r.weighting << "\npoints after downsampling: " << r.num_source_points << " / "
+                << r.num_target_points << "\ncorrespondences: " << r.correspondences.size()
+                << "\ninlier ratio: " << std::setprecision(3) << r.inlier_ratio << "  fitness: " << r.fitness << "\n";
+      if (have_gt)
+        std::cout << "error vs ground truth: RE " << re << " deg, TE " << te << " m ("
+                  << (re < 15.0 && te < 0.3 ? "success" : "failure") << " at 15 deg / 0.3 m)\n";
+      std::cout << "time per stage (s):";
+      for (const auto& s : r.timings.stages)
+        std::cout << "  " << s.first << " " << std::setprecision(3) << s.second;
+      std::cout << "\n";
+    }
+    return r.converged ? kOk : kNotConverged;
+  } catch (const UsageError& e) {
+    std::cerr << "pcl_dgr_register: " << e.what() << "\nTry 'pcl_dgr_register --help'.\n";
+    return kUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << "pcl_dgr_register: " << e.what() << "\n";
+    return kRuntimeError;
+  }
+}

@@ -1,0 +1,88 @@
+#pragma once
+/// @file DGR's decision and pose estimation once every correspondence has a weight: clip the
+/// weights, choose between the DGR path (weighted Procrustes + robust refinement) and the
+/// safeguard, and report what happened. Knows nothing of PCL; pcl::DGRRegistration drives it.
+
+#include <pcl_dgr/core/correspondence_ransac.h>
+#include <pcl_dgr/core/rigid_transform.h>
+#include <pcl_dgr/core/robust_refinement.h>
+#include <pcl_dgr/core/stage_timer.h>
+#include <pcl_dgr/core/weighted_procrustes.h>
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace pcl_dgr {
+namespace core {
+
+/// @brief Which estimator produced the pose.
+enum class RegistrationPath {
+  None,      ///< no pose (bad input, or every estimator failed)
+  Dgr,       ///< weighted Procrustes on the network's weights, then robust refinement
+  Safeguard  ///< sample consensus, because the weights said too few correspondences are valid
+};
+
+const char* toString(RegistrationPath path);
+
+/// @brief When the weights are trusted. Defaults are the reference's (dgr-reference.md 1.7):
+/// phi(w) = w if w >= 0.05 else 0, and the DGR path iff sum phi(w) >= max(200, 0.05 N).
+struct SafeguardPolicy {
+  double weight_threshold = 0.05;     ///< tau: smaller weights are set to zero
+  double min_weight_sum = 200.0;      ///< absolute floor on sum phi(w)
+  double min_weight_fraction = 0.05;  ///< tau_s: floor on sum phi(w) / N
+};
+
+/// @brief Result of a safeguard estimator, whatever implements it.
+struct SafeguardOutcome {
+  bool ok = false;
+  RigidTransform transform;
+  int num_inliers = 0;
+  double fitness = 0.0;     ///< inlier fraction of the correspondences
+  std::string method;       ///< e.g. "correspondence_ransac", "prerejective"
+  std::string message;
+};
+
+/// @brief Options of DgrSolver.
+struct DgrSolverOptions {
+  SafeguardPolicy policy;
+  bool use_refinement = true;
+  RefinementOptions refinement;       ///< quantization_size is usually 2 x voxel size
+  bool use_safeguard = true;          ///< false: "DGR without safeguard" (always the DGR path)
+  RansacOptions ransac;               ///< the default safeguard's settings
+  int min_safeguard_inliers = 10;     ///< fewer inliers than this: the safeguard failed
+};
+
+/// @brief Everything DgrSolver decided and measured.
+struct DgrSolution {
+  RegistrationPath path = RegistrationPath::None;
+  bool converged = false;
+  RigidTransform transform;
+  std::vector<float> weights;         ///< phi(w): the weights after clipping (empty without weights)
+  double weight_sum = 0.0;            ///< sum phi(w)
+  int num_valid = 0;                  ///< correspondences with phi(w) > 0
+  bool weights_available = false;
+  ProcrustesStatus procrustes_status = ProcrustesStatus::Ok;
+  RefinementResult refinement;
+  SafeguardOutcome safeguard;
+  StageTimings timings;
+  std::string message;                ///< why the path was taken, or why it failed
+};
+
+/// @brief Signature of a safeguard estimator on the correspondences.
+using SafeguardFunction = std::function<SafeguardOutcome(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target)>;
+
+/// @brief The default safeguard: correspondence RANSAC (the reference's choice).
+SafeguardOutcome ransacSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                                 const RansacOptions& options);
+
+/// @brief Chooses and runs the DGR path or the safeguard for weighted correspondences.
+/// @param weights raw weights in [0, 1] (one per column), or empty when no weighting stage ran
+/// @param safeguard alternative safeguard; when empty, ransacSafeguard(options.ransac) is used
+DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const std::vector<float>& weights,
+                     const DgrSolverOptions& options, const SafeguardFunction& safeguard = {});
+
+} // namespace core
+} // namespace pcl_dgr

@@ -1,0 +1,78 @@
+#pragma once
+/// @file Putative correspondences by exact nearest neighbour in feature space.
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_representation.h>
+
+#include <Eigen/Core>
+
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace pcl_dgr {
+namespace frontend {
+
+/// @brief Descriptors as a dense row-major matrix, one row per point.
+using FeatureMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// @brief Options of the matcher.
+struct MatchOptions {
+  /// Keep only pairs that are each other's nearest neighbour. The reference does not (one direction,
+  /// every source point gets a match), which is the default.
+  bool mutual = false;
+};
+
+/// @brief Putative correspondences: source[k] <-> target[k], with squared feature distance.
+struct FeatureMatches {
+  std::vector<int> source;
+  std::vector<int> target;
+  std::vector<float> squared_distance;
+  std::size_t size() const { return source.size(); }
+};
+
+/// @brief For every valid source row, the exact nearest valid target row (ties: lowest index).
+/// Computed blockwise as |a|^2 + |b|^2 - 2 a.b with a matrix product, in parallel over source rows;
+/// the result does not depend on the thread count.
+/// @param source_valid, target_valid optional masks (non-zero = usable descriptor)
+/// @throws std::invalid_argument if the descriptor lengths differ.
+FeatureMatches matchFeatures(const FeatureMatrix& source, const FeatureMatrix& target,
+                             const std::vector<char>* source_valid = nullptr,
+                             const std::vector<char>* target_valid = nullptr, const MatchOptions& options = {});
+
+namespace detail {
+template <typename T, typename = void>
+struct HasDescriptorSize : std::false_type {};
+template <typename T>
+struct HasDescriptorSize<T, std::void_t<decltype(T::descriptorSize())>> : std::true_type {};
+} // namespace detail
+
+/// @brief Copies any PCL descriptor cloud into a FeatureMatrix through its PointRepresentation.
+/// Rows with a non-finite entry are marked invalid in `valid`.
+/// @throws std::invalid_argument when the point representation covers fewer dimensions than the
+/// descriptor declares (PCL's DefaultPointRepresentation silently uses 3 for unregistered types).
+template <typename FeatureT>
+FeatureMatrix toFeatureMatrix(const pcl::PointCloud<FeatureT>& features, std::vector<char>* valid = nullptr)
+{
+  pcl::DefaultPointRepresentation<FeatureT> representation;
+  const int dims = representation.getNumberOfDimensions();
+  if constexpr (detail::HasDescriptorSize<FeatureT>::value) {
+    if (dims != FeatureT::descriptorSize())
+      throw std::invalid_argument("the point representation of this descriptor type covers " + std::to_string(dims) +
+                                  " of its " + std::to_string(FeatureT::descriptorSize()) +
+                                  " dimensions: specialise pcl::DefaultPointRepresentation for it");
+  }
+  FeatureMatrix m(static_cast<Eigen::Index>(features.size()), dims);
+  if (valid)
+    valid->assign(features.size(), 1);
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    representation.copyToFloatArray(features[i], m.row(static_cast<Eigen::Index>(i)).data());
+    if (valid && !m.row(static_cast<Eigen::Index>(i)).allFinite())
+      (*valid)[i] = 0;
+  }
+  return m;
+}
+
+} // namespace frontend
+} // namespace pcl_dgr

@@ -1,0 +1,32 @@
+#pragma once
+
+#include <pcl_dgr/frontend/voxel_key.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <unordered_set>
+
+namespace pcl_dgr {
+namespace frontend {
+
+template <typename PointT>
+pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double voxel_size)
+{
+  if (!(voxel_size > 0.0) || !std::isfinite(voxel_size))
+    throw std::invalid_argument("voxel size must be a positive number");
+  pcl::Indices kept;
+  std::unordered_set<VoxelKey, VoxelKeyHash> seen;
+  seen.reserve(cloud.size() / 4 + 16);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    const VoxelKey key = VoxelKey::of(double(p.x) / voxel_size, double(p.y) / voxel_size, double(p.z) / voxel_size);
+    if (seen.insert(key).second)
+      kept.push_back(static_cast<pcl::index_t>(i));
+  }
+  return kept;
+}
+
+} // namespace frontend
+} // namespace pcl_dgr

@@ -1,0 +1,36 @@
+#pragma once
+/// @file Integer voxel coordinates, shared by downsampling and the 6D network input.
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+
+namespace pcl_dgr {
+namespace frontend {
+
+/// @brief The integer voxel floor(p / v) of a point (coordinates already divided by v).
+struct VoxelKey {
+  std::int32_t x = 0, y = 0, z = 0;
+
+  /// @brief floor() in double, as the reference (which divides in float64 "for accuracy").
+  static VoxelKey of(double sx, double sy, double sz)
+  {
+    return {static_cast<std::int32_t>(std::floor(sx)), static_cast<std::int32_t>(std::floor(sy)),
+            static_cast<std::int32_t>(std::floor(sz))};
+  }
+  bool operator==(const VoxelKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+
+struct VoxelKeyHash {
+  std::size_t operator()(const VoxelKey& k) const
+  {
+    std::uint64_t h = static_cast<std::uint32_t>(k.x);
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.y);
+    h = h * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint32_t>(k.z);
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+};
+
+} // namespace frontend
+} // namespace pcl_dgr

@@ -1,0 +1,86 @@
+#pragma once
+/// @file Parameters of the DGR pipeline and the indoor/outdoor presets.
+
+#include <pcl_dgr/core/dgr_solver.h>
+
+#include <cstdint>
+#include <string>
+
+namespace pcl_dgr {
+
+/// @brief The estimator used when the weights say too few correspondences are valid.
+enum class SafeguardMethod {
+  /// RANSAC on the same putative correspondences, as the reference (default; see README
+  /// "Safeguard" for the measurement behind the choice).
+  CorrespondenceRansac,
+  /// pcl::SampleConsensusPrerejective on the voxelised clouds and their features.
+  Prerejective
+};
+
+const char* toString(SafeguardMethod method);
+
+/// @brief Every setting of pcl::DGRRegistration. Distances are given as multiples of
+/// `voxel_size`, so the voxel size enters in one place and every radius follows it.
+struct DGRParameters {
+  /// Voxel size of the downsampling (metres); also the unit of the network's 6D coordinates.
+  double voxel_size = 0.05;
+
+  // Front end
+  double normal_radius_factor = 2.0;   ///< normals radius = factor x voxel (0.10 m indoors)
+  double feature_radius_factor = 5.0;  ///< FPFH radius = factor x voxel (0.25 m indoors)
+  bool mutual_filter = false;          ///< reference: one-directional nearest neighbour
+
+  // Weights and the safeguard decision
+  core::SafeguardPolicy policy;
+  bool use_safeguard = true;
+  SafeguardMethod safeguard_method = SafeguardMethod::CorrespondenceRansac;
+  int min_safeguard_inliers = 10;
+
+  // Correspondence RANSAC safeguard
+  double ransac_threshold_factor = 2.0;  ///< inlier threshold = factor x voxel (reference: 2)
+  int ransac_max_hypotheses = 80000;     ///< reference: exactly 80 000
+  int ransac_sample_size = 4;
+  double ransac_edge_length_similarity = 0.0;
+  double ransac_confidence = 1.0;
+  bool ransac_refine_on_inliers = false;
+
+  // Prerejective safeguard (tutorial settings; distances follow the voxel)
+  int prerejective_iterations = 50000;
+  int prerejective_samples = 3;
+  int prerejective_correspondence_randomness = 5;
+  float prerejective_similarity = 0.9f;
+  double prerejective_distance_factor = 2.0;
+  float prerejective_inlier_fraction = 0.25f;
+
+  // DGR path
+  bool use_refinement = true;
+  double refinement_quantization_factor = 2.0;  ///< q = factor x voxel (reference: 2)
+  core::RefinementOptions refinement;           ///< quantization_size is overwritten from the factor
+
+  // Final ICP (the reference always runs it, on both paths)
+  bool use_icp = true;
+  double icp_distance_factor = 2.0;  ///< max correspondence distance = factor x voxel
+  int icp_max_iterations = 30;
+
+  /// Seed of every random choice (RANSAC samples, prerejective's rand()).
+  std::uint64_t seed = 0;
+  /// OpenMP threads for the pipeline (0: leave the process setting).
+  int num_threads = 0;
+
+  /// @brief Indoor RGB-D fragments (3DMatch-like): 5 cm voxels.
+  static DGRParameters indoor();
+  /// @brief Outdoor LiDAR scans (KITTI-like): 30 cm voxels.
+  static DGRParameters outdoor();
+  /// @brief The indoor settings at another voxel size (every distance follows it).
+  static DGRParameters forVoxelSize(double voxel_size);
+  /// @brief Preset by name: "indoor" or "outdoor". @throws std::invalid_argument otherwise.
+  static DGRParameters preset(const std::string& name);
+
+  /// @brief The core solver's options with every distance resolved from the voxel size.
+  core::DgrSolverOptions solverOptions() const;
+
+  /// @brief Empty if the parameters are usable, else a description of the first problem.
+  std::string validate() const;
+};
+
+} // namespace pcl_dgr

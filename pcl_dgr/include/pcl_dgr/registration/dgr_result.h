@@ -1,0 +1,47 @@
+#pragma once
+/// @file What pcl::DGRRegistration::align() did, as a plain struct.
+
+#include <pcl_dgr/core/dgr_solver.h>
+
+#include <pcl/correspondence.h>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace pcl_dgr {
+
+/// @brief Everything a caller may want to read after align().
+struct DGRResult {
+  bool converged = false;
+  core::RegistrationPath path = core::RegistrationPath::None;
+  Eigen::Matrix4d transformation = Eigen::Matrix4d::Identity(); ///< p_target = T p_source
+  std::string message;       ///< why this path, or what failed
+
+  std::size_t num_source_points = 0;  ///< after voxel downsampling
+  std::size_t num_target_points = 0;
+  /// Putative correspondences; index_query/index_match are indices into the *input* clouds and
+  /// `weight` holds phi(w) (0 when no weighting ran).
+  pcl::Correspondences correspondences;
+  std::vector<float> weights;         ///< phi(w) per correspondence (empty without weights)
+  std::string weighting;              ///< name of the weighting stage
+  double weight_sum = 0.0;
+  int num_valid_weights = 0;
+
+  std::string safeguard_method;       ///< set when the safeguard ran
+  int safeguard_inliers = 0;
+  int refinement_iterations = 0;
+  int icp_iterations = 0;
+  bool icp_converged = false;
+
+  /// Fraction of correspondences within the RANSAC threshold after the final pose.
+  double inlier_ratio = 0.0;
+  /// Fraction of downsampled source points with a target point within that threshold after the
+  /// final pose (Open3D's "fitness").
+  double fitness = 0.0;
+
+  core::StageTimings timings;         ///< seconds per stage, in execution order
+};
+
+} // namespace pcl_dgr

@@ -1,0 +1,359 @@
+#pragma once
+
+#include <pcl_dgr/frontend/feature_matching.h>
+#include <pcl_dgr/frontend/fpfh_features.h>
+#include <pcl_dgr/frontend/voxel_downsample.h>
+#include <pcl_dgr/registration/default_weighting.h>
+#include <pcl_dgr/registration/dgr_registration.h>
+
+#include <pcl/common/transforms.h>
+#include <pcl/console/print.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/sample_consensus_prerejective.h>
+#include <pcl/search/kdtree.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <type_traits>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace pcl {
+
+namespace dgr_detail {
+
+/// Sets the OpenMP thread count for a scope and restores it afterwards.
+class ScopedOmpThreads {
+public:
+  explicit ScopedOmpThreads(int threads)
+  {
+#ifdef _OPENMP
+    saved_ = omp_get_max_threads();
+    if (threads > 0)
+      omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+  }
+  ~ScopedOmpThreads()
+  {
+#ifdef _OPENMP
+    omp_set_num_threads(saved_);
+#endif
+  }
+
+private:
+  int saved_ = 1;
+};
+
+template <typename PointT>
+Eigen::Matrix3Xd gatherPoints(const pcl::PointCloud<PointT>& cloud, const std::vector<int>& indices,
+                              const Eigen::Matrix4d& transform)
+{
+  Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(indices.size()));
+  const Eigen::Matrix3d R = transform.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = transform.topRightCorner<3, 1>();
+  for (std::size_t k = 0; k < indices.size(); ++k)
+    m.col(static_cast<Eigen::Index>(k)) = R * cloud[indices[k]].getVector3fMap().template cast<double>() + t;
+  return m;
+}
+
+template <typename PointT>
+void transformCloud(const pcl::PointCloud<PointT>& in, pcl::PointCloud<PointT>& out, const Eigen::Matrix4f& T)
+{
+  if constexpr (pcl::traits::has_normal_v<PointT>)
+    pcl::transformPointCloudWithNormals(in, out, T);
+  else
+    pcl::transformPointCloud(in, out, T);
+}
+
+} // namespace dgr_detail
+
+template <typename PointT, typename FeatureT>
+DGRRegistration<PointT, FeatureT>::DGRRegistration() : DGRRegistration(pcl_dgr::DGRParameters::indoor())
+{
+}
+
+template <typename PointT, typename FeatureT>
+DGRRegistration<PointT, FeatureT>::DGRRegistration(const pcl_dgr::DGRParameters& parameters)
+    : parameters_(parameters), weighting_(pcl_dgr::defaultWeighting())
+{
+  reg_name_ = "DGRRegistration";
+}
+
+template <typename PointT, typename FeatureT>
+void DGRRegistration<PointT, FeatureT>::setInputSource(const PointCloudSourceConstPtr& cloud)
+{
+  this->source_cloud_updated_ = true;
+  pcl::PCLBase<PointT>::setInputCloud(cloud);
+}
+
+template <typename PointT, typename FeatureT>
+void DGRRegistration<PointT, FeatureT>::setInputTarget(const PointCloudTargetConstPtr& cloud)
+{
+  target_ = cloud;
+  this->target_cloud_updated_ = true;
+}
+
+template <typename PointT, typename FeatureT>
+void DGRRegistration<PointT, FeatureT>::fail(const std::string& message)
+{
+  converged_ = false;
+  final_transformation_.setIdentity();
+  transformation_.setIdentity();
+  result_.converged = false;
+  result_.path = pcl_dgr::core::RegistrationPath::None;
+  result_.transformation.setIdentity();
+  result_.message = message;
+  PCL_ERROR("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), message.c_str());
+}
+
+template <typename PointT, typename FeatureT>
+void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& output, const Matrix4& guess)
+{
+  using pcl_dgr::core::RegistrationPath;
+  using pcl_dgr::core::ScopedStageTimer;
+  namespace fe = pcl_dgr::frontend;
+
+  result_ = pcl_dgr::DGRResult{};
+  inliers_.clear();
+  ScopedStageTimer total_timer(result_.timings, "total");
+  const dgr_detail::ScopedOmpThreads threads(parameters_.num_threads);
+  const pcl_dgr::DGRParameters& P = parameters_;
+  const double voxel = P.voxel_size;
+
+  if (const std::string problem = P.validate(); !problem.empty())
+    return fail("invalid parameters: " + problem);
+  if (!input_ || input_->empty())
+    return fail("the source cloud is empty");
+  if (!target_ || target_->empty())
+    return fail("the target cloud is empty");
+  if (!guess.allFinite())
+    return fail("the initial guess is not finite");
+  if (source_features_ && source_features_->size() != input_->size())
+    return fail("mismatched feature count: " + std::to_string(source_features_->size()) + " source features for " +
+                std::to_string(input_->size()) + " source points");
+  if (target_features_ && target_features_->size() != target_->size())
+    return fail("mismatched feature count: " + std::to_string(target_features_->size()) + " target features for " +
+                std::to_string(target_->size()) + " target points");
+  if (static_cast<bool>(source_features_) != static_cast<bool>(target_features_))
+    return fail("features were given for only one of the two clouds");
+  if constexpr (!std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
+    if (!source_features_)
+      return fail("descriptors of this type cannot be computed internally: call setSourceFeatures() and "
+                  "setTargetFeatures()");
+  }
+
+  // 1. Voxel downsampling (first point per voxel, as the reference).
+  pcl::Indices src_keep, tgt_keep;
+  {
+    ScopedStageTimer t(result_.timings, "voxelize");
+    src_keep = fe::voxelDownsampleIndices(*input_, voxel);
+    tgt_keep = fe::voxelDownsampleIndices(*target_, voxel);
+  }
+  result_.num_source_points = src_keep.size();
+  result_.num_target_points = tgt_keep.size();
+  if (src_keep.size() < 3 || tgt_keep.size() < 3)
+    return fail("too few finite points after voxel downsampling (source " + std::to_string(src_keep.size()) +
+                ", target " + std::to_string(tgt_keep.size()) + ", need at least 3 each)");
+  auto src_voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*input_, src_keep);
+  auto tgt_voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*target_, tgt_keep);
+
+  // 2. Descriptors, computed in each cloud's own frame (normals point to its sensor at the origin).
+  typename FeatureCloud::Ptr src_features, tgt_features;
+  if (source_features_) {
+    src_features = pcl::make_shared<FeatureCloud>(*source_features_, src_keep);
+    tgt_features = pcl::make_shared<FeatureCloud>(*target_features_, tgt_keep);
+  } else if constexpr (std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
+    fe::FpfhOptions fo;
+    fo.normal_radius = P.normal_radius_factor * voxel;
+    fo.feature_radius = P.feature_radius_factor * voxel;
+    fo.threads = P.num_threads > 0 ? static_cast<unsigned>(P.num_threads) : 0u;
+    {
+      ScopedStageTimer t(result_.timings, "features_source");
+      src_features = fe::computeFpfh<PointT>(src_voxels, fo);
+    }
+    {
+      ScopedStageTimer t(result_.timings, "features_target");
+      tgt_features = fe::computeFpfh<PointT>(tgt_voxels, fo);
+    }
+  }
+  std::vector<char> src_valid, tgt_valid;
+  fe::FeatureMatrix src_desc, tgt_desc;
+  try {
+    src_desc = fe::toFeatureMatrix(*src_features, &src_valid);
+    tgt_desc = fe::toFeatureMatrix(*tgt_features, &tgt_valid);
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+
+  // 3. Putative correspondences.
+  fe::FeatureMatches matches;
+  {
+    ScopedStageTimer t(result_.timings, "matching");
+    fe::MatchOptions mo;
+    mo.mutual = P.mutual_filter;
+    try {
+      matches = fe::matchFeatures(src_desc, tgt_desc, &src_valid, &tgt_valid, mo);
+    } catch (const std::exception& e) {
+      return fail(std::string("feature matching failed: ") + e.what());
+    }
+  }
+  if (matches.size() < 3)
+    return fail("fewer than 3 putative correspondences (" + std::to_string(matches.size()) +
+                "): the descriptors are invalid or the clouds too small");
+
+  const Eigen::Matrix4d guess_d = guess.template cast<double>();
+  const Eigen::Matrix3Xd src_pts = dgr_detail::gatherPoints(*src_voxels, matches.source, guess_d);
+  const Eigen::Matrix3Xd tgt_pts = dgr_detail::gatherPoints(*tgt_voxels, matches.target, Eigen::Matrix4d::Identity());
+
+  // 4. Weights.
+  std::vector<float> weights;
+  result_.weighting = weighting_ ? weighting_->name() : "none";
+  if (weighting_) {
+    ScopedStageTimer t(result_.timings, "weighting");
+    try {
+      if (!weighting_->computeWeights(src_pts, tgt_pts, voxel, weights))
+        weights.clear();
+    } catch (const std::exception& e) {
+      return fail("the weighting stage '" + weighting_->name() + "' failed: " + e.what());
+    }
+  }
+
+  // 5. DGR path or safeguard.
+  pcl_dgr::core::SafeguardFunction safeguard;
+  if (P.safeguard_method == pcl_dgr::SafeguardMethod::Prerejective) {
+    safeguard = [&](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
+      pcl_dgr::core::SafeguardOutcome out;
+      out.method = "prerejective";
+      // Prerejective re-matches descriptors itself; NaN descriptors must not reach its k-d tree.
+      auto select = [](const pcl::PointCloud<PointT>& pts, const FeatureCloud& feats, const std::vector<char>& ok,
+                       const Eigen::Matrix4d& T, pcl::PointCloud<PointT>& out_pts, FeatureCloud& out_feats) {
+        const Eigen::Matrix3f R = T.topLeftCorner<3, 3>().cast<float>();
+        const Eigen::Vector3f tr = T.topRightCorner<3, 1>().cast<float>();
+        for (std::size_t i = 0; i < pts.size(); ++i)
+          if (ok[i]) {
+            PointT p = pts[i];
+            p.getVector3fMap() = R * pts[i].getVector3fMap() + tr;
+            out_pts.push_back(p);
+            out_feats.push_back(feats[i]);
+          }
+      };
+      auto s = pcl::make_shared<pcl::PointCloud<PointT>>();
+      auto t = pcl::make_shared<pcl::PointCloud<PointT>>();
+      auto sf = pcl::make_shared<FeatureCloud>();
+      auto tf = pcl::make_shared<FeatureCloud>();
+      select(*src_voxels, *src_features, src_valid, guess_d, *s, *sf);
+      select(*tgt_voxels, *tgt_features, tgt_valid, Eigen::Matrix4d::Identity(), *t, *tf);
+      pcl::SampleConsensusPrerejective<PointT, PointT, FeatureT> sac;
+      sac.setInputSource(s);
+      sac.setSourceFeatures(sf);
+      sac.setInputTarget(t);
+      sac.setTargetFeatures(tf);
+      sac.setMaximumIterations(P.prerejective_iterations);
+      sac.setNumberOfSamples(P.prerejective_samples);
+      sac.setCorrespondenceRandomness(P.prerejective_correspondence_randomness);
+      sac.setSimilarityThreshold(P.prerejective_similarity);
+      sac.setMaxCorrespondenceDistance(P.prerejective_distance_factor * voxel);
+      sac.setInlierFraction(P.prerejective_inlier_fraction);
+      std::srand(static_cast<unsigned>(P.seed)); // prerejective draws from the global rand()
+      pcl::PointCloud<PointT> aligned;
+      sac.align(aligned);
+      out.ok = sac.hasConverged();
+      out.transform = pcl_dgr::core::RigidTransform::fromMatrix(sac.getFinalTransformation().template cast<double>());
+      out.num_inliers = static_cast<int>(sac.getInliers().size());
+      out.fitness = s->empty() ? 0.0 : static_cast<double>(out.num_inliers) / s->size();
+      if (!out.ok)
+        out.message = "SampleConsensusPrerejective did not converge";
+      return out;
+    };
+  }
+  const pcl_dgr::core::DgrSolution solution = pcl_dgr::core::solveDgr(src_pts, tgt_pts, weights, P.solverOptions(), safeguard);
+  result_.timings.append(solution.timings);
+  result_.weights = solution.weights;
+  result_.weight_sum = solution.weight_sum;
+  result_.num_valid_weights = solution.num_valid;
+  result_.refinement_iterations = solution.refinement.iterations;
+  if (solution.path == RegistrationPath::Safeguard || !solution.safeguard.method.empty()) {
+    result_.safeguard_method = solution.safeguard.method;
+    result_.safeguard_inliers = solution.safeguard.num_inliers;
+  }
+  result_.correspondences.resize(matches.size());
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    auto& c = result_.correspondences[k];
+    c.index_query = src_keep[static_cast<std::size_t>(matches.source[k])];
+    c.index_match = tgt_keep[static_cast<std::size_t>(matches.target[k])];
+    c.weight = solution.weights.empty() ? 0.0f : solution.weights[k];
+  }
+  if (!solution.converged) {
+    fail("no pose: " + solution.message);
+    return;
+  }
+
+  Eigen::Matrix4d T = solution.transform.matrix() * guess_d;
+
+  // 6. Optional ICP on the downsampled clouds (from the original source frame).
+  if (P.use_icp && P.icp_max_iterations > 0) {
+    ScopedStageTimer t(result_.timings, "icp");
+    pcl::IterativeClosestPoint<PointT, PointT> icp;
+    icp.setInputSource(src_voxels);
+    icp.setInputTarget(tgt_voxels);
+    icp.setMaxCorrespondenceDistance(P.icp_distance_factor * voxel);
+    icp.setMaximumIterations(P.icp_max_iterations);
+    icp.setTransformationEpsilon(1e-12);  // stop on the relative-MSE test, as Open3D's criteria
+    icp.setEuclideanFitnessEpsilon(1e-6);
+    pcl::PointCloud<PointT> aligned;
+    icp.align(aligned, T.cast<float>());
+    result_.icp_converged = icp.hasConverged();
+    result_.icp_iterations = icp.nr_iterations_;
+    const Eigen::Matrix4d refined = icp.getFinalTransformation().template cast<double>();
+    if (icp.hasConverged() && refined.allFinite())
+      T = refined;
+  }
+
+  // Fitness and inliers under the final pose.
+  {
+    ScopedStageTimer t(result_.timings, "evaluate");
+    const double thr = P.ransac_threshold_factor * voxel;
+    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+    const Eigen::Vector3d tr = T.topRightCorner<3, 1>();
+    int in = 0;
+    for (std::size_t k = 0; k < matches.size(); ++k) {
+      const Eigen::Vector3d s = (*src_voxels)[matches.source[k]].getVector3fMap().template cast<double>();
+      const Eigen::Vector3d d = (*tgt_voxels)[matches.target[k]].getVector3fMap().template cast<double>();
+      if ((R * s + tr - d).squaredNorm() < thr * thr) {
+        ++in;
+        inliers_.push_back(src_keep[static_cast<std::size_t>(matches.source[k])]);
+      }
+    }
+    result_.inlier_ratio = static_cast<double>(in) / matches.size();
+    pcl::search::KdTree<PointT> tree;
+    tree.setInputCloud(tgt_voxels);
+    pcl::Indices nn(1);
+    std::vector<float> nn_d(1);
+    int close = 0;
+    for (const auto& p : src_voxels->points) {
+      PointT q = p;
+      q.getVector3fMap() = (R * p.getVector3fMap().template cast<double>() + tr).template cast<float>();
+      if (tree.nearestKSearch(q, 1, nn, nn_d) == 1 && nn_d[0] < thr * thr)
+        ++close;
+    }
+    result_.fitness = static_cast<double>(close) / src_voxels->size();
+  }
+
+  final_transformation_ = T.cast<float>();
+  transformation_ = final_transformation_;
+  converged_ = true;
+  result_.converged = true;
+  result_.path = solution.path;
+  result_.transformation = T;
+  result_.message = solution.message;
+  dgr_detail::transformCloud(*input_, output, final_transformation_);
+}
+
+} // namespace pcl
+
+

@@ -1,0 +1,93 @@
+#include <pcl_dgr/frontend/feature_matching.h>
+
+#include <limits>
+
+namespace pcl_dgr {
+namespace frontend {
+
+namespace {
+
+// Rows usable for matching, compacted, with their original indices.
+struct Compact {
+  FeatureMatrix rows;
+  std::vector<int> index;
+};
+
+Compact compact(const FeatureMatrix& m, const std::vector<char>* valid)
+{
+  Compact c;
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    if ((!valid || (*valid)[static_cast<size_t>(i)]) && m.row(i).allFinite())
+      c.index.push_back(static_cast<int>(i));
+  c.rows.resize(static_cast<Eigen::Index>(c.index.size()), m.cols());
+  for (size_t k = 0; k < c.index.size(); ++k)
+    c.rows.row(static_cast<Eigen::Index>(k)) = m.row(c.index[k]);
+  return c;
+}
+
+// Nearest row of `b` for every row of `a` (indices into b); ties go to the lowest index.
+std::vector<int> nearest(const FeatureMatrix& a, const FeatureMatrix& b)
+{
+  const Eigen::Index na = a.rows(), nb = b.rows();
+  std::vector<int> best(static_cast<size_t>(na), -1);
+  if (nb == 0)
+    return best;
+  const Eigen::VectorXf b_sq = b.rowwise().squaredNorm();
+  constexpr Eigen::Index kRows = 128; // rows per block: 128 x nb floats stay in cache-friendly sizes
+  const Eigen::Index blocks = (na + kRows - 1) / kRows;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index blk = 0; blk < blocks; ++blk) {
+    const Eigen::Index begin = blk * kRows, rows = std::min(kRows, na - begin);
+    // |a|^2 is constant per row and does not change the argmin.
+    const Eigen::MatrixXf dots = a.middleRows(begin, rows) * b.transpose();
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      float best_d = std::numeric_limits<float>::infinity();
+      int best_j = -1;
+      for (Eigen::Index j = 0; j < nb; ++j) {
+        const float d = b_sq[j] - 2.0f * dots(r, j);
+        if (d < best_d) {
+          best_d = d;
+          best_j = static_cast<int>(j);
+        }
+      }
+      best[static_cast<size_t>(begin + r)] = best_j;
+    }
+  }
+  return best;
+}
+
+} // namespace
+
+FeatureMatches matchFeatures(const FeatureMatrix& source, const FeatureMatrix& target,
+                             const std::vector<char>* source_valid, const std::vector<char>* target_valid,
+                             const MatchOptions& options)
+{
+  if (source.rows() > 0 && target.rows() > 0 && source.cols() != target.cols())
+    throw std::invalid_argument("source and target descriptors differ in length (" + std::to_string(source.cols()) +
+                                " vs " + std::to_string(target.cols()) + ")");
+  if (source_valid && source_valid->size() != static_cast<size_t>(source.rows()))
+    throw std::invalid_argument("source validity mask does not match the number of source descriptors");
+  if (target_valid && target_valid->size() != static_cast<size_t>(target.rows()))
+    throw std::invalid_argument("target validity mask does not match the number of target descriptors");
+
+  FeatureMatches matches;
+  const Compact s = compact(source, source_valid), t = compact(target, target_valid);
+  if (s.rows.rows() == 0 || t.rows.rows() == 0)
+    return matches;
+  const std::vector<int> forward = nearest(s.rows, t.rows);
+  std::vector<int> backward;
+  if (options.mutual)
+    backward = nearest(t.rows, s.rows);
+  for (size_t i = 0; i < forward.size(); ++i) {
+    const int j = forward[i];
+    if (j < 0 || (options.mutual && backward[static_cast<size_t>(j)] != static_cast<int>(i)))
+      continue;
+    matches.source.push_back(s.index[i]);
+    matches.target.push_back(t.index[static_cast<size_t>(j)]);
+    matches.squared_distance.push_back((s.rows.row(static_cast<Eigen::Index>(i)) - t.rows.row(j)).squaredNorm());
+  }
+  return matches;
+}
+
+} // namespace frontend
+} // namespace pcl_dgr

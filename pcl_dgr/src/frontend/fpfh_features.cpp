@@ -5,7 +5,9 @@
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/search/kdtree.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <type_traits>
 
@@ -76,14 +78,24 @@ pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::Point
   fpfh.setRadiusSearch(options.feature_radius);
   fpfh.compute(*features);
 
+  // A point without enough neighbours has no normal; PCL then still returns a finite (all-zero)
+  // histogram, which would match every other such point. Mark those invalid, with NaN entries.
+  for (std::size_t i = 0; i < features->size(); ++i) {
+    auto& h = (*features)[i].histogram;
+    const auto& n = (*normals)[i];
+    float sum = 0.0f;
+    bool finite = std::isfinite(n.normal_x) && std::isfinite(n.normal_y) && std::isfinite(n.normal_z);
+    for (float v : h) {
+      finite = finite && std::isfinite(v);
+      sum += v;
+    }
+    if (!finite || !(sum > 0.0f))
+      std::fill(std::begin(h), std::end(h), std::numeric_limits<float>::quiet_NaN());
+  }
   if (valid) {
     valid->assign(features->size(), 1);
     for (std::size_t i = 0; i < features->size(); ++i)
-      for (float v : (*features)[i].histogram)
-        if (!std::isfinite(v)) {
-          (*valid)[i] = 0;
-          break;
-        }
+      (*valid)[i] = std::isfinite((*features)[i].histogram[0]) ? 1 : 0;
   }
   return features;
 }

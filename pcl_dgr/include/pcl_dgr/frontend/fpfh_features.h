@@ -30,7 +30,8 @@ struct FpfhOptions {
 
 /// @brief FPFH of every point of `cloud` (normals estimated on the cloud itself and oriented towards
 /// the origin, i.e. the sensor for fragments in their camera frame).
-/// @param valid set to 1 for points whose descriptor is finite (isolated points get NaN histograms)
+/// Points without a usable normal (too few neighbours) get an all-NaN histogram.
+/// @param valid set to 1 for points whose descriptor is usable
 template <typename PointT>
 pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
                                                        const FpfhOptions& options, std::vector<char>* valid = nullptr);

@@ -1,0 +1,84 @@
+// The feature front end: DGR's voxelisation and exact feature matching.
+#include "test_support.h"
+
+#include <pcl_dgr/frontend/feature_matching.h>
+#include <pcl_dgr/frontend/fpfh_features.h>
+#include <pcl_dgr/frontend/voxel_downsample.h>
+#include <pcl_dgr/io/point_cloud_io.h>
+
+#include <pcl/point_types.h>
+
+#include <limits>
+#include <random>
+
+using namespace pcl_dgr::frontend;
+
+TEST_CASE("voxel downsampling keeps the first point of each voxel, in input order", "[frontend]")
+{
+  pcl::PointCloud<pcl::PointXYZ> c;
+  c.push_back(pcl::PointXYZ(0.12f, 0.0f, 0.0f));   // voxel (1,0,0) first
+  c.push_back(pcl::PointXYZ(0.01f, 0.02f, 0.03f)); // voxel (0,0,0) first
+  c.push_back(pcl::PointXYZ(0.15f, 0.05f, 0.05f)); // voxel (1,0,0) again
+  c.push_back(pcl::PointXYZ(-0.01f, 0.0f, 0.0f));  // voxel (-1,0,0): floor, not truncation
+  c.push_back(pcl::PointXYZ(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f));
+  c.push_back(pcl::PointXYZ(0.05f, 0.05f, 0.05f)); // voxel (0,0,0) again
+  const pcl::Indices keep = voxelDownsampleIndices(c, 0.1);
+  REQUIRE(keep.size() == 3);
+  CHECK(keep[0] == 0);
+  CHECK(keep[1] == 1);
+  CHECK(keep[2] == 3);
+  CHECK_THROWS(voxelDownsampleIndices(c, 0.0));
+  // Idempotent: downsampling a downsampled cloud keeps everything.
+  pcl::PointCloud<pcl::PointXYZ> once(c, keep);
+  CHECK(voxelDownsampleIndices(once, 0.1).size() == once.size());
+}
+
+TEST_CASE("feature matching returns the exact nearest neighbour, optionally mutual", "[frontend]")
+{
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<float> u(0.0f, 100.0f);
+  FeatureMatrix a(300, 33), b(400, 33);
+  for (Eigen::Index i = 0; i < a.size(); ++i)
+    a.data()[i] = u(gen);
+  for (Eigen::Index i = 0; i < b.size(); ++i)
+    b.data()[i] = u(gen);
+  std::vector<char> valid_a(300, 1);
+  valid_a[7] = 0;
+  const FeatureMatches m = matchFeatures(a, b, &valid_a, nullptr);
+  REQUIRE(m.size() == 299);
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    CHECK(m.source[k] != 7);
+    Eigen::Index best;
+    (b.rowwise() - a.row(m.source[k])).rowwise().squaredNorm().minCoeff(&best);
+    CHECK(m.target[k] == best);
+  }
+  MatchOptions mutual;
+  mutual.mutual = true;
+  const FeatureMatches mm = matchFeatures(a, b, nullptr, nullptr, mutual);
+  CHECK(mm.size() < 300);
+  for (std::size_t k = 0; k < mm.size(); ++k) {
+    Eigen::Index back;
+    (a.rowwise() - b.row(mm.target[k])).rowwise().squaredNorm().minCoeff(&back);
+    CHECK(mm.source[k] == back);
+  }
+  CHECK_THROWS(matchFeatures(a, FeatureMatrix(10, 5)));
+}
+
+TEST_CASE("FPFH on a real fragment: one descriptor per point, invalid ones flagged", "[frontend][real]")
+{
+  const auto full = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"));
+  const pcl::Indices keep = voxelDownsampleIndices(*full, 0.05);
+  CHECK(keep.size() > 4000); // ~5.2k voxels at 5 cm
+  CHECK(keep.size() < 6000);
+  auto voxels = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(*full, keep);
+  voxels->push_back(pcl::PointXYZ(50.0f, 50.0f, 50.0f)); // an isolated point gets no valid FPFH
+  std::vector<char> valid;
+  const auto f = computeFpfh<pcl::PointXYZ>(voxels, FpfhOptions::forVoxelSize(0.05), &valid);
+  REQUIRE(f->size() == voxels->size());
+  CHECK_FALSE(valid.back());
+  CHECK(std::count(valid.begin(), valid.end(), 1) > static_cast<long>(0.95 * voxels->size()));
+  std::vector<char> valid2;
+  const FeatureMatrix m = toFeatureMatrix(*f, &valid2);
+  CHECK(m.cols() == 33);
+  CHECK(valid2 == valid);
+}

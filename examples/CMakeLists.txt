@@ -9,3 +9,4 @@ function(pcl_dgr_add_tool name)
 endfunction()
 
 pcl_dgr_add_tool(pcl_dgr_register pcl_dgr_register.cpp)
+pcl_dgr_add_tool(alignment_dgr alignment_dgr.cpp)

@@ -156,11 +156,41 @@ void loadNormalisedBlob(const std::string& path, pcl::PCLPointCloud2& blob)
   normaliseFieldTypes(blob, path);
 }
 
+// Adds zero-filled float fields for those of PointT the file lacks, so that fromPCLPointCloud2
+// leaves them at 0 (as PCL would) without warning about every missing field.
+template <typename PointT>
+void addMissingFields(pcl::PCLPointCloud2& blob)
+{
+  std::vector<pcl::PCLPointField> missing;
+  for (const auto& f : pcl::getFields<PointT>())
+    if (f.name != "_" && !hasField(blob, f.name))
+      missing.push_back(f);
+  if (missing.empty())
+    return;
+  pcl::PCLPointCloud2 out = blob;
+  out.fields.clear();
+  out.fields = blob.fields;
+  std::uint32_t offset = blob.point_step;
+  for (auto f : missing) {
+    f.offset = offset;
+    offset += static_cast<std::uint32_t>(sizeOf(f.datatype) * std::max<std::uint32_t>(1, f.count));
+    out.fields.push_back(f);
+  }
+  out.point_step = offset;
+  out.row_step = out.point_step * out.width;
+  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
+  out.data.assign(n * out.point_step, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    std::memcpy(out.data.data() + i * out.point_step, blob.data.data() + i * blob.point_step, blob.point_step);
+  blob = std::move(out);
+}
+
 template <typename PointT>
 void loadPointCloud(const std::string& path, pcl::PointCloud<PointT>& cloud)
 {
   pcl::PCLPointCloud2 blob;
   loadNormalisedBlob(path, blob);
+  addMissingFields<PointT>(blob);
   pcl::fromPCLPointCloud2(blob, cloud);
   if (cloud.size() != static_cast<std::size_t>(blob.width) * blob.height)
     throw IoError("'" + path + "': point count mismatch after conversion");
@@ -182,7 +212,8 @@ void savePointCloud(const std::string& path, const pcl::PointCloud<PointT>& clou
       out << "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
     return;
   }
-  rc = pcd ? pcl::io::savePCDFileBinary(path, cloud) : pcl::io::savePLYFileBinary(path, cloud);
+  // No camera element in the PLY: other readers (Open3D, CloudCompare) do not expect one.
+  rc = pcd ? pcl::io::savePCDFileBinary(path, cloud) : pcl::PLYWriter().write(path, cloud, true, false);
   if (rc < 0)
     throw IoError("failed to write '" + path + "'");
 }

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The whole test suite, from a fresh Debian 12 machine (run as root): install the dependencies,
+# build in Release and run every test with ctest, build again with AddressSanitizer and UBSan and
+# run the tests under them, then install the library and build and run a downstream consumer
+# project against it (find_package(pcl_dgr)).
+#
+# Options: --no-sanitizers  skip the sanitizer build (quicker local runs)
+# Environment: PCL_DGR_DATA_DIR (default: ../shared/data next to this checkout), JOBS.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+data_dir=${PCL_DGR_DATA_DIR:-$root/../shared/data}
+jobs=${JOBS:-$(nproc)}
+sanitizers=1
+for arg in "$@"; do
+  case "$arg" in
+    --no-sanitizers) sanitizers=0 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    *) echo "test.sh: unknown option '$arg'" >&2; exit 2 ;;
+  esac
+done
+
+section() { printf '\n===== %s (%s)\n' "$1" "$(date +%T)"; }
+
+section "dependencies"
+scripts/install_deps.sh
+
+section "Release build"
+cmake -S . -B build-ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DPCL_DGR_DATA_DIR="$data_dir" \
+  -DCMAKE_INSTALL_PREFIX="$root/build-ci/install"
+cmake --build build-ci -j "$jobs"
+
+section "Release tests"
+ctest --test-dir build-ci --output-on-failure --no-tests=error -j "$jobs"
+
+section "install and downstream consumer"
+cmake --install build-ci
+cmake -S test/consumer -B build-ci/consumer -G Ninja -DCMAKE_PREFIX_PATH="$root/build-ci/install"
+cmake --build build-ci/consumer
+PCL_DGR_DATA_DIR="$data_dir" build-ci/consumer/pcl_dgr_consumer "$data_dir/stanford_bunny/xyz/bun045.ply" \
+  "$data_dir/stanford_bunny/xyz/bun000.ply"
+
+if [ "$sanitizers" -eq 1 ]; then
+  section "AddressSanitizer + UBSan build"
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPCL_DGR_DATA_DIR="$data_dir" \
+    -DPCL_DGR_SANITIZE=address,undefined -DPCL_DGR_BUILD_EXAMPLES=OFF
+  cmake --build build-asan -j "$jobs"
+  section "tests under AddressSanitizer + UBSan"
+  # libgomp's thread pool is intentionally never freed: leak checks would only report that.
+  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure --no-tests=error -j "$jobs"
+fi
+section "all tests passed"

@@ -10,3 +10,20 @@ endfunction()
 
 pcl_dgr_add_tool(pcl_dgr_register pcl_dgr_register.cpp)
 pcl_dgr_add_tool(alignment_dgr alignment_dgr.cpp)
+
+# The benchmark compares DGR with PCL's sample consensus and, when Debian's libopen3d-dev is
+# installed, Open3D's RANSAC and FGR (an optional, benchmark-only dependency).
+pcl_dgr_add_tool(pcl_dgr_benchmark pcl_dgr_benchmark.cpp benchmark/benchmark_data.cpp
+  benchmark/benchmark_methods.cpp benchmark/benchmark_report.cpp benchmark/benchmark_open3d.cpp)
+target_compile_definitions(pcl_dgr_benchmark PRIVATE PCL_DGR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pcl_dgr_allow_eigen_svd_false_positive(benchmark/benchmark_methods.cpp)
+if(PCL_DGR_WITH_OPEN3D)
+  find_package(Open3D QUIET)
+  if(Open3D_FOUND)
+    message(STATUS "pcl_dgr_benchmark: Open3D ${Open3D_VERSION} found, its peers are included")
+    target_link_libraries(pcl_dgr_benchmark PRIVATE Open3D::Open3D)
+    target_compile_definitions(pcl_dgr_benchmark PRIVATE PCL_DGR_HAVE_OPEN3D)
+  else()
+    message(STATUS "pcl_dgr_benchmark: Open3D not found (apt-get install libopen3d-dev), its peers are skipped")
+  endif()
+endif()

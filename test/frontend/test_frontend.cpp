@@ -62,6 +62,11 @@ TEST_CASE("feature matching returns the exact nearest neighbour, optionally mutu
     CHECK(mm.source[k] == back);
   }
   CHECK_THROWS(matchFeatures(a, FeatureMatrix(10, 5)));
+  // The k-d tree search is exact too: same matches as brute force.
+  MatchOptions tree;
+  tree.search = MatchSearch::KdTree;
+  const FeatureMatches mt = matchFeatures(a, b, &valid_a, nullptr, tree);
+  CHECK(mt.target == m.target);
 }
 
 TEST_CASE("FPFH on a real fragment: one descriptor per point, invalid ones flagged", "[frontend][real]")

@@ -1,5 +1,7 @@
 #include <pcl_dgr/frontend/feature_matching.h>
 
+#include <flann/flann.hpp>
+
 #include <limits>
 
 namespace pcl_dgr {
@@ -56,6 +58,38 @@ std::vector<int> nearest(const FeatureMatrix& a, const FeatureMatrix& b)
   return best;
 }
 
+// Exact nearest neighbours with FLANN's single k-d tree (its leaf size 15 is PCL's choice too).
+std::vector<int> nearestKdTree(const FeatureMatrix& a, const FeatureMatrix& b)
+{
+  const Eigen::Index na = a.rows(), nb = b.rows();
+  std::vector<int> best(static_cast<size_t>(na), -1);
+  if (nb == 0 || na == 0)
+    return best;
+  flann::Matrix<float> data(const_cast<float*>(b.data()), static_cast<size_t>(nb), static_cast<size_t>(b.cols()));
+  flann::Index<flann::L2_Simple<float>> index(data, flann::KDTreeSingleIndexParams(15));
+  index.buildIndex();
+  flann::SearchParams params(-1, 0.0f);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (Eigen::Index i = 0; i < na; ++i) {
+    int idx = -1;
+    float dist = 0.0f;
+    flann::Matrix<float> query(const_cast<float*>(a.row(i).data()), 1, static_cast<size_t>(a.cols()));
+    flann::Matrix<int> indices(&idx, 1, 1);
+    flann::Matrix<float> dists(&dist, 1, 1);
+    index.knnSearch(query, indices, dists, 1, params);
+    best[static_cast<size_t>(i)] = idx;
+  }
+  return best;
+}
+
+std::vector<int> nearestAny(const FeatureMatrix& a, const FeatureMatrix& b, const MatchOptions& options)
+{
+  const bool tree = options.search == MatchSearch::KdTree ||
+                    (options.search == MatchSearch::Auto &&
+                     static_cast<double>(a.rows()) * static_cast<double>(b.rows()) > options.brute_force_limit);
+  return tree ? nearestKdTree(a, b) : nearest(a, b);
+}
+
 } // namespace
 
 FeatureMatches matchFeatures(const FeatureMatrix& source, const FeatureMatrix& target,
@@ -74,10 +108,10 @@ FeatureMatches matchFeatures(const FeatureMatrix& source, const FeatureMatrix& t
   const Compact s = compact(source, source_valid), t = compact(target, target_valid);
   if (s.rows.rows() == 0 || t.rows.rows() == 0)
     return matches;
-  const std::vector<int> forward = nearest(s.rows, t.rows);
+  const std::vector<int> forward = nearestAny(s.rows, t.rows, options);
   std::vector<int> backward;
   if (options.mutual)
-    backward = nearest(t.rows, s.rows);
+    backward = nearestAny(t.rows, s.rows, options);
   for (size_t i = 0; i < forward.size(); ++i) {
     const int j = forward[i];
     if (j < 0 || (options.mutual && backward[static_cast<size_t>(j)] != static_cast<int>(i)))

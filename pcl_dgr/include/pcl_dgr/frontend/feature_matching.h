@@ -17,11 +17,24 @@ namespace frontend {
 /// @brief Descriptors as a dense row-major matrix, one row per point.
 using FeatureMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+/// @brief How nearest neighbours are searched. Both are exact.
+enum class MatchSearch {
+  /// Brute force for small problems (a matrix product, fastest up to ~30k x 30k descriptors),
+  /// a k-d tree above that.
+  Auto,
+  BruteForce,
+  /// FLANN's single exact k-d tree: sub-quadratic, for large clouds.
+  KdTree
+};
+
 /// @brief Options of the matcher.
 struct MatchOptions {
   /// Keep only pairs that are each other's nearest neighbour. The reference does not (one direction,
   /// every source point gets a match), which is the default.
   bool mutual = false;
+  MatchSearch search = MatchSearch::Auto;
+  /// Auto switches to the k-d tree when source x target rows exceed this.
+  double brute_force_limit = 9e8;
 };
 
 /// @brief Putative correspondences: source[k] <-> target[k], with squared feature distance.
@@ -33,8 +46,9 @@ struct FeatureMatches {
 };
 
 /// @brief For every valid source row, the exact nearest valid target row (ties: lowest index).
-/// Computed blockwise as |a|^2 + |b|^2 - 2 a.b with a matrix product, in parallel over source rows;
-/// the result does not depend on the thread count.
+/// Brute force computes |a|^2 + |b|^2 - 2 a.b blockwise with a matrix product; the k-d tree is
+/// FLANN's exact single-tree index. Both run in parallel over source rows and do not depend on
+/// the thread count.
 /// @param source_valid, target_valid optional masks (non-zero = usable descriptor)
 /// @throws std::invalid_argument if the descriptor lengths differ.
 FeatureMatches matchFeatures(const FeatureMatrix& source, const FeatureMatrix& target,

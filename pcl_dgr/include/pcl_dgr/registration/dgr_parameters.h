@@ -24,6 +24,10 @@ const char* toString(SafeguardMethod method);
 struct DGRParameters {
   /// Voxel size of the downsampling (metres); also the unit of the network's 6D coordinates.
   double voxel_size = 0.05;
+  /// Downsample the inputs (first point per voxel). Turn off only for clouds that are already
+  /// voxelised at voxel_size and must be used point for point (benchmarks feeding every method
+  /// the same points); non-finite points are still dropped.
+  bool downsample = true;
 
   // Front end
   double normal_radius_factor = 2.0;   ///< normals radius = factor x voxel (0.10 m indoors)

@@ -6,6 +6,7 @@
 #include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/dgr_registration.h>
 
+#include <pcl/common/point_tests.h>
 #include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
 #include <pcl/registration/icp.h>
@@ -59,6 +60,17 @@ Eigen::Matrix3Xd gatherPoints(const pcl::PointCloud<PointT>& cloud, const std::v
   for (std::size_t k = 0; k < indices.size(); ++k)
     m.col(static_cast<Eigen::Index>(k)) = R * cloud[indices[k]].getVector3fMap().template cast<double>() + t;
   return m;
+}
+
+template <typename PointT>
+pcl::Indices finiteIndices(const pcl::PointCloud<PointT>& cloud)
+{
+  pcl::Indices idx;
+  idx.reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (pcl::isFinite(cloud[i]))
+      idx.push_back(static_cast<pcl::index_t>(i));
+  return idx;
 }
 
 template <typename PointT>
@@ -151,8 +163,13 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   pcl::Indices src_keep, tgt_keep;
   {
     ScopedStageTimer t(result_.timings, "voxelize");
-    src_keep = fe::voxelDownsampleIndices(*input_, voxel);
-    tgt_keep = fe::voxelDownsampleIndices(*target_, voxel);
+    if (P.downsample) {
+      src_keep = fe::voxelDownsampleIndices(*input_, voxel);
+      tgt_keep = fe::voxelDownsampleIndices(*target_, voxel);
+    } else {
+      src_keep = dgr_detail::finiteIndices(*input_);
+      tgt_keep = dgr_detail::finiteIndices(*target_);
+    }
   }
   result_.num_source_points = src_keep.size();
   result_.num_target_points = tgt_keep.size();

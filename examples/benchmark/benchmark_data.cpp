@@ -1,0 +1,112 @@
+#include "benchmark/benchmark_data.h"
+
+#include <pcl_dgr/core/random.h>
+#include <pcl_dgr/frontend/fpfh_features.h>
+#include <pcl_dgr/frontend/voxel_downsample.h>
+#include <pcl_dgr/io/point_cloud_io.h>
+
+#include <Eigen/Geometry>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace pcl_dgr_bench {
+
+namespace {
+double secondsSince(std::chrono::steady_clock::time_point t)
+{
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+} // namespace
+
+std::shared_ptr<const PreparedCloud> CloudCache::get(const std::string& path)
+{
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = clouds_.find(path);
+    if (it != clouds_.end())
+      return it->second;
+  }
+  auto pc = std::make_shared<PreparedCloud>();
+  pc->path = path;
+  auto t0 = std::chrono::steady_clock::now();
+  const Cloud::Ptr raw = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(path);
+  pc->load_seconds = secondsSince(t0);
+  pc->raw_points = raw->size();
+  t0 = std::chrono::steady_clock::now();
+  const pcl::Indices keep = pcl_dgr::frontend::voxelDownsampleIndices(*raw, voxel_size_);
+  pc->voxels = pcl::make_shared<Cloud>(*raw, keep);
+  pc->voxelize_seconds = secondsSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  pcl_dgr::frontend::FpfhOptions fo = pcl_dgr::frontend::FpfhOptions::forVoxelSize(voxel_size_);
+  fo.threads = feature_threads_ > 0 ? static_cast<unsigned>(feature_threads_) : 0u;
+  pc->features = pcl_dgr::frontend::computeFpfh<pcl::PointXYZ>(pc->voxels, fo);
+  pc->feature_seconds = secondsSince(t0);
+  pc->descriptors = pcl_dgr::frontend::toFeatureMatrix(*pc->features, &pc->valid);
+  std::lock_guard<std::mutex> lock(mutex_);
+  return clouds_.emplace(path, std::move(pc)).first->second;
+}
+
+Eigen::Matrix4d randomMotion(std::uint64_t seed, std::uint64_t pair_index, int k, double max_translation)
+{
+  pcl_dgr::core::CounterRng rng(seed, pair_index * 1000003ull + static_cast<std::uint64_t>(k));
+  auto gauss = [&]() {
+    const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  };
+  Eigen::Quaterniond q(gauss(), gauss(), gauss(), gauss()); // uniform on SO(3) once normalised
+  q.normalize();
+  Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
+  M.topLeftCorner<3, 3>() = q.toRotationMatrix();
+  for (int d = 0; d < 3; ++d)
+    M(d, 3) = max_translation * (2.0 * rng.uniform() - 1.0);
+  return M;
+}
+
+std::vector<Problem> makeProblems(const std::vector<pcl_dgr::io::RegistrationPair>& pairs, int rotations,
+                                  std::uint64_t seed, double max_translation, bool include_unrotated)
+{
+  std::vector<Problem> problems;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const auto& p = pairs[i];
+    for (int k = include_unrotated ? -1 : 0; k < rotations; ++k) {
+      Problem pr;
+      pr.pair_name = p.name;
+      pr.rotation = k;
+      pr.source_path = p.source_path;
+      pr.target_path = p.target_path;
+      if (k >= 0)
+        pr.motion = randomMotion(seed, i, k, max_translation);
+      pr.ground_truth = p.ground_truth * pr.motion.inverse();
+      problems.push_back(pr);
+    }
+  }
+  return problems;
+}
+
+std::map<std::pair<std::string, std::string>, double> readOverlaps(const std::string& path)
+{
+  std::ifstream in(path);
+  if (!in)
+    throw pcl_dgr::io::IoError("cannot open overlap list '" + path + "'");
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  std::map<std::pair<std::string, std::string>, double> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ss(line);
+    std::string s, t;
+    double o;
+    if (line.empty() || line[0] == '#' || !(ss >> s >> t >> o))
+      continue;
+    auto resolve = [&](const std::string& p) {
+      return std::filesystem::path(p).is_absolute() ? p : (base / p).lexically_normal().string();
+    };
+    out[{resolve(s), resolve(t)}] = o;
+  }
+  return out;
+}
+
+} // namespace pcl_dgr_bench

@@ -1,0 +1,72 @@
+#pragma once
+// Inputs of the benchmark: registration pairs, clouds voxelised and described once, seeded motions.
+#include <pcl_dgr/frontend/feature_matching.h>
+#include <pcl_dgr/io/pair_list.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Core>
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace pcl_dgr_bench {
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+using Features = pcl::PointCloud<pcl::FPFHSignature33>;
+
+/// A cloud as every method receives it: voxelised (first point per voxel) and described by FPFH,
+/// both computed once and timed.
+struct PreparedCloud {
+  std::string path;
+  Cloud::Ptr voxels;
+  Features::Ptr features;
+  pcl_dgr::frontend::FeatureMatrix descriptors;
+  std::vector<char> valid;
+  std::size_t raw_points = 0;
+  double load_seconds = 0.0;
+  double voxelize_seconds = 0.0;
+  double feature_seconds = 0.0;
+};
+
+/// Prepares each file once (thread-safe); later requests reuse it.
+class CloudCache {
+public:
+  CloudCache(double voxel_size, int feature_threads) : voxel_size_(voxel_size), feature_threads_(feature_threads) {}
+  std::shared_ptr<const PreparedCloud> get(const std::string& path);
+
+private:
+  double voxel_size_;
+  int feature_threads_;
+  std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<const PreparedCloud>> clouds_;
+};
+
+/// One benchmark problem: a pair under one seeded motion of the source.
+struct Problem {
+  std::string pair_name;
+  int rotation = -1;              ///< -1: as given; k >= 0: the k-th seeded random motion
+  std::string source_path, target_path;
+  Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();       ///< applied to the source voxels
+  Eigen::Matrix4d ground_truth = Eigen::Matrix4d::Identity(); ///< of the moved pair: T M^-1
+  double overlap = -1.0;          ///< when known (synthetic data), else -1
+};
+
+/// A seeded rigid motion: rotation uniform over SO(3), translation uniform in a cube of side 2 x
+/// max_translation. The same (seed, pair, k) always gives the same motion.
+Eigen::Matrix4d randomMotion(std::uint64_t seed, std::uint64_t pair_index, int k, double max_translation);
+
+/// The problems of a pair list: each pair as given, then `rotations` moved copies (the issue's
+/// "K seeded random rotations of each source").
+std::vector<Problem> makeProblems(const std::vector<pcl_dgr::io::RegistrationPair>& pairs, int rotations,
+                                  std::uint64_t seed, double max_translation, bool include_unrotated);
+
+/// Reads "src tgt overlap" lines (the synthetic generator's overlaps.txt) keyed by "src tgt"
+/// resolved against the file's folder.
+std::map<std::pair<std::string, std::string>, double> readOverlaps(const std::string& path);
+
+} // namespace pcl_dgr_bench

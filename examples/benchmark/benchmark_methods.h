@@ -1,0 +1,56 @@
+#pragma once
+// The registration methods the benchmark compares, behind one interface.
+#include "benchmark/benchmark_data.h"
+
+#include <pcl_dgr/core/stage_timer.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pcl_dgr_bench {
+
+/// What a method gets: the prepared clouds (the source already moved) and the problem.
+struct MethodInput {
+  const PreparedCloud& source;
+  const PreparedCloud& target;
+  Cloud::ConstPtr moved_source;  ///< source voxels under the problem's motion (same order as features)
+  const Problem& problem;
+  double voxel_size;
+  std::uint64_t seed;
+};
+
+/// What a method returns.
+struct MethodOutput {
+  Eigen::Matrix4d transform = Eigen::Matrix4d::Identity();
+  bool converged = false;
+  std::string path;                       ///< DGR: dgr/safeguard/none; peers: their name
+  pcl_dgr::core::StageTimings timings;    ///< per stage, features excluded (they are shared)
+  double seconds = 0.0;                   ///< wall time of the method, features excluded
+};
+
+/// A registration method under test.
+class Method {
+public:
+  virtual ~Method() = default;
+  virtual std::string name() const = 0;
+  /// One-line description of the settings, for the report.
+  virtual std::string settings() const = 0;
+  virtual MethodOutput run(const MethodInput& input) const = 0;
+  /// True if the method draws from process-global random state (rand(), Open3D's seed) and so
+  /// must not run concurrently with itself to stay deterministic.
+  virtual bool usesGlobalRandomState() const { return false; }
+};
+
+/// Names accepted by makeMethod(), in report order.
+std::vector<std::string> methodNames();
+/// The methods the benchmark runs when --methods is not given.
+std::vector<std::string> defaultMethodNames();
+/// Creates a method by name. @throws std::invalid_argument for unknown or unavailable names.
+std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path);
+
+// Implemented in benchmark_open3d.cpp when Open3D is found, else stubs report it unavailable.
+bool open3dAvailable();
+std::unique_ptr<Method> makeOpen3dMethod(const std::string& name);
+
+} // namespace pcl_dgr_bench

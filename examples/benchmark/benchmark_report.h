@@ -1,0 +1,58 @@
+#pragma once
+// Results of the benchmark: one row per (problem, method), aggregated per method into the
+// paper's metrics, written as Markdown and CSV.
+#include "benchmark/benchmark_methods.h"
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace pcl_dgr_bench {
+
+/// Success thresholds (3DMatch: 15 deg / 0.3 m; KITTI: 5 deg / 0.6 m).
+struct SuccessCriteria {
+  double max_rotation_deg = 15.0;
+  double max_translation_m = 0.3;
+};
+
+struct ResultRow {
+  std::string pair;
+  int rotation = -1;
+  double overlap = -1.0;
+  double voxel_size = 0.0;
+  std::string method;
+  bool converged = false;
+  bool success = false;
+  std::string path;
+  double re_deg = 0.0, te_m = 0.0;
+  double seconds = 0.0;          ///< the method alone
+  double feature_seconds = 0.0;  ///< FPFH of both clouds (shared by all methods)
+  std::size_t source_points = 0, target_points = 0;
+  pcl_dgr::core::StageTimings timings;
+};
+
+/// Per-method aggregate in the paper's protocol: recall over all problems, TE and RE averaged over
+/// successful ones, times over all.
+struct MethodSummary {
+  std::string method;
+  std::string settings;
+  int problems = 0, successes = 0, dgr_path = 0, safeguard_path = 0;
+  double recall = 0.0;
+  double mean_te_m = 0.0, mean_re_deg = 0.0;       ///< over successes
+  double median_te_m = 0.0, median_re_deg = 0.0;   ///< over all problems
+  double median_seconds = 0.0, mean_seconds = 0.0;
+  double median_total_seconds = 0.0;               ///< including the features of both clouds
+  pcl_dgr::core::StageTimings median_stage_seconds;
+};
+
+std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const std::vector<std::string>& methods,
+                                     const std::vector<std::string>& settings);
+
+void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summaries, const SuccessCriteria& criteria,
+                   const std::string& header);
+void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows);
+
+/// A one-line description of the machine (CPU model, cores), for the report.
+std::string machineDescription();
+
+} // namespace pcl_dgr_bench

@@ -1,0 +1,359 @@
+// pcl_dgr_benchmark: recall, errors and time of DGR and its peers on the same inputs.
+#include "benchmark/benchmark_data.h"
+#include "benchmark/benchmark_methods.h"
+#include "benchmark/benchmark_report.h"
+#include "common/cli.h"
+
+#include <pcl_dgr/core/rigid_transform.h>
+#include <pcl_dgr/io/point_cloud_io.h>
+#include <pcl_dgr/version.h>
+
+#include <pcl/common/transforms.h>
+#include <pcl/console/print.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+using namespace pcl_dgr_cli;
+using namespace pcl_dgr_bench;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage = R"(Usage: pcl_dgr_benchmark INPUT... [options]
+
+Runs DGR and its peers on the same voxelised clouds and FPFH features (computed once per cloud and
+timed separately) and reports recall, TE/RE over successful pairs, and time per stage.
+
+Inputs (at least one, repeatable):
+  --pairs FILE         a pair list: 'src tgt' + 16 numbers (4x4, p_tgt = T p_src) or 12 (3x4, KITTI style)
+  --3dmatch DIR        3DMatch-style fragments folder (cloud_bin_K.ply) ...
+  --gt-log FILE        ... with its gt.log (entry (i, j): source cloud_bin_j, target cloud_bin_i)
+  --overlaps FILE      'src tgt overlap' lines (the synthetic generator's overlaps.txt), for recall vs overlap
+
+Options:
+  --methods LIST       comma-separated (default: all available; --list-methods shows them)
+  --preset NAME        indoor (5 cm voxels, 15 deg / 0.3 m success; default) or outdoor (30 cm, 5 deg / 0.6 m)
+  --voxel METRES       voxel size (every radius follows it)
+  --scale-voxels LIST  run everything at each of these voxel sizes (cost as a function of N)
+  --rotations K        add K seeded random rigid motions of each source (ground truth adjusted; default 0)
+  --seed S             seed of the motions and of every method (default 0)
+  --max-translation M  translation range of the motions (default 1.0 m)
+  --no-unrotated       run only the moved copies
+  --re-threshold DEG   success threshold on the rotation error
+  --te-threshold M     success threshold on the translation error
+  --limit N            only the first N problems
+  --jobs N             problems run in parallel (results do not change; default 1)
+  --threads N          OpenMP threads per method (default: all cores / jobs)
+  --out DIR            write results.md, results.csv and the plots there (default: benchmark_out)
+  --no-plots           do not call scripts/plot_benchmark.py
+  --save-aligned DIR   one coloured PLY per problem and method: target grey, source under the estimate red
+  --json               print the summary as JSON on stdout
+  --list-methods       print the method names and exit
+  -h, --help           this help
+
+Exit status: 0 done, 1 runtime error, 2 usage error.
+)";
+
+std::vector<std::string> split(const std::string& s, char sep)
+{
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, sep))
+    if (!item.empty())
+      out.push_back(item);
+  return out;
+}
+
+// Multiple --pairs/--3dmatch/--gt-log occurrences: the parser keeps the last, so the command line
+// is scanned for every occurrence here.
+std::vector<std::string> allValues(int argc, char** argv, const std::string& name)
+{
+  std::vector<std::string> out;
+  const std::string flag = "--" + name;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == flag && i + 1 < argc)
+      out.push_back(argv[++i]);
+    else if (a.rfind(flag + "=", 0) == 0)
+      out.push_back(a.substr(flag.size() + 1));
+  }
+  return out;
+}
+
+void saveAligned(const std::string& dir, const ResultRow& row, const Cloud& source, const Cloud& target,
+                 const Eigen::Matrix4d& T)
+{
+  pcl::PointCloud<pcl::PointXYZRGB> out;
+  for (const auto& p : target.points) {
+    pcl::PointXYZRGB q(p.x, p.y, p.z, 160, 160, 160);
+    out.push_back(q);
+  }
+  Cloud moved;
+  pcl::transformPointCloud(source, moved, T.cast<float>());
+  for (const auto& p : moved.points) {
+    pcl::PointXYZRGB q(p.x, p.y, p.z, 230, 40, 40);
+    out.push_back(q);
+  }
+  std::string name = row.pair + "_r" + std::to_string(row.rotation) + "_" + row.method + (row.success ? "" : "_FAIL");
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-')
+      c = '_';
+  pcl_dgr::io::savePointCloud((fs::path(dir) / (name + ".ply")).string(), out);
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  try {
+    const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods"},
+                    {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
+                     "seed", "max-translation", "re-threshold", "te-threshold", "limit", "jobs", "threads", "out",
+                     "save-aligned", "model"});
+    if (args.has("help")) {
+      std::cout << kUsage;
+      return kOk;
+    }
+    if (args.has("list-methods")) {
+      for (const auto& n : methodNames())
+        std::cout << n << (n.rfind("o3d_", 0) == 0 && !open3dAvailable() ? " (unavailable: no Open3D)" : "") << "\n";
+      return kOk;
+    }
+    if (!args.positional().empty())
+      throw UsageError("unexpected argument '" + args.positional().front() + "'");
+
+    // Inputs.
+    std::vector<pcl_dgr::io::RegistrationPair> pairs;
+    for (const auto& f : allValues(argc, argv, "pairs")) {
+      const auto p = pcl_dgr::io::readPairList(f);
+      pairs.insert(pairs.end(), p.begin(), p.end());
+    }
+    const auto dirs = allValues(argc, argv, "3dmatch"), logs = allValues(argc, argv, "gt-log");
+    if (dirs.size() != logs.size())
+      throw UsageError("every --3dmatch DIR needs its --gt-log FILE");
+    for (std::size_t i = 0; i < dirs.size(); ++i) {
+      const auto p = pcl_dgr::io::read3DMatchBenchmark(dirs[i], logs[i], true);
+      pairs.insert(pairs.end(), p.begin(), p.end());
+    }
+    if (pairs.empty())
+      throw UsageError("no pairs: give --pairs FILE or --3dmatch DIR --gt-log FILE");
+
+    const std::string preset = args.get("preset", "indoor");
+    if (preset != "indoor" && preset != "outdoor")
+      throw UsageError("--preset must be 'indoor' or 'outdoor'");
+    SuccessCriteria criteria;
+    if (preset == "outdoor")
+      criteria = {5.0, 0.6};
+    criteria.max_rotation_deg = args.getDouble("re-threshold", criteria.max_rotation_deg);
+    criteria.max_translation_m = args.getDouble("te-threshold", criteria.max_translation_m);
+    std::vector<double> voxels;
+    if (args.has("scale-voxels")) {
+      for (const auto& v : split(args.get("scale-voxels"), ','))
+        voxels.push_back(std::stod(v));
+    } else {
+      voxels.push_back(args.getDouble("voxel", preset == "outdoor" ? 0.30 : 0.05));
+    }
+    for (double v : voxels)
+      if (!(v > 0.0))
+        throw UsageError("voxel sizes must be positive");
+
+    const int rotations = static_cast<int>(args.getInt("rotations", 0));
+    const std::uint64_t seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
+    if (rotations < 0)
+      throw UsageError("--rotations must be >= 0");
+    std::vector<Problem> problems =
+        makeProblems(pairs, rotations, seed, args.getDouble("max-translation", 1.0), !args.has("no-unrotated"));
+    if (args.has("overlaps")) {
+      const auto overlaps = readOverlaps(args.get("overlaps"));
+      for (auto& p : problems) {
+        const auto it = overlaps.find({p.source_path, p.target_path});
+        if (it != overlaps.end())
+          p.overlap = it->second;
+      }
+    }
+    const long long limit = args.getInt("limit", 0);
+    if (limit > 0 && static_cast<std::size_t>(limit) < problems.size())
+      problems.resize(static_cast<std::size_t>(limit));
+
+    const std::vector<std::string> method_names =
+        args.has("methods") ? split(args.get("methods"), ',') : defaultMethodNames();
+    std::vector<std::unique_ptr<Method>> methods;
+    std::vector<std::string> settings;
+    for (const auto& n : method_names) {
+      try {
+        methods.push_back(makeMethod(n, args.get("model")));
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+      }
+      settings.push_back(methods.back()->settings());
+    }
+
+    const int jobs = static_cast<int>(std::max<long long>(1, args.getInt("jobs", 1)));
+    const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int threads = static_cast<int>(args.getInt("threads", std::max(1, hw / jobs)));
+    const std::string out_dir = args.get("out", "benchmark_out");
+    fs::create_directories(out_dir);
+    const std::string aligned_dir = args.get("save-aligned");
+    if (!aligned_dir.empty())
+      fs::create_directories(aligned_dir);
+    pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+
+    // Work items: (voxel, problem); each runs every method in order.
+    struct Item {
+      double voxel;
+      std::size_t problem;
+    };
+    std::vector<Item> items;
+    for (double v : voxels)
+      for (std::size_t p = 0; p < problems.size(); ++p)
+        items.push_back({v, p});
+    std::vector<std::vector<ResultRow>> results(items.size());
+    std::map<double, std::unique_ptr<CloudCache>> caches;
+    for (double v : voxels)
+      caches[v] = std::make_unique<CloudCache>(v, threads);
+
+    std::mutex global_random_mutex, progress_mutex, error_mutex;
+    std::atomic<std::size_t> next{0}, done{0};
+    std::string first_error;
+    ProgressBar bar(items.size() * methods.size(), "benchmark");
+    auto worker = [&]() {
+#ifdef _OPENMP
+      omp_set_num_threads(threads);
+#endif
+      for (std::size_t i = next++; i < items.size(); i = next++) {
+        try {
+          const Problem& pr = problems[items[i].problem];
+          CloudCache& cache = *caches[items[i].voxel];
+          const auto src = cache.get(pr.source_path);
+          const auto tgt = cache.get(pr.target_path);
+          auto moved = pcl::make_shared<Cloud>();
+          pcl::transformPointCloud(*src->voxels, *moved, pr.motion.cast<float>());
+          const MethodInput in{*src, *tgt, moved, pr, items[i].voxel, seed};
+          for (const auto& m : methods) {
+            MethodOutput o;
+            if (m->usesGlobalRandomState()) {
+              std::lock_guard<std::mutex> lock(global_random_mutex);
+              o = m->run(in);
+            } else {
+              o = m->run(in);
+            }
+            ResultRow row;
+            row.pair = pr.pair_name;
+            row.rotation = pr.rotation;
+            row.overlap = pr.overlap;
+            row.voxel_size = items[i].voxel;
+            row.method = m->name();
+            row.converged = o.converged;
+            row.path = o.path;
+            row.re_deg = pcl_dgr::core::rotationErrorDeg(o.transform.topLeftCorner<3, 3>(),
+                                                         pcl_dgr::core::projectToRotation(pr.ground_truth.topLeftCorner<3, 3>()));
+            row.te_m = pcl_dgr::core::translationError(o.transform.topRightCorner<3, 1>(), pr.ground_truth.topRightCorner<3, 1>());
+            row.success = row.re_deg < criteria.max_rotation_deg && row.te_m < criteria.max_translation_m;
+            row.seconds = o.seconds;
+            row.feature_seconds = src->feature_seconds + tgt->feature_seconds;
+            row.source_points = src->voxels->size();
+            row.target_points = tgt->voxels->size();
+            row.timings = o.timings;
+            if (!aligned_dir.empty())
+              saveAligned(aligned_dir, row, *moved, *tgt->voxels, o.transform);
+            results[i].push_back(row);
+            std::lock_guard<std::mutex> lock(progress_mutex);
+            bar.update(++done, m->name());
+          }
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          if (first_error.empty())
+            first_error = e.what();
+          next = items.size();
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int j = 0; j < jobs; ++j)
+      pool.emplace_back(worker);
+    for (auto& t : pool)
+      t.join();
+    bar.finish();
+    if (!first_error.empty())
+      throw std::runtime_error(first_error);
+
+    std::vector<ResultRow> rows;
+    for (const auto& r : results)
+      rows.insert(rows.end(), r.begin(), r.end());
+
+    std::ostringstream header;
+    header << "pcl_dgr " << pcl_dgr::version() << " benchmark: " << problems.size() << " problems ("
+           << pairs.size() << " pairs, " << rotations << " seeded rotations each, seed " << seed << ") at voxel size";
+    for (double v : voxels)
+      header << ' ' << v;
+    header << " m, on " << machineDescription() << ", " << jobs << " job(s) x " << threads << " thread(s).\n\n";
+    std::ostringstream md;
+    for (double v : voxels) {
+      std::vector<ResultRow> at;
+      for (const auto& r : rows)
+        if (r.voxel_size == v)
+          at.push_back(r);
+      const auto summaries = summarise(at, method_names, settings);
+      std::ostringstream h;
+      if (voxels.size() > 1)
+        h << "### voxel " << v << " m\n\n";
+      writeMarkdown(md, summaries, criteria, v == voxels.front() ? header.str() + h.str() : h.str());
+      md << "\n";
+    }
+    {
+      std::ofstream f(fs::path(out_dir) / "results.md");
+      f << md.str();
+      std::ofstream c(fs::path(out_dir) / "results.csv");
+      writeCsv(c, rows);
+    }
+    if (!args.has("no-plots")) {
+      const fs::path script = fs::path(PCL_DGR_SOURCE_DIR) / "scripts" / "plot_benchmark.py";
+      const std::string cmd = "python3 '" + script.string() + "' '" + (fs::path(out_dir) / "results.csv").string() +
+                              "' --out '" + out_dir + "' --re-threshold " + std::to_string(criteria.max_rotation_deg) +
+                              " --te-threshold " + std::to_string(criteria.max_translation_m);
+      if (std::system(cmd.c_str()) != 0)
+        std::cerr << "pcl_dgr_benchmark: plotting failed (is python3-matplotlib installed?); the CSV is in " << out_dir
+                  << "\n";
+    }
+
+    if (args.has("json")) {
+      std::ostringstream arr;
+      arr << '[';
+      const auto summaries = summarise(rows, method_names, settings);
+      for (std::size_t i = 0; i < summaries.size(); ++i) {
+        const auto& s = summaries[i];
+        JsonObject o;
+        o.str("method", s.method).num("problems", s.problems).num("recall", s.recall).num("mean_te_m", s.mean_te_m);
+        o.num("mean_re_deg", s.mean_re_deg).num("median_seconds", s.median_seconds).num("mean_seconds", s.mean_seconds);
+        o.num("median_total_seconds", s.median_total_seconds);
+        JsonObject stages;
+        for (const auto& st : s.median_stage_seconds.stages)
+          stages.num(st.first, st.second);
+        o.raw("median_stage_seconds", stages.dump());
+        arr << (i ? ", " : "") << o.dump();
+      }
+      arr << ']';
+      std::cout << arr.str() << "\n";
+    } else {
+      std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
+    }
+    return kOk;
+  } catch (const UsageError& e) {
+    std::cerr << "pcl_dgr_benchmark: " << e.what() << "\nTry 'pcl_dgr_benchmark --help'.\n";
+    return kUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << "pcl_dgr_benchmark: " << e.what() << "\n";
+    return kRuntimeError;
+  }
+}

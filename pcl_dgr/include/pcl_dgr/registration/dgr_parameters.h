@@ -61,8 +61,9 @@ struct DGRParameters {
   double refinement_quantization_factor = 2.0;  ///< q = factor x voxel (reference: 2)
   core::RefinementOptions refinement;           ///< quantization_size is overwritten from the factor
 
-  // Final ICP (the reference always runs it, on both paths)
-  bool use_icp = true;
+  // Final ICP. The reference always runs it; off by default because on 3DMatch fragments at 5 cm
+  // it made the pose worse (README "Design decisions")
+  bool use_icp = false;
   double icp_distance_factor = 2.0;  ///< max correspondence distance = factor x voxel
   int icp_max_iterations = 30;
 

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <pcl_dgr/core/point_to_point_icp.h>
+#include <pcl_dgr/core/radius_grid.h>
 #include <pcl_dgr/frontend/feature_matching.h>
 #include <pcl_dgr/frontend/fpfh_features.h>
 #include <pcl_dgr/frontend/voxel_downsample.h>
@@ -9,9 +11,7 @@
 #include <pcl/common/point_tests.h>
 #include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
-#include <pcl/registration/icp.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
-#include <pcl/search/kdtree.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -59,6 +59,15 @@ Eigen::Matrix3Xd gatherPoints(const pcl::PointCloud<PointT>& cloud, const std::v
   const Eigen::Vector3d t = transform.topRightCorner<3, 1>();
   for (std::size_t k = 0; k < indices.size(); ++k)
     m.col(static_cast<Eigen::Index>(k)) = R * cloud[indices[k]].getVector3fMap().template cast<double>() + t;
+  return m;
+}
+
+template <typename PointT>
+Eigen::Matrix3Xd gatherAll(const pcl::PointCloud<PointT>& cloud)
+{
+  Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(cloud.size()));
+  for (std::size_t k = 0; k < cloud.size(); ++k)
+    m.col(static_cast<Eigen::Index>(k)) = cloud[k].getVector3fMap().template cast<double>();
   return m;
 }
 
@@ -313,52 +322,41 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   Eigen::Matrix4d T = solution.transform.matrix() * guess_d;
 
   // 6. Optional ICP on the downsampled clouds (from the original source frame).
+  const Eigen::Matrix3Xd src_all = dgr_detail::gatherAll(*src_voxels);
+  const Eigen::Matrix3Xd tgt_all = dgr_detail::gatherAll(*tgt_voxels);
   if (P.use_icp && P.icp_max_iterations > 0) {
     ScopedStageTimer t(result_.timings, "icp");
-    pcl::IterativeClosestPoint<PointT, PointT> icp;
-    icp.setInputSource(src_voxels);
-    icp.setInputTarget(tgt_voxels);
-    icp.setMaxCorrespondenceDistance(P.icp_distance_factor * voxel);
-    icp.setMaximumIterations(P.icp_max_iterations);
-    icp.setTransformationEpsilon(1e-12);  // stop on the relative-MSE test, as Open3D's criteria
-    icp.setEuclideanFitnessEpsilon(1e-6);
-    pcl::PointCloud<PointT> aligned;
-    icp.align(aligned, T.cast<float>());
-    result_.icp_converged = icp.hasConverged();
-    result_.icp_iterations = icp.nr_iterations_;
-    const Eigen::Matrix4d refined = icp.getFinalTransformation().template cast<double>();
-    if (icp.hasConverged() && refined.allFinite())
-      T = refined;
+    pcl_dgr::core::IcpOptions io;
+    io.max_correspondence_distance = P.icp_distance_factor * voxel;
+    io.max_iterations = P.icp_max_iterations;
+    const pcl_dgr::core::IcpResult icp =
+        pcl_dgr::core::pointToPointIcp(src_all, tgt_all, pcl_dgr::core::RigidTransform::fromMatrix(T), io);
+    result_.icp_converged = icp.ok;
+    result_.icp_iterations = icp.iterations;
+    if (icp.ok)
+      T = icp.transform.matrix();
   }
 
   // Fitness and inliers under the final pose.
   {
     ScopedStageTimer t(result_.timings, "evaluate");
     const double thr = P.ransac_threshold_factor * voxel;
-    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
-    const Eigen::Vector3d tr = T.topRightCorner<3, 1>();
+    const pcl_dgr::core::RigidTransform final_pose = pcl_dgr::core::RigidTransform::fromMatrix(T);
     int in = 0;
     for (std::size_t k = 0; k < matches.size(); ++k) {
-      const Eigen::Vector3d s = (*src_voxels)[matches.source[k]].getVector3fMap().template cast<double>();
-      const Eigen::Vector3d d = (*tgt_voxels)[matches.target[k]].getVector3fMap().template cast<double>();
-      if ((R * s + tr - d).squaredNorm() < thr * thr) {
+      const Eigen::Vector3d s = src_all.col(matches.source[k]);
+      const Eigen::Vector3d d = tgt_all.col(matches.target[k]);
+      if ((final_pose.apply(s) - d).squaredNorm() < thr * thr) {
         ++in;
         inliers_.push_back(src_keep[static_cast<std::size_t>(matches.source[k])]);
       }
     }
     result_.inlier_ratio = static_cast<double>(in) / matches.size();
-    pcl::search::KdTree<PointT> tree;
-    tree.setInputCloud(tgt_voxels);
-    pcl::Indices nn(1);
-    std::vector<float> nn_d(1);
+    const pcl_dgr::core::RadiusGrid grid(tgt_all, thr);
     int close = 0;
-    for (const auto& p : src_voxels->points) {
-      PointT q = p;
-      q.getVector3fMap() = (R * p.getVector3fMap().template cast<double>() + tr).template cast<float>();
-      if (tree.nearestKSearch(q, 1, nn, nn_d) == 1 && nn_d[0] < thr * thr)
-        ++close;
-    }
-    result_.fitness = static_cast<double>(close) / src_voxels->size();
+    for (Eigen::Index i = 0; i < src_all.cols(); ++i)
+      close += grid.nearest(final_pose.apply(src_all.col(i))) >= 0 ? 1 : 0;
+    result_.fitness = static_cast<double>(close) / src_all.cols();
   }
 
   final_transformation_ = T.cast<float>();

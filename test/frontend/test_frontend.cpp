@@ -3,6 +3,7 @@
 
 #include <pcl_dgr/frontend/feature_matching.h>
 #include <pcl_dgr/frontend/fpfh_features.h>
+#include <pcl_dgr/frontend/nearest_descriptor.h>
 #include <pcl_dgr/frontend/voxel_downsample.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 
@@ -67,6 +68,12 @@ TEST_CASE("feature matching returns the exact nearest neighbour, optionally mutu
   tree.search = MatchSearch::KdTree;
   const FeatureMatches mt = matchFeatures(a, b, &valid_a, nullptr, tree);
   CHECK(mt.target == m.target);
+  // The portable kernel agrees with the SIMD one.
+  std::vector<int> simd(300), portable(300);
+  nearestDescriptorRows(a.data(), 300, b.data(), 400, 33, simd.data(), true);
+  nearestDescriptorRows(a.data(), 300, b.data(), 400, 33, portable.data(), false);
+  CHECK(simd == portable);
+  INFO("SIMD path: " << nearestDescriptorIsa());
 }
 
 TEST_CASE("FPFH on a real fragment: one descriptor per point, invalid ones flagged", "[frontend][real]")

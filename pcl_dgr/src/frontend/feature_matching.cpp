@@ -1,4 +1,5 @@
 #include <pcl_dgr/frontend/feature_matching.h>
+#include <pcl_dgr/frontend/nearest_descriptor.h>
 
 #include <flann/flann.hpp>
 
@@ -30,31 +31,8 @@ Compact compact(const FeatureMatrix& m, const std::vector<char>* valid)
 // Nearest row of `b` for every row of `a` (indices into b); ties go to the lowest index.
 std::vector<int> nearest(const FeatureMatrix& a, const FeatureMatrix& b)
 {
-  const Eigen::Index na = a.rows(), nb = b.rows();
-  std::vector<int> best(static_cast<size_t>(na), -1);
-  if (nb == 0)
-    return best;
-  const Eigen::VectorXf b_sq = b.rowwise().squaredNorm();
-  constexpr Eigen::Index kRows = 128; // rows per block: 128 x nb floats stay in cache-friendly sizes
-  const Eigen::Index blocks = (na + kRows - 1) / kRows;
-#pragma omp parallel for schedule(dynamic, 1)
-  for (Eigen::Index blk = 0; blk < blocks; ++blk) {
-    const Eigen::Index begin = blk * kRows, rows = std::min(kRows, na - begin);
-    // |a|^2 is constant per row and does not change the argmin.
-    const Eigen::MatrixXf dots = a.middleRows(begin, rows) * b.transpose();
-    for (Eigen::Index r = 0; r < rows; ++r) {
-      float best_d = std::numeric_limits<float>::infinity();
-      int best_j = -1;
-      for (Eigen::Index j = 0; j < nb; ++j) {
-        const float d = b_sq[j] - 2.0f * dots(r, j);
-        if (d < best_d) {
-          best_d = d;
-          best_j = static_cast<int>(j);
-        }
-      }
-      best[static_cast<size_t>(begin + r)] = best_j;
-    }
-  }
+  std::vector<int> best(static_cast<size_t>(a.rows()), -1);
+  nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), static_cast<int>(a.cols()), best.data());
   return best;
 }
 

@@ -2,4 +2,5 @@
 set(PCL_DGR_FRONTEND_SOURCES
   src/frontend/fpfh_features.cpp
   src/frontend/feature_matching.cpp
+  src/frontend/nearest_descriptor.cpp
 )

@@ -1,0 +1,22 @@
+#pragma once
+/// @file Brute-force nearest descriptor search, the hot loop of feature matching, with a portable
+/// path and an AVX2+FMA path chosen at run time. Raw pointers only: the AVX2 code is compiled with
+/// a function-level target attribute, so no shared inline (Eigen) code is emitted with AVX.
+
+#include <cstdint>
+
+namespace pcl_dgr {
+namespace frontend {
+
+/// @brief For each row of A (na x dims, row-major) the index of the nearest row of B (nb x dims)
+/// in Euclidean distance; ties go to the lowest index. Parallel over rows of A; the answer does
+/// not depend on the thread count.
+/// @param allow_simd false forces the portable path (tests compare the two)
+void nearestDescriptorRows(const float* A, std::int64_t na, const float* B, std::int64_t nb, int dims, int* nearest,
+                           bool allow_simd = true);
+
+/// @brief Name of the path in use ("avx2+fma" or "generic").
+const char* nearestDescriptorIsa();
+
+} // namespace frontend
+} // namespace pcl_dgr

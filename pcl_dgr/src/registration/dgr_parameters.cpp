@@ -44,6 +44,18 @@ DGRParameters DGRParameters::preset(const std::string& name)
   throw std::invalid_argument("unknown preset '" + name + "' (expected 'indoor' or 'outdoor')");
 }
 
+frontend::FrontEndOptions DGRParameters::frontEndOptions() const
+{
+  frontend::FrontEndOptions o;
+  o.voxel_size = voxel_size;
+  o.normal_radius_factor = normal_radius_factor;
+  o.feature_radius_factor = feature_radius_factor;
+  o.downsample = downsample;
+  o.mutual = mutual_filter;
+  o.threads = num_threads > 0 ? static_cast<unsigned>(num_threads) : 0u;
+  return o;
+}
+
 core::DgrSolverOptions DGRParameters::solverOptions() const
 {
   core::DgrSolverOptions o;

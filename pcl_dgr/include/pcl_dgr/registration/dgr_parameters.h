@@ -2,6 +2,7 @@
 /// @file Parameters of the DGR pipeline and the indoor/outdoor presets.
 
 #include <pcl_dgr/core/dgr_solver.h>
+#include <pcl_dgr/frontend/front_end.h>
 
 #include <cstdint>
 #include <string>
@@ -81,6 +82,9 @@ struct DGRParameters {
   static DGRParameters forVoxelSize(double voxel_size);
   /// @brief Preset by name: "indoor" or "outdoor". @throws std::invalid_argument otherwise.
   static DGRParameters preset(const std::string& name);
+
+  /// @brief The front end's options (voxel, FPFH radii, matching), shared with training.
+  frontend::FrontEndOptions frontEndOptions() const;
 
   /// @brief The core solver's options with every distance resolved from the voxel size.
   core::DgrSolverOptions solverOptions() const;

@@ -2,13 +2,10 @@
 
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
-#include <pcl_dgr/frontend/feature_matching.h>
-#include <pcl_dgr/frontend/fpfh_features.h>
-#include <pcl_dgr/frontend/voxel_downsample.h>
+#include <pcl_dgr/frontend/front_end.h>
 #include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/dgr_registration.h>
 
-#include <pcl/common/point_tests.h>
 #include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
@@ -69,17 +66,6 @@ Eigen::Matrix3Xd gatherAll(const pcl::PointCloud<PointT>& cloud)
   for (std::size_t k = 0; k < cloud.size(); ++k)
     m.col(static_cast<Eigen::Index>(k)) = cloud[k].getVector3fMap().template cast<double>();
   return m;
-}
-
-template <typename PointT>
-pcl::Indices finiteIndices(const pcl::PointCloud<PointT>& cloud)
-{
-  pcl::Indices idx;
-  idx.reserve(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (pcl::isFinite(cloud[i]))
-      idx.push_back(static_cast<pcl::index_t>(i));
-  return idx;
 }
 
 template <typename PointT>
@@ -176,8 +162,8 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       src_keep = fe::voxelDownsampleIndices(*input_, voxel);
       tgt_keep = fe::voxelDownsampleIndices(*target_, voxel);
     } else {
-      src_keep = dgr_detail::finiteIndices(*input_);
-      tgt_keep = dgr_detail::finiteIndices(*target_);
+      src_keep = fe::finiteIndices(*input_);
+      tgt_keep = fe::finiteIndices(*target_);
     }
   }
   result_.num_source_points = src_keep.size();
@@ -194,10 +180,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
     src_features = pcl::make_shared<FeatureCloud>(*source_features_, src_keep);
     tgt_features = pcl::make_shared<FeatureCloud>(*target_features_, tgt_keep);
   } else if constexpr (std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
-    fe::FpfhOptions fo;
-    fo.normal_radius = P.normal_radius_factor * voxel;
-    fo.feature_radius = P.feature_radius_factor * voxel;
-    fo.threads = P.num_threads > 0 ? static_cast<unsigned>(P.num_threads) : 0u;
+    const fe::FpfhOptions fo = P.frontEndOptions().fpfh();
     {
       ScopedStageTimer t(result_.timings, "features_source");
       src_features = fe::computeFpfh<PointT>(src_voxels, fo);
@@ -220,10 +203,8 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   fe::FeatureMatches matches;
   {
     ScopedStageTimer t(result_.timings, "matching");
-    fe::MatchOptions mo;
-    mo.mutual = P.mutual_filter;
     try {
-      matches = fe::matchFeatures(src_desc, tgt_desc, &src_valid, &tgt_valid, mo);
+      matches = fe::matchFeatures(src_desc, tgt_desc, &src_valid, &tgt_valid, P.frontEndOptions().matching());
     } catch (const std::exception& e) {
       return fail(std::string("feature matching failed: ") + e.what());
     }

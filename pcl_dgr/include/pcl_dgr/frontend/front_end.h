@@ -1,0 +1,61 @@
+#pragma once
+/// @file DGR's front end for one cloud: voxel downsampling and FPFH, as pcl::DGRRegistration runs
+/// it. Training builds its correspondences through the same function so that the network sees
+/// exactly what inference gives it.
+
+#include <pcl_dgr/frontend/feature_matching.h>
+#include <pcl_dgr/frontend/fpfh_features.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+namespace pcl_dgr {
+namespace frontend {
+
+/// @brief Settings of the front end (from DGRParameters::frontEndOptions()).
+struct FrontEndOptions {
+  double voxel_size = 0.05;
+  double normal_radius_factor = 2.0;
+  double feature_radius_factor = 5.0;
+  bool downsample = true;
+  bool mutual = false;
+  unsigned int threads = 0;
+
+  FpfhOptions fpfh() const
+  {
+    FpfhOptions o;
+    o.normal_radius = normal_radius_factor * voxel_size;
+    o.feature_radius = feature_radius_factor * voxel_size;
+    o.threads = threads;
+    return o;
+  }
+  MatchOptions matching() const
+  {
+    MatchOptions o;
+    o.mutual = mutual;
+    return o;
+  }
+};
+
+/// @brief One cloud after the front end.
+template <typename PointT>
+struct FrontEndCloud {
+  pcl::Indices kept;                                 ///< input indices of the voxel points
+  typename pcl::PointCloud<PointT>::Ptr voxels;      ///< the kept points
+  pcl::PointCloud<pcl::FPFHSignature33>::Ptr features;
+  FeatureMatrix descriptors;
+  std::vector<char> valid;
+};
+
+/// @brief Indices of the finite points of a cloud (the selection when downsampling is off).
+template <typename PointT>
+pcl::Indices finiteIndices(const pcl::PointCloud<PointT>& cloud);
+
+/// @brief Voxelises (or keeps the finite points) and describes a cloud.
+template <typename PointT>
+FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::ConstPtr& cloud, const FrontEndOptions& options);
+
+} // namespace frontend
+} // namespace pcl_dgr
+
+#include <pcl_dgr/frontend/impl/front_end.hpp>

@@ -1,0 +1,33 @@
+#pragma once
+
+#include <pcl_dgr/frontend/voxel_downsample.h>
+
+#include <pcl/common/point_tests.h>
+
+namespace pcl_dgr {
+namespace frontend {
+
+template <typename PointT>
+pcl::Indices finiteIndices(const pcl::PointCloud<PointT>& cloud)
+{
+  pcl::Indices idx;
+  idx.reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (pcl::isFinite(cloud[i]))
+      idx.push_back(static_cast<pcl::index_t>(i));
+  return idx;
+}
+
+template <typename PointT>
+FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::ConstPtr& cloud, const FrontEndOptions& options)
+{
+  FrontEndCloud<PointT> out;
+  out.kept = options.downsample ? voxelDownsampleIndices(*cloud, options.voxel_size) : finiteIndices(*cloud);
+  out.voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*cloud, out.kept);
+  out.features = computeFpfh<PointT>(out.voxels, options.fpfh());
+  out.descriptors = toFeatureMatrix(*out.features, &out.valid);
+  return out;
+}
+
+} // namespace frontend
+} // namespace pcl_dgr

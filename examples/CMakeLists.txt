@@ -27,3 +27,8 @@ if(PCL_DGR_WITH_OPEN3D)
     message(STATUS "pcl_dgr_benchmark: Open3D not found (apt-get install libopen3d-dev), its peers are skipped")
   endif()
 endif()
+
+# Synthetic dataset generator (synth room). The target is not called pcl_dgr_synth because that
+# name belongs to the room's object library; the executable is.
+pcl_dgr_add_tool(pcl_dgr_synth_tool pcl_dgr_synth.cpp)
+set_target_properties(pcl_dgr_synth_tool PROPERTIES OUTPUT_NAME pcl_dgr_synth)

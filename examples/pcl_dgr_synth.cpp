@@ -1,0 +1,380 @@
+// pcl_dgr_synth: writes a synthetic indoor registration dataset (fragments + ground-truth pairs
+// with controlled overlap) to a folder, in the layout and formats of the real data in shared/data.
+//
+// Exit codes: 0 success, 1 runtime failure (generation or I/O), 2 usage error.
+#include <pcl_dgr/synth/synth.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+namespace synth = pcl_dgr::synth;
+
+namespace {
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+const char* kUsage = R"(Usage: pcl_dgr_synth --out DIR [options]
+
+Generates synthetic indoor scenes, scans them with a virtual Kinect-like RGB-D camera, fuses
+fragments (TSDF, 3DMatch style) and selects fragment pairs with exact ground truth whose overlap
+is spread evenly over [min-overlap, max-overlap].
+
+Output:
+  DIR/fragments/scene_XXX/frag_YYY.ply       binary little-endian float x,y,z (fragment frame)
+  DIR/fragments/scene_XXX/frag_YYY.info.txt  'scene_XXX synth first last' + 4x4 fragment->world pose
+  DIR/pairs.txt     src tgt + 16 numbers, row-major T with p_tgt = T * p_src (paths relative to DIR)
+  DIR/overlaps.txt  src tgt overlap (share of src points within the threshold of tgt after T)
+  DIR/PROVENANCE.md generator version, seed, parameters, statistics
+
+Options:
+  --out DIR                  output folder (created; existing generator files are overwritten)
+  --seed S                   random seed (default 0); same seed and options -> same data
+  --scenes N                 number of rooms (default 10)
+  --pairs N                  number of pairs (default 200)
+  --min-overlap F            lower end of the overlap range (default 0.1)
+  --max-overlap F            upper end of the overlap range (default 0.9)
+  --bin-width F              pairs are spread evenly over bins of this width (default 0.1)
+  --overlap-threshold M      distance for the overlap ratio, metres (default 0.025)
+  --frames-per-fragment K    depth frames fused per fragment (default 25)
+  --fragments-per-scene M    clips per scene (default: chosen from --pairs and --scenes)
+  --voxel M                  fusion grid, metres (default 0.006, as 3DMatch)
+  --fusion tsdf|average      fusion method (default tsdf)
+  --width W --height H       rendered depth resolution (default 320x240; Kinect intrinsics scaled)
+  --max-points N             cap on points per fragment (default 0 = none)
+  --threads T                OpenMP threads (default: OpenMP default)
+  --no-noise                 ideal depth (no noise, no missing data): for debugging
+  --json                     print a JSON summary on stdout
+  --quiet                    no progress bar
+  --help                     this text
+)";
+
+double parseDouble(const std::string& opt, const std::string& v)
+{
+  try {
+    std::size_t pos = 0;
+    const double d = std::stod(v, &pos);
+    if (pos != v.size() || !std::isfinite(d)) throw std::invalid_argument("");
+    return d;
+  } catch (const std::exception&) {
+    throw UsageError(opt + ": not a number: '" + v + "'");
+  }
+}
+
+long long parseInt(const std::string& opt, const std::string& v, long long lo, long long hi)
+{
+  long long x = 0;
+  try {
+    std::size_t pos = 0;
+    x = std::stoll(v, &pos);
+    if (pos != v.size()) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw UsageError(opt + ": not an integer: '" + v + "'");
+  }
+  if (x < lo || x > hi)
+    throw UsageError(opt + ": " + v + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+std::uint64_t parseSeed(const std::string& v)
+{
+  try {
+    std::size_t pos = 0;
+    if (!v.empty() && v[0] == '-') throw std::invalid_argument("");
+    const unsigned long long s = std::stoull(v, &pos, 0);
+    if (pos != v.size()) throw std::invalid_argument("");
+    return s;
+  } catch (const std::exception&) {
+    throw UsageError("--seed: not a non-negative integer: '" + v + "'");
+  }
+}
+
+struct Options {
+  std::string out;
+  std::uint64_t seed = 0;
+  bool json = false, quiet = false;
+  synth::DatasetParams params;
+};
+
+Options parse(int argc, char** argv, bool& help)
+{
+  Options o;
+  help = false;
+  int width = 320, height = 240;
+  bool size_given = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw UsageError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") { help = true; return o; }
+    else if (a == "--out") o.out = value();
+    else if (a == "--seed") o.seed = parseSeed(value());
+    else if (a == "--scenes") o.params.num_scenes = static_cast<int>(parseInt(a, value(), 1, 100000));
+    else if (a == "--pairs") o.params.num_pairs = static_cast<int>(parseInt(a, value(), 0, 10000000));
+    else if (a == "--min-overlap") o.params.min_overlap = parseDouble(a, value());
+    else if (a == "--max-overlap") o.params.max_overlap = parseDouble(a, value());
+    else if (a == "--bin-width") o.params.bin_width = parseDouble(a, value());
+    else if (a == "--overlap-threshold") o.params.overlap_threshold = parseDouble(a, value());
+    else if (a == "--frames-per-fragment") o.params.frames_per_fragment = static_cast<int>(parseInt(a, value(), 1, 1000));
+    else if (a == "--fragments-per-scene") o.params.fragments_per_scene = static_cast<int>(parseInt(a, value(), 2, 10000));
+    else if (a == "--voxel") o.params.fusion.voxel_size = parseDouble(a, value());
+    else if (a == "--fusion") {
+      const std::string m = value();
+      if (m == "tsdf") o.params.fusion.method = synth::FusionMethod::Tsdf;
+      else if (m == "average") o.params.fusion.method = synth::FusionMethod::VoxelAverage;
+      else throw UsageError("--fusion: expected 'tsdf' or 'average', got '" + m + "'");
+    } else if (a == "--width") { width = static_cast<int>(parseInt(a, value(), 16, 4096)); size_given = true; }
+    else if (a == "--height") { height = static_cast<int>(parseInt(a, value(), 12, 4096)); size_given = true; }
+    else if (a == "--max-points") o.params.max_points = static_cast<std::size_t>(parseInt(a, value(), 0, 1000000000));
+    else if (a == "--threads") o.params.threads = static_cast<int>(parseInt(a, value(), 0, 1024));
+    else if (a == "--no-noise") { o.params.sensor.enable_noise = false; o.params.sensor.enable_dropout = false; }
+    else if (a == "--json") o.json = true;
+    else if (a == "--quiet") o.quiet = true;
+    else throw UsageError("unknown option '" + a + "'");
+  }
+  if (o.out.empty()) throw UsageError("--out DIR is required");
+  if (size_given) o.params.camera = synth::CameraIntrinsics::kinect(width, height);
+  const std::string problem = synth::validate(o.params);
+  if (!problem.empty()) throw UsageError(problem);
+  return o;
+}
+
+/// Progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise.
+class Progress {
+public:
+  explicit Progress(bool enabled) : enabled_(enabled), tty_(isatty(STDERR_FILENO) != 0), t0_(std::chrono::steady_clock::now()) {}
+  void operator()(const std::string& stage, std::size_t done, std::size_t total)
+  {
+    if (!enabled_ || total == 0) return;
+    const int pct = static_cast<int>(100.0 * done / total);
+    if (!tty_ && stage == stage_ && pct / 10 == last_pct_ / 10 && done != total) return;
+    if (stage != stage_ && !stage_.empty() && tty_) std::fputc('\n', stderr);
+    stage_ = stage;
+    last_pct_ = pct;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    const int width = 30, filled = static_cast<int>(width * done / total);
+    std::string bar(filled, '#');
+    bar.append(width - filled, '.');
+    std::fprintf(stderr, "%s%-9s [%s] %3d%% %zu/%zu  %.1fs%s", tty_ ? "\r" : "", stage.c_str(), bar.c_str(), pct, done,
+                 total, s, tty_ ? "" : "\n");
+    std::fflush(stderr);
+  }
+  void finish()
+  {
+    if (enabled_ && tty_ && !stage_.empty()) std::fputc('\n', stderr);
+  }
+
+private:
+  bool enabled_, tty_;
+  std::chrono::steady_clock::time_point t0_;
+  std::string stage_;
+  int last_pct_ = -1;
+};
+
+bool littleEndian()
+{
+  const std::uint16_t x = 1;
+  unsigned char c;
+  std::memcpy(&c, &x, 1);
+  return c == 1;
+}
+
+/// Binary little-endian PLY with float x, y, z only (the exact layout of the 3DMatch fragments).
+void writePly(const fs::path& file, const std::vector<Eigen::Vector3f>& pts)
+{
+  std::ofstream f(file, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot write '" + file.string() + "'");
+  f << "ply\nformat binary_little_endian 1.0\ncomment pcl_dgr synthetic fragment (metres, fragment frame)\n"
+    << "element vertex " << pts.size() << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  std::vector<float> buf(3 * pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (int a = 0; a < 3; ++a) buf[3 * i + a] = pts[i][a];
+  if (!littleEndian())
+    for (float& v : buf) {
+      unsigned char b[4];
+      std::memcpy(b, &v, 4);
+      std::swap(b[0], b[3]);
+      std::swap(b[1], b[2]);
+      std::memcpy(&v, b, 4);
+    }
+  f.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
+  if (!f) throw std::runtime_error("write failed: '" + file.string() + "'");
+}
+
+std::string fragmentPath(const synth::Fragment& f)
+{
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "fragments/scene_%03d/frag_%03d", f.scene, f.index);
+  return buf;
+}
+
+std::string matrixRow(const Eigen::Matrix4d& m)
+{
+  std::ostringstream s;
+  s << std::setprecision(17);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) s << (r || c ? " " : "") << m(r, c);
+  return s.str();
+}
+
+std::string jsonEscape(const std::string& in)
+{
+  std::string out;
+  for (char c : in) {
+    if (c == '"' || c == '\\') { out += '\\'; out += c; }
+    else if (c == '\n') out += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20) { char b[8]; std::snprintf(b, sizeof(b), "\\u%04x", c); out += b; }
+    else out += c;
+  }
+  return out;
+}
+
+void writeOutputs(const Options& o, const synth::Dataset& d, const std::string& command, double seconds)
+{
+  const fs::path root(o.out);
+  for (const synth::Fragment& f : d.fragments) {
+    const std::string rel = fragmentPath(f);
+    fs::create_directories((root / rel).parent_path());
+    writePly(root / (rel + ".ply"), f.points);
+    std::ofstream info(root / (rel + ".info.txt"));
+    char head[96];
+    std::snprintf(head, sizeof(head), "scene_%03d\tsynth\t%d\t%d\n", f.scene, 0, static_cast<int>(f.frame_poses.size()) - 1);
+    info << head << std::setprecision(17);
+    for (int r = 0; r < 4; ++r) info << f.pose(r, 0) << "\t" << f.pose(r, 1) << "\t" << f.pose(r, 2) << "\t" << f.pose(r, 3) << "\n";
+    if (!info) throw std::runtime_error("cannot write '" + (root / (rel + ".info.txt")).string() + "'");
+  }
+  std::ofstream pairs(root / "pairs.txt"), overlaps(root / "overlaps.txt");
+  if (!pairs || !overlaps) throw std::runtime_error("cannot write pairs.txt/overlaps.txt in '" + root.string() + "'");
+  for (const synth::FragmentPair& p : d.pairs) {
+    const std::string s = fragmentPath(d.fragments[p.source]) + ".ply", t = fragmentPath(d.fragments[p.target]) + ".ply";
+    pairs << s << " " << t << " " << matrixRow(p.transform) << "\n";
+    overlaps << s << " " << t << " " << std::setprecision(6) << std::fixed << p.overlap << std::defaultfloat << "\n";
+  }
+  if (!pairs || !overlaps) throw std::runtime_error("write failed in '" + root.string() + "'");
+
+  const synth::DatasetParams& p = o.params;
+  std::size_t points = 0;
+  for (const synth::Fragment& f : d.fragments) points += f.points.size();
+  std::ofstream md(root / "PROVENANCE.md");
+  md << "# Synthetic indoor registration data (pcl_dgr_synth)\n\n"
+     << "**What this is.** Synthetic rooms (walls with doors/windows/niches, furniture and clutter built from "
+        "boxes, cylinders and ellipsoids), scanned by a virtual Kinect-v1-like depth camera (ray casting with "
+        "axial/lateral noise, disparity quantisation, projector shadows, dropout) along hand-held clips, and fused "
+        "into fragments with a 3DMatch-style TSDF. Nothing here is real sensor data. See docs/synthetic_data.md.\n\n"
+     << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << "\n"
+     << "* command: `" << command << "`\n"
+     << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads)\n"
+     << "* scenes: " << d.scenes.size() << ", fragments: " << d.fragments.size() << ", pairs: " << d.pairs.size()
+     << ", points: " << points << " (mean " << (d.fragments.empty() ? 0 : points / d.fragments.size()) << " per fragment)\n"
+     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s\n\n" << std::defaultfloat
+     << "## Parameters\n\n"
+     << "| parameter | value |\n|---|---|\n"
+     << "| frames per fragment | " << p.frames_per_fragment << " |\n"
+     << "| fragments per scene | " << (p.fragments_per_scene > 0 ? p.fragments_per_scene : synth::autoFragmentsPerScene(p)) << " |\n"
+     << "| depth image | " << p.camera.width << "x" << p.camera.height << ", fx=" << p.camera.fx << " fy=" << p.camera.fy
+     << " cx=" << p.camera.cx << " cy=" << p.camera.cy << " |\n"
+     << "| depth range | " << p.sensor.min_range << " - " << p.sensor.max_range << " m |\n"
+     << "| axial noise | sigma(z) = " << p.sensor.sigma_a << " + " << p.sensor.sigma_b << " (z - " << p.sensor.sigma_z0
+     << ")^2 m (+ angle term), disparity steps 1/" << p.sensor.disparity_subpixel << " px |\n"
+     << "| noise / dropout | " << (p.sensor.enable_noise ? "on" : "off") << " / " << (p.sensor.enable_dropout ? "on" : "off") << " |\n"
+     << "| fusion | " << (p.fusion.method == synth::FusionMethod::Tsdf ? "TSDF" : "voxel average") << ", voxel "
+     << p.fusion.voxel_size << " m |\n"
+     << "| tracking drift | " << p.drift_translation << " m, " << p.drift_rotation_deg << " deg per frame (random walk) |\n"
+     << "| overlap | [" << p.min_overlap << ", " << p.max_overlap << "], bins of " << p.bin_width << ", threshold "
+     << p.overlap_threshold << " m |\n"
+     << "| max points per fragment | " << p.max_points << " (0 = no cap) |\n\n"
+     << "## Overlap bins\n\n| bin | pairs | candidates |\n|---|---|---|\n";
+  for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
+    md << "| [" << d.bin_edges[b] << ", " << d.bin_edges[b + 1] << ") | " << d.pairs_per_bin[b] << " | " << d.candidates_per_bin[b] << " |\n";
+  md << "\n## Conventions\n\n"
+     << "* Units: metres. Each fragment is in the camera frame (x right, y down, z forward) of its first depth frame; "
+        "points lie on the voxel grid of that frame.\n"
+     << "* `pairs.txt`: `src tgt` then the row-major 4x4 `T` with `p_tgt = T * p_src`, computed as "
+        "`T = inv(P_tgt) * P_src` from the exact fragment poses `P` (also in the `.info.txt` files, fragment -> world).\n"
+     << "* `overlaps.txt`: share of src points within " << p.overlap_threshold << " m of a tgt point after `T`.\n"
+     << "* Fragments are fused with slightly wrong poses (simulated tracking drift), so, like real fused data, they "
+        "are not perfectly rigid copies of the scene; the ground truth of the reference frames is exact.\n";
+  if (!d.warnings.empty()) {
+    md << "\n## Warnings\n\n";
+    for (const std::string& w : d.warnings) md << "* " << w << "\n";
+  }
+  if (!md) throw std::runtime_error("cannot write PROVENANCE.md in '" + root.string() + "'");
+}
+
+void printJson(const Options& o, const synth::Dataset& d, double seconds)
+{
+  std::size_t points = 0;
+  for (const synth::Fragment& f : d.fragments) points += f.points.size();
+  std::ostringstream j;
+  j << std::setprecision(6);
+  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion << "\",\"out\":\"" << jsonEscape(o.out)
+    << "\",\"seed\":" << o.seed << ",\"scenes\":" << d.scenes.size() << ",\"fragments\":" << d.fragments.size()
+    << ",\"pairs\":" << d.pairs.size() << ",\"points_total\":" << points
+    << ",\"points_mean\":" << (d.fragments.empty() ? 0 : points / d.fragments.size())
+    << ",\"frames_per_fragment\":" << o.params.frames_per_fragment << ",\"voxel\":" << o.params.fusion.voxel_size
+    << ",\"min_overlap\":" << o.params.min_overlap << ",\"max_overlap\":" << o.params.max_overlap
+    << ",\"candidate_pairs\":" << d.candidate_pairs << ",\"bins\":[";
+  for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
+    j << (b ? "," : "") << "{\"lo\":" << d.bin_edges[b] << ",\"hi\":" << d.bin_edges[b + 1] << ",\"pairs\":" << d.pairs_per_bin[b]
+      << ",\"candidates\":" << d.candidates_per_bin[b] << "}";
+  j << "],\"seconds\":{\"total\":" << seconds << ",\"scenes\":" << d.seconds_scenes << ",\"fragments\":" << d.seconds_fragments
+    << ",\"pairs\":" << d.seconds_pairs << "},\"warnings\":[";
+  for (std::size_t w = 0; w < d.warnings.size(); ++w) j << (w ? "," : "") << "\"" << jsonEscape(d.warnings[w]) << "\"";
+  j << "]}";
+  std::cout << j.str() << std::endl;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  Options o;
+  try {
+    bool help = false;
+    o = parse(argc, argv, help);
+    if (help) {
+      std::cout << kUsage;
+      return 0;
+    }
+  } catch (const UsageError& e) {
+    std::cerr << "pcl_dgr_synth: " << e.what() << "\n(see pcl_dgr_synth --help)\n";
+    return 2;
+  }
+  std::string command = "pcl_dgr_synth";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  try {
+    fs::create_directories(o.out);
+    const auto t0 = std::chrono::steady_clock::now();
+    Progress progress(!o.quiet);
+    const synth::Dataset d = synth::generateDataset(o.params, o.seed, std::ref(progress));
+    progress.finish();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    writeOutputs(o, d, command, seconds);
+    for (const std::string& w : d.warnings) std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
+    if (o.json) printJson(o, d, seconds);
+    else
+      std::cerr << "pcl_dgr_synth: " << d.fragments.size() << " fragments, " << d.pairs.size() << " pairs in " << std::fixed
+                << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "pcl_dgr_synth: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

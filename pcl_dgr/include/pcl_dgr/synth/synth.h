@@ -1,0 +1,11 @@
+#pragma once
+/// @file Umbrella header of the synthetic indoor scene generator (namespace pcl_dgr::synth).
+
+#include <pcl_dgr/synth/dataset.h>
+#include <pcl_dgr/synth/fusion.h>
+#include <pcl_dgr/synth/overlap.h>
+#include <pcl_dgr/synth/random.h>
+#include <pcl_dgr/synth/scene.h>
+#include <pcl_dgr/synth/scene_generator.h>
+#include <pcl_dgr/synth/sensor.h>
+#include <pcl_dgr/synth/trajectory.h>

@@ -15,7 +15,12 @@ pcl_dgr_add_tool(alignment_dgr alignment_dgr.cpp)
 # installed, Open3D's RANSAC and FGR (an optional, benchmark-only dependency).
 pcl_dgr_add_tool(pcl_dgr_benchmark pcl_dgr_benchmark.cpp benchmark/benchmark_data.cpp
   benchmark/benchmark_methods.cpp benchmark/benchmark_report.cpp benchmark/benchmark_open3d.cpp)
-target_compile_definitions(pcl_dgr_benchmark PRIVATE PCL_DGR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Plots need Debian's python3-matplotlib, which belongs to /usr/bin/python3: prefer it to any other
+# python3 on the PATH (pyenv, venvs).
+find_program(PCL_DGR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(PCL_DGR_PYTHON3 python3)
+target_compile_definitions(pcl_dgr_benchmark PRIVATE PCL_DGR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PCL_DGR_PYTHON="${PCL_DGR_PYTHON3}")
 pcl_dgr_allow_eigen_svd_false_positive(benchmark/benchmark_methods.cpp)
 if(PCL_DGR_WITH_OPEN3D)
   find_package(Open3D QUIET)

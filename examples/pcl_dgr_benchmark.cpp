@@ -319,7 +319,7 @@ int main(int argc, char** argv)
     }
     if (!args.has("no-plots")) {
       const fs::path script = fs::path(PCL_DGR_SOURCE_DIR) / "scripts" / "plot_benchmark.py";
-      const std::string cmd = "python3 '" + script.string() + "' '" + (fs::path(out_dir) / "results.csv").string() +
+      const std::string cmd = std::string("'") + PCL_DGR_PYTHON + "' '" + script.string() + "' '" + (fs::path(out_dir) / "results.csv").string() +
                               "' --out '" + out_dir + "' --re-threshold " + std::to_string(criteria.max_rotation_deg) +
                               " --te-threshold " + std::to_string(criteria.max_translation_m);
       if (std::system(cmd.c_str()) != 0)

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plots for pcl_dgr_benchmark's results.csv (Debian's python3-matplotlib).
 
 Writes into --out:

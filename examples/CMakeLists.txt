@@ -33,6 +33,14 @@ if(PCL_DGR_WITH_OPEN3D)
   endif()
 endif()
 
+# Sparse engine benchmark (sparse room): only the engine and PCL's PLY reader, so it builds
+# independently of the rest of the library.
+add_executable(pcl_dgr_bench_sparse pcl_dgr_bench_sparse.cpp)
+target_compile_options(pcl_dgr_bench_sparse PRIVATE ${PCL_DGR_WARNINGS})
+target_include_directories(pcl_dgr_bench_sparse PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(pcl_dgr_bench_sparse PRIVATE pcl_dgr_sparse pcl_io pcl_common)
+target_compile_definitions(pcl_dgr_bench_sparse PRIVATE PCL_DGR_DATA_DIR="${PCL_DGR_DATA_DIR}")
+
 # Synthetic dataset generator (synth room). The target is not called pcl_dgr_synth because that
 # name belongs to the room's object library; the executable is.
 pcl_dgr_add_tool(pcl_dgr_synth_tool pcl_dgr_synth.cpp)

@@ -10,6 +10,7 @@ endfunction()
 
 pcl_dgr_add_tool(pcl_dgr_register pcl_dgr_register.cpp)
 pcl_dgr_add_tool(alignment_dgr alignment_dgr.cpp)
+pcl_dgr_add_tool(pcl_dgr_train pcl_dgr_train.cpp)
 
 # The benchmark compares DGR with PCL's sample consensus and, when Debian's libopen3d-dev is
 # installed, Open3D's RANSAC and FGR (an optional, benchmark-only dependency).

@@ -42,6 +42,7 @@ Inputs (at least one, repeatable):
 
 Options:
   --methods LIST       comma-separated (default: all available; --list-methods shows them)
+  --set K=V[,K=V...]   DGRParameters fields for every DGR variant (e.g. ransac_max_hypotheses=200000)
   --preset NAME        indoor (5 cm voxels, 15 deg / 0.3 m success; default) or outdoor (30 cm, 5 deg / 0.6 m)
   --voxel METRES       voxel size (every radius follows it)
   --scale-voxels LIST  run everything at each of these voxel sizes (cost as a function of N)
@@ -120,7 +121,7 @@ int main(int argc, char** argv)
     const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods"},
                     {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
                      "seed", "max-translation", "re-threshold", "te-threshold", "limit", "jobs", "threads", "out",
-                     "save-aligned", "model"});
+                     "save-aligned", "model", "set"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -188,11 +189,18 @@ int main(int argc, char** argv)
 
     const std::vector<std::string> method_names =
         args.has("methods") ? split(args.get("methods"), ',') : defaultMethodNames();
+    ParameterOverrides overrides;
+    for (const auto& kv : split(args.get("set"), ',')) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos)
+        throw UsageError("--set expects NAME=VALUE pairs, got '" + kv + "'");
+      overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+    }
     std::vector<std::unique_ptr<Method>> methods;
     std::vector<std::string> settings;
     for (const auto& n : method_names) {
       try {
-        methods.push_back(makeMethod(n, args.get("model")));
+        methods.push_back(makeMethod(n, args.get("model"), overrides));
       } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
       }

@@ -49,6 +49,21 @@ target_include_directories(pcl_dgr SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(pcl_dgr PUBLIC
   pcl_common pcl_kdtree pcl_search pcl_features pcl_filters pcl_registration pcl_io pcl_sample_consensus)
 
+# The trained default model is embedded in the library (and installed beside it), so that
+# DGRRegistration works the moment it is built.
+set(PCL_DGR_DEFAULT_MODEL "${PROJECT_SOURCE_DIR}/models/default_inlier_model.pdgr" CACHE FILEPATH
+    "Model file embedded as the default 6D inlier network")
+if(EXISTS "${PCL_DGR_DEFAULT_MODEL}")
+  configure_file(src/registration/embedded_model.c.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_model.c @ONLY)
+  set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_model.c PROPERTIES OBJECT_DEPENDS "${PCL_DGR_DEFAULT_MODEL}")
+  target_sources(pcl_dgr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/embedded_model.c)
+  target_compile_definitions(pcl_dgr PRIVATE PCL_DGR_HAVE_EMBEDDED_MODEL)
+  install(FILES "${PCL_DGR_DEFAULT_MODEL}" DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_dgr/models)
+  message(STATUS "pcl_dgr: embedding ${PCL_DGR_DEFAULT_MODEL}")
+else()
+  message(WARNING "pcl_dgr: no default model at ${PCL_DGR_DEFAULT_MODEL}; DGRRegistration will use the safeguard only")
+endif()
+
 install(TARGETS pcl_dgr EXPORT pcl_dgrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

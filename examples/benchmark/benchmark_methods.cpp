@@ -22,9 +22,10 @@ enum class DgrVariant { Full, NoSafeguard, Uniform, WithIcp, NoIcp, Oracle, Prer
 
 class DgrMethod : public Method {
 public:
-  DgrMethod(std::string name, DgrVariant variant, std::string model_path)
-      : name_(std::move(name)), variant_(variant), model_path_(std::move(model_path))
+  DgrMethod(std::string name, DgrVariant variant, std::string model_path, ParameterOverrides overrides)
+      : name_(std::move(name)), variant_(variant), model_path_(std::move(model_path)), overrides_(std::move(overrides))
   {
+    parameters(0.05); // reject bad overrides now, not in the middle of a run
   }
   std::string name() const override { return name_; }
   std::string settings() const override
@@ -35,6 +36,8 @@ public:
       << (p.use_safeguard ? pcl_dgr::toString(p.safeguard_method) : "off") << ", refinement "
       << (p.use_refinement ? pcl_dgr::core::toString(p.refinement.solver) : "off") << ", ICP "
       << (p.use_icp ? "on" : "off");
+    for (const auto& kv : overrides_)
+      s << ", " << kv.first << "=" << kv.second;
     return s.str();
   }
   bool usesGlobalRandomState() const override { return variant_ == DgrVariant::PrerejectiveSafeguard; }
@@ -80,6 +83,9 @@ private:
   pcl_dgr::DGRParameters parameters(double voxel) const
   {
     pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::forVoxelSize(voxel);
+    for (const auto& kv : overrides_)
+      p.set(kv.first, kv.second);
+    p.voxel_size = voxel;
     p.downsample = false; // every method gets the same voxelised points
     switch (variant_) {
     case DgrVariant::NoSafeguard: p.use_safeguard = false; break;
@@ -93,6 +99,7 @@ private:
   std::string name_;
   DgrVariant variant_;
   std::string model_path_;
+  ParameterOverrides overrides_;
 };
 
 // PCL's tutorial settings ("Robust pose estimation of rigid objects", leaf 5 mm) scaled to the voxel.
@@ -200,22 +207,23 @@ std::vector<std::string> defaultMethodNames()
   return names;
 }
 
-std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path)
+std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path,
+                                   const ParameterOverrides& o)
 {
   if (name == "dgr")
-    return std::make_unique<DgrMethod>(name, DgrVariant::Full, model_path);
+    return std::make_unique<DgrMethod>(name, DgrVariant::Full, model_path, o);
   if (name == "dgr_no_safeguard")
-    return std::make_unique<DgrMethod>(name, DgrVariant::NoSafeguard, model_path);
+    return std::make_unique<DgrMethod>(name, DgrVariant::NoSafeguard, model_path, o);
   if (name == "dgr_uniform")
-    return std::make_unique<DgrMethod>(name, DgrVariant::Uniform, model_path);
+    return std::make_unique<DgrMethod>(name, DgrVariant::Uniform, model_path, o);
   if (name == "dgr_icp")
-    return std::make_unique<DgrMethod>(name, DgrVariant::WithIcp, model_path);
+    return std::make_unique<DgrMethod>(name, DgrVariant::WithIcp, model_path, o);
   if (name == "dgr_no_icp")
-    return std::make_unique<DgrMethod>(name, DgrVariant::NoIcp, model_path);
+    return std::make_unique<DgrMethod>(name, DgrVariant::NoIcp, model_path, o);
   if (name == "dgr_oracle")
-    return std::make_unique<DgrMethod>(name, DgrVariant::Oracle, model_path);
+    return std::make_unique<DgrMethod>(name, DgrVariant::Oracle, model_path, o);
   if (name == "dgr_sg_prerejective")
-    return std::make_unique<DgrMethod>(name, DgrVariant::PrerejectiveSafeguard, model_path);
+    return std::make_unique<DgrMethod>(name, DgrVariant::PrerejectiveSafeguard, model_path, o);
   if (name == "pcl_prerejective")
     return std::make_unique<PrerejectiveMethod>();
   if (name == "pcl_ransac")

@@ -47,7 +47,10 @@ std::vector<std::string> methodNames();
 /// The methods the benchmark runs when --methods is not given.
 std::vector<std::string> defaultMethodNames();
 /// Creates a method by name. @throws std::invalid_argument for unknown or unavailable names.
-std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path);
+/// @brief name=value pairs for DGRParameters::set() that every DGR variant starts from.
+using ParameterOverrides = std::vector<std::pair<std::string, std::string>>;
+std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path,
+                                   const ParameterOverrides& overrides = {});
 
 // Implemented in benchmark_open3d.cpp when Open3D is found, else stubs report it unavailable.
 bool open3dAvailable();

@@ -8,4 +8,5 @@ set(PCL_DGR_CORE_SOURCES
   src/core/dgr_solver.cpp
   src/core/radius_grid.cpp
   src/core/point_to_point_icp.cpp
+  src/core/inlier_network.cpp
 )

@@ -75,6 +75,78 @@ core::DgrSolverOptions DGRParameters::solverOptions() const
   return o;
 }
 
+namespace {
+
+double parseDouble(const std::string& name, const std::string& v)
+{
+  try {
+    size_t used = 0;
+    const double d = std::stod(v, &used);
+    if (used == v.size())
+      return d;
+  } catch (const std::exception&) {
+  }
+  throw std::invalid_argument("parameter '" + name + "' expects a number, got '" + v + "'");
+}
+
+bool parseBool(const std::string& name, const std::string& v)
+{
+  if (v == "1" || v == "true" || v == "on" || v == "yes")
+    return true;
+  if (v == "0" || v == "false" || v == "off" || v == "no")
+    return false;
+  throw std::invalid_argument("parameter '" + name + "' expects true/false, got '" + v + "'");
+}
+
+} // namespace
+
+void DGRParameters::set(const std::string& name, const std::string& v)
+{
+  auto num = [&]() { return parseDouble(name, v); };
+  auto integer = [&]() {
+    const double d = num();
+    if (d != std::floor(d))
+      throw std::invalid_argument("parameter '" + name + "' expects an integer, got '" + v + "'");
+    return static_cast<int>(d);
+  };
+  auto flag = [&]() { return parseBool(name, v); };
+  if (name == "voxel_size") voxel_size = num();
+  else if (name == "downsample") downsample = flag();
+  else if (name == "normal_radius_factor") normal_radius_factor = num();
+  else if (name == "feature_radius_factor") feature_radius_factor = num();
+  else if (name == "mutual_filter") mutual_filter = flag();
+  else if (name == "policy.weight_threshold") policy.weight_threshold = num();
+  else if (name == "policy.min_weight_sum") policy.min_weight_sum = num();
+  else if (name == "policy.min_weight_fraction") policy.min_weight_fraction = num();
+  else if (name == "use_safeguard") use_safeguard = flag();
+  else if (name == "safeguard_method") {
+    if (v == "correspondence_ransac" || v == "ransac") safeguard_method = SafeguardMethod::CorrespondenceRansac;
+    else if (v == "prerejective") safeguard_method = SafeguardMethod::Prerejective;
+    else throw std::invalid_argument("safeguard_method must be 'ransac' or 'prerejective'");
+  }
+  else if (name == "min_safeguard_inliers") min_safeguard_inliers = integer();
+  else if (name == "ransac_threshold_factor") ransac_threshold_factor = num();
+  else if (name == "ransac_max_hypotheses") ransac_max_hypotheses = integer();
+  else if (name == "ransac_sample_size") ransac_sample_size = integer();
+  else if (name == "ransac_edge_length_similarity") ransac_edge_length_similarity = num();
+  else if (name == "ransac_confidence") ransac_confidence = num();
+  else if (name == "ransac_refine_on_inliers") ransac_refine_on_inliers = flag();
+  else if (name == "prerejective_iterations") prerejective_iterations = integer();
+  else if (name == "use_refinement") use_refinement = flag();
+  else if (name == "refinement_quantization_factor") refinement_quantization_factor = num();
+  else if (name == "refinement.solver") {
+    if (v == "adam") refinement.solver = core::RefinementSolver::Adam;
+    else if (v == "irls") refinement.solver = core::RefinementSolver::Irls;
+    else throw std::invalid_argument("refinement.solver must be 'adam' or 'irls'");
+  }
+  else if (name == "use_icp") use_icp = flag();
+  else if (name == "icp_distance_factor") icp_distance_factor = num();
+  else if (name == "icp_max_iterations") icp_max_iterations = integer();
+  else if (name == "seed") seed = static_cast<std::uint64_t>(integer());
+  else if (name == "num_threads") num_threads = integer();
+  else throw std::invalid_argument("unknown parameter '" + name + "'");
+}
+
 std::string DGRParameters::validate() const
 {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };

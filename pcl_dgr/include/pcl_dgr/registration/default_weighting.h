@@ -1,12 +1,21 @@
 #pragma once
-/// @file The weighting stage DGRRegistration uses unless told otherwise.
+/// @file The trained model shipped inside the library, and the weighting stage DGRRegistration
+/// uses unless told otherwise.
 
+#include <pcl_dgr/core/inlier_network.h>
 #include <pcl_dgr/core/inlier_weighting.h>
 
 namespace pcl_dgr {
 
-/// @brief The default weighting stage of pcl::DGRRegistration. Null means "none" (every pair goes
-/// to the safeguard).
+/// @brief True when this build embeds a trained 6D inlier model.
+bool hasDefaultInlierNetwork();
+
+/// @brief The embedded model, loaded once and shared (thread-safe).
+/// @throws sparse::ModelFileError if this build has none or it does not load.
+core::InlierNetwork::Ptr defaultInlierNetwork();
+
+/// @brief The default weighting stage of pcl::DGRRegistration: the embedded 6D network, or null
+/// ("none": every pair goes to the safeguard) in a build without a model.
 core::InlierWeighting::Ptr defaultWeighting();
 
 } // namespace pcl_dgr

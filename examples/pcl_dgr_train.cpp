@@ -1,0 +1,312 @@
+// pcl_dgr_train: trains the 6D inlier network of DGR on CPU and writes a model file.
+#include "common/cli.h"
+
+#include <pcl_dgr/io/pair_list.h>
+#include <pcl_dgr/registration/dgr_parameters.h>
+#include <pcl_dgr/synth/dataset.h>
+#include <pcl_dgr/train/correspondence_dataset.h>
+#include <pcl_dgr/train/trainer.h>
+#include <pcl_dgr/version.h>
+
+#include <pcl/console/print.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+using namespace pcl_dgr_cli;
+namespace fs = std::filesystem;
+namespace train = pcl_dgr::train;
+
+namespace {
+
+const char* kUsage = R"(Usage: pcl_dgr_train --out DIR [data] [training options]
+
+Trains the 6D inlier network on putative FPFH correspondences built by the inference front end
+(voxel size, FPFH radii, nearest neighbour), with the reference's losses (BCE + weighted
+Procrustes) and augmentation (whole-sphere rotations, random scale), and writes DIR/model.pdgr.
+
+Training data (any combination; at least one):
+  --synthetic-pairs N     generate N synthetic indoor pairs (overlap 10-90 %) in memory
+  --synthetic-scenes N    rooms for them (default 20)
+  --synthetic-seed S      seed of the synthetic data (default 1)
+  --pairs FILE            a pair list (pairs.txt format); repeatable
+  --pairs-scale X         multiply the clouds of the following --pairs by X (e.g. 20 for the bunny)
+  --3dmatch DIR --gt-log FILE   a 3DMatch-style folder (fragments + gt.log)
+  --scan-crops FILE:N     N pairs of overlapping crops of one real scan; repeatable
+  --cache FILE            reuse (or create) a cache of the training correspondences
+Validation (reported each epoch, never trained on):
+  --validation-pairs FILE     pair list, e.g. ../shared/data/3dmatch/pairs.txt
+  --validation-rotations K    K seeded random rotations of each validation source (default 3)
+  --validation-synthetic N    N held-out synthetic pairs from other rooms (seed + 1000)
+Training:
+  --preset NAME           network: compact (default) or exact (ResUNetBN2C)
+  --epochs E              (default 10)
+  --steps-per-epoch N     optimiser steps per epoch (default: one pass)
+  --batch B               pairs per optimiser step (default 4)
+  --optimizer NAME        sgd (reference: momentum 0.8, weight decay 1e-4) or adam
+  --lr X                  learning rate (default 0.1 for sgd, 1e-3 for adam)
+  --lr-decay G            per-epoch decay (default 0.99)
+  --balanced-bce          average the class means (default: the reference's plain BCE)
+  --procrustes-weight W   weight of the Procrustes loss (default 1)
+  --max-correspondences N random subset per pair and step (default 6000; 0: all)
+  --voxel METRES          voxel size (default 0.05)
+  --seed S                seed of initialisation, order and augmentation (default 0)
+  --threads N             OpenMP threads (default: all)
+  --resume                continue from DIR/checkpoint.*
+  --json                  print the final summary as JSON
+  -h, --help              this help
+Outputs in DIR: model.pdgr (final), checkpoint.pdgr/.state (after every epoch), training_log.csv.
+Exit status: 0 trained, 1 runtime error, 2 usage error.
+)";
+
+std::vector<std::string> allValues(int argc, char** argv, const std::string& name)
+{
+  std::vector<std::string> out;
+  const std::string flag = "--" + name;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == flag && i + 1 < argc)
+      out.push_back(argv[++i]);
+    else if (a.rfind(flag + "=", 0) == 0)
+      out.push_back(a.substr(flag.size() + 1));
+  }
+  return out;
+}
+
+double seconds(std::chrono::steady_clock::time_point t)
+{
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+std::string fixed(double v, int digits)
+{
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  try {
+    const Args args(argc, argv, {"help", "json", "resume", "balanced-bce"},
+                    {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "3dmatch",
+                     "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic",
+                     "preset", "epochs", "steps-per-epoch", "batch", "optimizer", "lr", "lr-decay", "procrustes-weight",
+                     "max-correspondences", "voxel", "seed", "threads"});
+    if (args.has("help")) {
+      std::cout << kUsage;
+      return kOk;
+    }
+    if (!args.has("out"))
+      throw UsageError("--out DIR is required");
+    const fs::path out_dir = args.get("out");
+    fs::create_directories(out_dir);
+    pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+#ifdef _OPENMP
+    if (args.has("threads"))
+      omp_set_num_threads(static_cast<int>(args.getInt("threads", 1)));
+#endif
+    const auto t_start = std::chrono::steady_clock::now();
+
+    train::TrainOptions opt;
+    opt.voxel_size = args.getDouble("voxel", 0.05);
+    const std::string preset = args.get("preset", "compact");
+    if (preset == "compact")
+      opt.architecture = pcl_dgr::sparse::ResUNetConfig::compact();
+    else if (preset == "exact")
+      opt.architecture = pcl_dgr::sparse::ResUNetConfig::exactResUNetBN2C(6, 1, 1, 3);
+    else
+      throw UsageError("--preset must be 'compact' or 'exact'");
+    opt.epochs = static_cast<int>(args.getInt("epochs", 10));
+    opt.steps_per_epoch = static_cast<int>(args.getInt("steps-per-epoch", 0));
+    opt.batch_size = static_cast<int>(args.getInt("batch", 4));
+    opt.optimizer = args.get("optimizer", "sgd");
+    opt.learning_rate = args.getDouble("lr", opt.optimizer == "adam" ? 1e-3 : 0.1);
+    opt.learning_rate_decay = args.getDouble("lr-decay", 0.99);
+    opt.balanced_bce = args.has("balanced-bce");
+    opt.procrustes_weight = args.getDouble("procrustes-weight", 1.0);
+    opt.max_correspondences = static_cast<int>(args.getInt("max-correspondences", 6000));
+    opt.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
+    if (opt.epochs < 1 || opt.batch_size < 1)
+      throw UsageError("--epochs and --batch must be positive");
+
+    pcl_dgr::DGRParameters front = pcl_dgr::DGRParameters::forVoxelSize(opt.voxel_size);
+    const pcl_dgr::frontend::FrontEndOptions fe = front.frontEndOptions();
+
+    // Training data.
+    std::vector<train::CorrespondenceSet> training;
+    std::vector<std::string> sources;
+    const std::string cache = args.get("cache");
+    if (!cache.empty() && fs::exists(cache)) {
+      training = train::loadCorrespondenceSets(cache);
+      sources.push_back("cache " + cache);
+      std::cerr << "loaded " << training.size() << " training pairs from " << cache << "\n";
+    } else {
+      const std::uint64_t synth_seed = static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1));
+      const int synth_pairs = static_cast<int>(args.getInt("synthetic-pairs", 0));
+      if (synth_pairs > 0) {
+        pcl_dgr::synth::DatasetParams sp;
+        sp.num_pairs = synth_pairs;
+        sp.num_scenes = static_cast<int>(args.getInt("synthetic-scenes", 20));
+        auto t = std::chrono::steady_clock::now();
+        ProgressBar bar(1, "synthetic data");
+        const pcl_dgr::synth::Dataset data = pcl_dgr::synth::generateDataset(
+            sp, synth_seed, [&](const std::string& stage, std::size_t done, std::size_t total) {
+              if (stage == "fragments")
+                bar.update(done * 1 / std::max<std::size_t>(total, 1), stage + " " + std::to_string(done) + "/" + std::to_string(total));
+            });
+        bar.finish();
+        std::cerr << "synthetic: " << data.fragments.size() << " fragments, " << data.pairs.size() << " pairs in "
+                  << fixed(seconds(t), 1) << " s\n";
+        t = std::chrono::steady_clock::now();
+        ProgressBar fbar(data.pairs.size(), "front end (synthetic)");
+        auto sets = train::buildFromSynthetic(data, fe, [&](std::size_t d, std::size_t) { fbar.update(d); });
+        fbar.finish();
+        std::cerr << "front end on synthetic pairs: " << fixed(seconds(t), 1) << " s\n";
+        training.insert(training.end(), sets.begin(), sets.end());
+        sources.push_back("synthetic " + std::to_string(data.pairs.size()) + " pairs / " +
+                          std::to_string(sp.num_scenes) + " scenes, seed " + std::to_string(synth_seed));
+      }
+      const double scale = args.getDouble("pairs-scale", 1.0);
+      for (const auto& f : allValues(argc, argv, "pairs")) {
+        auto sets = train::buildFromPairs(pcl_dgr::io::readPairList(f), fe, scale);
+        training.insert(training.end(), sets.begin(), sets.end());
+        sources.push_back(f + (scale != 1.0 ? " (x" + fixed(scale, 2) + ")" : ""));
+      }
+      const auto dirs = allValues(argc, argv, "3dmatch"), logs = allValues(argc, argv, "gt-log");
+      if (dirs.size() != logs.size())
+        throw UsageError("every --3dmatch DIR needs its --gt-log FILE");
+      for (std::size_t i = 0; i < dirs.size(); ++i) {
+        auto sets = train::buildFromPairs(pcl_dgr::io::read3DMatchBenchmark(dirs[i], logs[i], true), fe);
+        training.insert(training.end(), sets.begin(), sets.end());
+        sources.push_back(dirs[i]);
+      }
+      for (const auto& spec : allValues(argc, argv, "scan-crops")) {
+        const auto colon = spec.rfind(':');
+        if (colon == std::string::npos)
+          throw UsageError("--scan-crops expects FILE:N");
+        const int n = std::stoi(spec.substr(colon + 1));
+        auto sets = train::buildFromScanCrops(spec.substr(0, colon), n, 4.0, fe, opt.seed + 7);
+        training.insert(training.end(), sets.begin(), sets.end());
+        sources.push_back(spec);
+      }
+      if (!cache.empty() && !training.empty())
+        train::saveCorrespondenceSets(cache, training);
+    }
+    if (training.empty())
+      throw UsageError("no training data: give --synthetic-pairs, --pairs, --3dmatch or --scan-crops");
+
+    // Validation data.
+    std::vector<train::CorrespondenceSet> validation;
+    const int val_rotations = static_cast<int>(args.getInt("validation-rotations", 3));
+    if (args.has("validation-pairs")) {
+      auto sets = train::buildFromPairs(pcl_dgr::io::readPairList(args.get("validation-pairs")), fe);
+      validation = train::rotatedCopies(sets, val_rotations, 1234, true);
+    }
+    std::vector<train::CorrespondenceSet> validation_synth;
+    if (args.getInt("validation-synthetic", 0) > 0) {
+      pcl_dgr::synth::DatasetParams sp;
+      sp.num_pairs = static_cast<int>(args.getInt("validation-synthetic", 0));
+      sp.num_scenes = std::max(2, sp.num_pairs / 20);
+      const auto data = pcl_dgr::synth::generateDataset(sp, static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1)) + 1000);
+      validation_synth = train::rotatedCopies(train::buildFromSynthetic(data, fe), 0, 0, true);
+    }
+
+    double inliers = 0.0;
+    for (const auto& s : training)
+      inliers += s.inlierRatio(opt.inlier_radius_factor * opt.voxel_size);
+    std::cerr << "training pairs: " << training.size() << " (mean inlier ratio " << fixed(100 * inliers / training.size(), 1)
+              << " %), validation: " << validation.size() << " real, " << validation_synth.size() << " synthetic\n"
+              << "network: " << opt.architecture.toString() << " (" << opt.architecture.parameterCount() << " parameters)\n";
+
+    train::Trainer trainer(opt, std::move(training));
+    const std::string ckpt = (out_dir / "checkpoint").string();
+    if (args.has("resume")) {
+      trainer.resume(ckpt);
+      std::cerr << "resumed after epoch " << trainer.completedEpochs() << "\n";
+    } else {
+      trainer.initialise();
+    }
+
+    std::ofstream log(out_dir / "training_log.csv", args.has("resume") ? std::ios::app : std::ios::trunc);
+    if (!args.has("resume"))
+      log << "epoch,lr,steps,loss,bce,procrustes,procrustes_valid,seconds,val_bce,val_precision,val_recall,val_auc,"
+             "val_procrustes_recall,val_dgr_path,synth_auc,synth_procrustes_recall\n";
+    train::Evaluation last_val, last_synth;
+    while (trainer.completedEpochs() < opt.epochs) {
+      ProgressBar bar(1, "epoch " + std::to_string(trainer.completedEpochs() + 1) + "/" + std::to_string(opt.epochs));
+      train::EpochReport r = trainer.runEpoch(validation, [&](int s, int steps, double loss) {
+        bar.update(static_cast<std::size_t>(s) * 1 / std::max(steps, 1), "step " + std::to_string(s) + "/" +
+                                                                             std::to_string(steps) + " loss " + fixed(loss, 4));
+      });
+      bar.finish();
+      const train::Evaluation synth = validation_synth.empty() ? train::Evaluation{} : trainer.evaluate(validation_synth);
+      trainer.saveCheckpoint(ckpt);
+      last_val = r.validation;
+      last_synth = synth;
+      std::cerr << "epoch " << r.epoch << ": loss " << fixed(r.loss, 4) << " (bce " << fixed(r.bce, 4) << ", procrustes "
+                << fixed(r.procrustes, 3) << " on " << fixed(100 * r.procrustes_valid_fraction, 0) << " %), lr "
+                << r.learning_rate << ", " << fixed(r.seconds, 0) << " s";
+      if (r.validation.pairs)
+        std::cerr << " | real val: AUC " << fixed(r.validation.classifier.auc, 3) << ", P/R@0.5 "
+                  << fixed(r.validation.classifier.precision, 2) << "/" << fixed(r.validation.classifier.recall, 2)
+                  << ", Procrustes recall " << fixed(100 * r.validation.procrustes_recall, 1) << " %, DGR path "
+                  << fixed(100 * r.validation.dgr_path_fraction, 0) << " %";
+      if (synth.pairs)
+        std::cerr << " | synth val: AUC " << fixed(synth.classifier.auc, 3) << ", Procrustes recall "
+                  << fixed(100 * synth.procrustes_recall, 1) << " %";
+      std::cerr << "\n";
+      log << r.epoch << ',' << r.learning_rate << ',' << r.steps << ',' << r.loss << ',' << r.bce << ',' << r.procrustes
+          << ',' << r.procrustes_valid_fraction << ',' << r.seconds << ',' << r.validation.bce << ','
+          << r.validation.classifier.precision << ',' << r.validation.classifier.recall << ','
+          << r.validation.classifier.auc << ',' << r.validation.procrustes_recall << ',' << r.validation.dgr_path_fraction
+          << ',' << synth.classifier.auc << ',' << synth.procrustes_recall << '\n';
+      log.flush();
+    }
+
+    std::ostringstream sources_text;
+    for (std::size_t i = 0; i < sources.size(); ++i)
+      sources_text << (i ? "; " : "") << sources[i];
+    const double total = seconds(t_start);
+    const std::vector<std::pair<std::string, std::string>> meta = {
+        {"pcl_dgr_version", pcl_dgr::version()},
+        {"data", sources_text.str()},
+        {"epochs", std::to_string(opt.epochs)},
+        {"optimizer", opt.optimizer},
+        {"learning_rate", std::to_string(opt.learning_rate)},
+        {"batch_size", std::to_string(opt.batch_size)},
+        {"seed", std::to_string(opt.seed)},
+        {"wall_seconds", fixed(total, 0)},
+        {"validation_auc", fixed(last_val.classifier.auc, 4)},
+        {"validation_procrustes_recall", fixed(last_val.procrustes_recall, 4)},
+    };
+    const std::string model_path = (out_dir / "model.pdgr").string();
+    trainer.saveModel(model_path, meta);
+    if (args.has("json")) {
+      JsonObject o;
+      o.str("model", model_path).num("seconds", total).num("epochs", opt.epochs);
+      o.num("validation_auc", last_val.classifier.auc).num("validation_precision", last_val.classifier.precision);
+      o.num("validation_recall", last_val.classifier.recall).num("validation_procrustes_recall", last_val.procrustes_recall);
+      o.num("synthetic_validation_auc", last_synth.classifier.auc);
+      std::cout << o.dump() << "\n";
+    } else {
+      std::cout << "wrote " << model_path << " after " << fixed(total / 60.0, 1) << " min\n";
+    }
+    return kOk;
+  } catch (const UsageError& e) {
+    std::cerr << "pcl_dgr_train: " << e.what() << "\nTry 'pcl_dgr_train --help'.\n";
+    return kUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << "pcl_dgr_train: " << e.what() << "\n";
+    return kRuntimeError;
+  }
+}

@@ -50,6 +50,13 @@ endfunction()
 if(PCL_DGR_SANITIZE)
   add_compile_options(-fsanitize=${PCL_DGR_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${PCL_DGR_SANITIZE})
+  # Under AddressSanitizer Eigen stops trusting malloc's alignment and switches to its own aligned
+  # allocator, while Debian's PCL libraries (built without ASan) free Eigen buffers with plain free():
+  # a buffer allocated in our code and released inside libpcl_features is a bad free. Keep the
+  # allocator PCL uses (glibc and ASan malloc both align to 16 bytes, all Eigen needs without AVX).
+  if(PCL_DGR_SANITIZE MATCHES "address")
+    add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  endif()
 endif()
 
 if(NOT EXISTS "${PCL_DGR_DATA_DIR}")

@@ -45,8 +45,10 @@ Validation (reported each epoch, never trained on):
   --validation-pairs FILE     pair list, e.g. ../shared/data/3dmatch/pairs.txt
   --validation-rotations K    K seeded random rotations of each validation source (default 3)
   --validation-synthetic N    N held-out synthetic pairs from other rooms (seed + 1000)
+  --validation-cache FILE     reuse (or create) a cache of those held-out synthetic pairs
 Training:
   --preset NAME           network: compact (default) or exact (ResUNetBN2C)
+  --architecture TEXT     a custom network, as ResUNetConfig::toString() writes it (overrides --preset)
   --epochs E              (default 10)
   --steps-per-epoch N     optimiser steps per epoch (default: one pass)
   --batch B               pairs per optimiser step (default 4)
@@ -99,8 +101,8 @@ int main(int argc, char** argv)
   try {
     const Args args(argc, argv, {"help", "json", "resume", "balanced-bce"},
                     {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "3dmatch",
-                     "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic",
-                     "preset", "epochs", "steps-per-epoch", "batch", "optimizer", "lr", "lr-decay", "procrustes-weight",
+                     "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic", "validation-cache",
+                     "preset", "architecture", "epochs", "steps-per-epoch", "batch", "optimizer", "lr", "lr-decay", "procrustes-weight",
                      "max-correspondences", "voxel", "seed", "threads"});
     if (args.has("help")) {
       std::cout << kUsage;
@@ -126,6 +128,14 @@ int main(int argc, char** argv)
       opt.architecture = pcl_dgr::sparse::ResUNetConfig::exactResUNetBN2C(6, 1, 1, 3);
     else
       throw UsageError("--preset must be 'compact' or 'exact'");
+    if (args.has("architecture")) {
+      try {
+        opt.architecture = pcl_dgr::sparse::ResUNetConfig::fromString(args.get("architecture"));
+        opt.architecture.validate();
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--architecture: ") + e.what());
+      }
+    }
     opt.epochs = static_cast<int>(args.getInt("epochs", 10));
     opt.steps_per_epoch = static_cast<int>(args.getInt("steps-per-epoch", 0));
     opt.batch_size = static_cast<int>(args.getInt("batch", 4));
@@ -213,12 +223,14 @@ int main(int argc, char** argv)
       validation = train::rotatedCopies(sets, val_rotations, 1234, true);
     }
     std::vector<train::CorrespondenceSet> validation_synth;
-    if (args.getInt("validation-synthetic", 0) > 0) {
+    if (args.getInt("validation-synthetic", "validation-cache", 0) > 0) {
       pcl_dgr::synth::DatasetParams sp;
-      sp.num_pairs = static_cast<int>(args.getInt("validation-synthetic", 0));
+      sp.num_pairs = static_cast<int>(args.getInt("validation-synthetic", "validation-cache", 0));
       sp.num_scenes = std::max(2, sp.num_pairs / 20);
       const auto data = pcl_dgr::synth::generateDataset(sp, static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1)) + 1000);
-      validation_synth = train::rotatedCopies(train::buildFromSynthetic(data, fe), 0, 0, true);
+      validation_synth = train::rotatedCopies(train::buildFromSynthetic(data, fe), 1, 4321, false);
+      if (!val_cache.empty())
+        train::saveCorrespondenceSets(val_cache, validation_synth);
     }
 
     double inliers = 0.0;

@@ -249,5 +249,76 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   return result;
 }
 
+double weightedSupport(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Eigen::VectorXd& weights,
+                       const RigidTransform& transform, double threshold)
+{
+  const double thr2 = threshold * threshold;
+  double support = 0.0;
+  for (Eigen::Index i = 0; i < source.cols(); ++i)
+    if (weights[i] > 0.0 && (transform.apply(source.col(i)) - target.col(i)).squaredNorm() < thr2)
+      support += weights[i];
+  return support;
+}
+
+WeightedConsensusResult weightedConsensus(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                                          const Eigen::VectorXd& weights, double threshold, int hypotheses,
+                                          int sample_size, std::uint64_t seed)
+{
+  WeightedConsensusResult best;
+  const Eigen::Index n = source.cols();
+  if (target.cols() != n || weights.size() != n || n < sample_size || sample_size < 3 || hypotheses <= 0 ||
+      !(threshold > 0.0))
+    return best;
+  // Cumulative weights for sampling proportionally to w.
+  std::vector<double> cdf(static_cast<std::size_t>(n));
+  double total = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    total += std::max(0.0, weights[i]);
+    cdf[static_cast<std::size_t>(i)] = total;
+  }
+  if (!(total > 0.0))
+    return best;
+  const PointsSoA src(source), tgt(target);
+  const float thr2 = static_cast<float>(threshold * threshold);
+  std::vector<double> support(static_cast<std::size_t>(hypotheses), -1.0);
+  std::vector<RigidTransform> models(static_cast<std::size_t>(hypotheses));
+  const Eigen::VectorXd unit = Eigen::VectorXd::Ones(sample_size);
+#pragma omp parallel for schedule(static)
+  for (int h = 0; h < hypotheses; ++h) {
+    CounterRng rng(seed ^ 0x5EEDull, static_cast<std::uint64_t>(h));
+    Eigen::Matrix3Xd xs(3, sample_size), ys(3, sample_size);
+    for (int j = 0; j < sample_size; ++j) {
+      const double u = rng.uniform() * total;
+      const auto it = std::upper_bound(cdf.begin(), cdf.end(), u);
+      const Eigen::Index i = std::min<Eigen::Index>(n - 1, static_cast<Eigen::Index>(it - cdf.begin()));
+      xs.col(j) = source.col(i);
+      ys.col(j) = target.col(i);
+    }
+    const ProcrustesResult fit = weightedProcrustes(xs, ys, unit);
+    if (!fit.ok())
+      continue;
+    const Eigen::Matrix3f R = fit.transform.rotation.cast<float>();
+    const Eigen::Vector3f t = fit.transform.translation.cast<float>();
+    double s = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      const float ex = R(0, 0) * src.x[k] + R(0, 1) * src.y[k] + R(0, 2) * src.z[k] + t[0] - tgt.x[k];
+      const float ey = R(1, 0) * src.x[k] + R(1, 1) * src.y[k] + R(1, 2) * src.z[k] + t[1] - tgt.y[k];
+      const float ez = R(2, 0) * src.x[k] + R(2, 1) * src.y[k] + R(2, 2) * src.z[k] + t[2] - tgt.z[k];
+      if (ex * ex + ey * ey + ez * ez < thr2)
+        s += weights[i];
+    }
+    support[static_cast<std::size_t>(h)] = s;
+    models[static_cast<std::size_t>(h)] = fit.transform;
+  }
+  for (int h = 0; h < hypotheses; ++h)
+    if (support[static_cast<std::size_t>(h)] > best.support) { // first best wins ties: deterministic
+      best.support = support[static_cast<std::size_t>(h)];
+      best.transform = models[static_cast<std::size_t>(h)];
+      best.ok = true;
+    }
+  return best;
+}
+
 } // namespace core
 } // namespace pcl_dgr

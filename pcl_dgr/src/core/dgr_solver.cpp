@@ -98,9 +98,19 @@ DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& tar
     } else {
       sol.transform = pr.transform;
       sol.converged = true;
+      if (options.consensus_hypotheses > 0) {
+        ScopedStageTimer t(sol.timings, "consensus");
+        const WeightedConsensusResult wc =
+            weightedConsensus(source, target, w, options.consensus_threshold, options.consensus_hypotheses, 3,
+                              options.ransac.seed);
+        if (wc.ok && wc.support > weightedSupport(source, target, w, pr.transform, options.consensus_threshold)) {
+          sol.transform = wc.transform;
+          sol.consensus_start = true;
+        }
+      }
       if (options.use_refinement) {
         ScopedStageTimer t(sol.timings, "refinement");
-        sol.refinement = refineRigidTransform(source, target, w, pr.transform, options.refinement);
+        sol.refinement = refineRigidTransform(source, target, w, sol.transform, options.refinement);
         if (sol.refinement.ok)
           sol.transform = sol.refinement.transform;
       }

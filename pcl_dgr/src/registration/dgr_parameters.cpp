@@ -63,6 +63,8 @@ core::DgrSolverOptions DGRParameters::solverOptions() const
   o.use_safeguard = use_safeguard;
   o.min_safeguard_inliers = min_safeguard_inliers;
   o.use_refinement = use_refinement;
+  o.consensus_hypotheses = consensus_hypotheses;
+  o.consensus_threshold = ransac_threshold_factor * voxel_size;
   o.refinement = refinement;
   o.refinement.quantization_size = refinement_quantization_factor * voxel_size;
   o.ransac.inlier_threshold = ransac_threshold_factor * voxel_size;
@@ -133,6 +135,7 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "ransac_refine_on_inliers") ransac_refine_on_inliers = flag();
   else if (name == "prerejective_iterations") prerejective_iterations = integer();
   else if (name == "use_refinement") use_refinement = flag();
+  else if (name == "consensus_hypotheses") consensus_hypotheses = integer();
   else if (name == "refinement_quantization_factor") refinement_quantization_factor = num();
   else if (name == "refinement.solver") {
     if (v == "adam") refinement.solver = core::RefinementSolver::Adam;
@@ -165,7 +168,7 @@ std::string DGRParameters::validate() const
     return "weight threshold must be in [0, 1)";
   if (policy.min_weight_sum < 0.0 || policy.min_weight_fraction < 0.0 || policy.min_weight_fraction > 1.0)
     return "safeguard thresholds must be non-negative (fraction at most 1)";
-  if (icp_max_iterations < 0 || prerejective_iterations <= 0)
+  if (icp_max_iterations < 0 || prerejective_iterations <= 0 || consensus_hypotheses < 0)
     return "iteration counts must be positive";
   return {};
 }

@@ -46,5 +46,24 @@ struct RansacResult {
 RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                                   const RansacOptions& options = {});
 
+/// @brief Outcome of weightedConsensus().
+struct WeightedConsensusResult {
+  bool ok = false;
+  RigidTransform transform;
+  double support = 0.0;  ///< sum of the weights of the correspondences within the threshold
+};
+
+/// @brief The best of `hypotheses` rigid fits to `sample_size` correspondences drawn with
+/// probability proportional to their weight, scored by the weight they gather within
+/// `threshold`. When the weights put mass on more than one consistent group, a single weighted
+/// least-squares fit blends them; this finds the heaviest group. Deterministic per seed.
+WeightedConsensusResult weightedConsensus(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                                          const Eigen::VectorXd& weights, double threshold, int hypotheses,
+                                          int sample_size, std::uint64_t seed);
+
+/// @brief Sum of the weights of the correspondences that `transform` maps within `threshold`.
+double weightedSupport(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Eigen::VectorXd& weights,
+                       const RigidTransform& transform, double threshold);
+
 } // namespace core
 } // namespace pcl_dgr

@@ -50,6 +50,11 @@ struct DgrSolverOptions {
   SafeguardPolicy policy;
   bool use_refinement = true;
   RefinementOptions refinement;       ///< quantization_size is usually 2 x voxel size
+  /// Weighted-consensus hypotheses tried besides the weighted Procrustes fit before refinement
+  /// (0: the reference, Procrustes alone). The start of the refinement is whichever gathers the
+  /// most weight within `consensus_threshold`; see weightedConsensus().
+  int consensus_hypotheses = 100;
+  double consensus_threshold = 0.10;  ///< usually 2 x voxel size
   bool use_safeguard = true;          ///< false: "DGR without safeguard" (always the DGR path)
   RansacOptions ransac;               ///< the default safeguard's settings
   int min_safeguard_inliers = 10;     ///< fewer inliers than this: the safeguard failed
@@ -65,6 +70,7 @@ struct DgrSolution {
   int num_valid = 0;                  ///< correspondences with phi(w) > 0
   bool weights_available = false;
   ProcrustesStatus procrustes_status = ProcrustesStatus::Ok;
+  bool consensus_start = false;       ///< refinement started from a consensus hypothesis, not Procrustes
   RefinementResult refinement;
   SafeguardOutcome safeguard;
   StageTimings timings;

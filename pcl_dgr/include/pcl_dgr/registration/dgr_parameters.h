@@ -58,6 +58,8 @@ struct DGRParameters {
   float prerejective_inlier_fraction = 0.25f;
 
   // DGR path
+  /// Weighted-consensus hypotheses beside the weighted Procrustes fit (0: the reference).
+  int consensus_hypotheses = 100;
   bool use_refinement = true;
   double refinement_quantization_factor = 2.0;  ///< q = factor x voxel (reference: 2)
   core::RefinementOptions refinement;           ///< quantization_size is overwritten from the factor

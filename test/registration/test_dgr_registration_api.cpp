@@ -39,6 +39,7 @@ TEST_CASE("DGRRegistration works through a pcl::Registration reference", "[api]"
   const Cloud::Ptr tgt = bunnyScan("bun000.ply");
   const Cloud::Ptr src = bunnyScan("bun045.ply");
   auto dgr = pcl::make_shared<pcl::DGRRegistration<pcl::PointXYZ>>(pcl_dgr::DGRParameters::forVoxelSize(0.004));
+  dgr->setWeighting(nullptr); // safeguard only: this test is about the Registration interface
   pcl::Registration<pcl::PointXYZ, pcl::PointXYZ>& reg = *dgr;
   CHECK(reg.getClassName() == "DGRRegistration");
   reg.setInputSource(src);

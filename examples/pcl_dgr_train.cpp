@@ -58,6 +58,7 @@ Training:
   --balanced-bce          average the class means (default: the reference's plain BCE)
   --procrustes-weight W   weight of the Procrustes loss (default 1)
   --max-correspondences N random subset per pair and step (default 6000; 0: all)
+  --bn-recalibration N    average BN statistics over N training pairs after each epoch (default 200; 0: off)
   --voxel METRES          voxel size (default 0.05)
   --seed S                seed of initialisation, order and augmentation (default 0)
   --threads N             OpenMP threads (default: all)
@@ -103,7 +104,7 @@ int main(int argc, char** argv)
                     {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "3dmatch",
                      "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic", "validation-cache",
                      "preset", "architecture", "epochs", "steps-per-epoch", "batch", "optimizer", "lr", "lr-decay", "procrustes-weight",
-                     "max-correspondences", "voxel", "seed", "threads"});
+                     "max-correspondences", "bn-recalibration", "voxel", "seed", "threads"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -146,6 +147,7 @@ int main(int argc, char** argv)
     opt.procrustes_weight = args.getDouble("procrustes-weight", 1.0);
     opt.max_correspondences = static_cast<int>(args.getInt("max-correspondences", 6000));
     opt.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
+    opt.batch_norm_recalibration = static_cast<int>(args.getInt("bn-recalibration", 200));
     if (opt.epochs < 1 || opt.batch_size < 1)
       throw UsageError("--epochs and --batch must be positive");
 
@@ -223,9 +225,12 @@ int main(int argc, char** argv)
       validation = train::rotatedCopies(sets, val_rotations, 1234, true);
     }
     std::vector<train::CorrespondenceSet> validation_synth;
-    if (args.getInt("validation-synthetic", "validation-cache", 0) > 0) {
+    const std::string val_cache = args.get("validation-cache");
+    if (!val_cache.empty() && fs::exists(val_cache)) {
+      validation_synth = train::loadCorrespondenceSets(val_cache);
+    } else if (args.getInt("validation-synthetic", 0) > 0) {
       pcl_dgr::synth::DatasetParams sp;
-      sp.num_pairs = static_cast<int>(args.getInt("validation-synthetic", "validation-cache", 0));
+      sp.num_pairs = static_cast<int>(args.getInt("validation-synthetic", 0));
       sp.num_scenes = std::max(2, sp.num_pairs / 20);
       const auto data = pcl_dgr::synth::generateDataset(sp, static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1)) + 1000);
       validation_synth = train::rotatedCopies(train::buildFromSynthetic(data, fe), 1, 4321, false);

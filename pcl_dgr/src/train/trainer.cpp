@@ -236,6 +236,8 @@ EpochReport Trainer::runEpoch(const std::vector<CorrespondenceSet>& validation, 
       progress(s + 1, steps, loss / items);
   }
   network_->setTraining(false);
+  if (options_.batch_norm_recalibration > 0)
+    recalibrateBatchNorm(options_.batch_norm_recalibration);
   report.steps = steps;
   report.loss = items ? loss / items : 0.0;
   report.bce = items ? bce / items : 0.0;
@@ -246,6 +248,22 @@ EpochReport Trainer::runEpoch(const std::vector<CorrespondenceSet>& validation, 
     report.validation = evaluate(validation);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
+}
+
+void Trainer::recalibrateBatchNorm(int count)
+{
+  // running = (1 - m) running + m batch with m = 1 / (k + 1) is the plain mean over k + 1 batches.
+  for (int k = 0; k < count; ++k) {
+    const CorrespondenceSet& set = training_[static_cast<std::size_t>(k) % training_.size()];
+    const Item item = augment(set, 0xBA7C4000ull + static_cast<std::uint64_t>(k));
+    if (item.source.cols() < 3)
+      continue;
+    network_->setBatchNormMomentum(static_cast<float>(1.0 / (k + 1)));
+    const core::CorrespondenceTensor in = core::buildCorrespondenceTensor(item.source, item.target, options_.voxel_size);
+    network_->forward(in.tensor, true);
+    network_->releaseTape();
+  }
+  network_->setBatchNormMomentum(options_.architecture.bn_momentum);
 }
 
 Evaluation Trainer::evaluate(const std::vector<CorrespondenceSet>& pairs) const

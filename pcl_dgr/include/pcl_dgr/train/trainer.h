@@ -39,6 +39,11 @@ struct TrainOptions {
   bool random_rotation = true;           ///< whole-sphere rotations of the source (reference: on)
   double scale_min = 0.8, scale_max = 1.2, scale_probability = 0.95;  ///< reference's random scale
   int max_correspondences = 0;           ///< random subset per item when larger (0: all)
+  /// Training pairs whose batch statistics are averaged into BN's running statistics after every
+  /// epoch (0: keep the momentum-0.05 running averages). The pairs differ a lot in size and outlier
+  /// ratio, so the last few hundred steps leave noisy running statistics; a plain average over
+  /// many pairs makes the eval-mode network stable from epoch to epoch.
+  int batch_norm_recalibration = 200;
   std::uint64_t seed = 0;
 };
 
@@ -80,6 +85,10 @@ public:
   /// @brief Runs the next epoch (1-based epoch numbers), evaluating on `validation` afterwards.
   EpochReport runEpoch(const std::vector<CorrespondenceSet>& validation, const StepProgress& progress = {});
   int completedEpochs() const { return completed_epochs_; }
+
+  /// @brief Re-estimates BN's running statistics as the plain average of the batch statistics of
+  /// `count` training pairs (augmented like training, seeded).
+  void recalibrateBatchNorm(int count);
 
   /// @brief Evaluates the network (eval mode) on pairs as given.
   Evaluation evaluate(const std::vector<CorrespondenceSet>& pairs) const;

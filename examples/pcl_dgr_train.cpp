@@ -47,7 +47,7 @@ Validation (reported each epoch, never trained on):
   --validation-synthetic N    N held-out synthetic pairs from other rooms (seed + 1000)
   --validation-cache FILE     reuse (or create) a cache of those held-out synthetic pairs
 Training:
-  --preset NAME           network: compact (default) or exact (ResUNetBN2C)
+  --preset NAME           network: small (default, the shipped model's), compact or exact (ResUNetBN2C)
   --architecture TEXT     a custom network, as ResUNetConfig::toString() writes it (overrides --preset)
   --epochs E              (default 10)
   --steps-per-epoch N     optimiser steps per epoch (default: one pass)
@@ -122,13 +122,15 @@ int main(int argc, char** argv)
 
     train::TrainOptions opt;
     opt.voxel_size = args.getDouble("voxel", 0.05);
-    const std::string preset = args.get("preset", "compact");
-    if (preset == "compact")
+    const std::string preset = args.get("preset", "small");
+    if (preset == "small")
+      opt.architecture = pcl_dgr::sparse::ResUNetConfig::small();
+    else if (preset == "compact")
       opt.architecture = pcl_dgr::sparse::ResUNetConfig::compact();
     else if (preset == "exact")
       opt.architecture = pcl_dgr::sparse::ResUNetConfig::exactResUNetBN2C(6, 1, 1, 3);
     else
-      throw UsageError("--preset must be 'compact' or 'exact'");
+      throw UsageError("--preset must be 'small', 'compact' or 'exact'");
     if (args.has("architecture")) {
       try {
         opt.architecture = pcl_dgr::sparse::ResUNetConfig::fromString(args.get("architecture"));

@@ -148,7 +148,7 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * W + u;
-      const std::uint64_t pk = mix64(pixel_base + i);
+      const std::uint64_t pk = splitMix64(pixel_base + i);
       double du = 0, dv = 0;
       if (lateral > 0) {
         du = lateral * counterNormal(pk, kNormJitterU);
@@ -224,7 +224,7 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
       const std::size_t i = static_cast<std::size_t>(v) * W + u;
       double z = f.true_depth[i];
       if (z <= 0) continue;
-      const std::uint64_t pk = mix64(pixel_base + i);
+      const std::uint64_t pk = splitMix64(pixel_base + i);
       const double cosi = f.cos_incidence[i];
       if (p.enable_dropout) {
         if (u >= W - right_border) continue;

@@ -64,6 +64,10 @@ struct ResUNetConfig
 
   /// @brief Compact CPU preset (see docs/sparse_engine.md for the measurements behind it).
   static ResUNetConfig compact(int dimension = 6, int in_channels = 1, int out_channels = 1, int conv1_kernel = 3);
+
+  /// @brief The compact layout at half its width (3.7M parameters for the 6D inlier net): the shipped
+  /// default model's network, as accurate as compact in our training runs at a quarter of the size.
+  static ResUNetConfig small(int dimension = 6, int in_channels = 1, int out_channels = 1, int conv1_kernel = 3);
 };
 
 /// @brief ResUNet with forward, backward and parameter access.

@@ -9,30 +9,26 @@
 ///  * counterUniform()/counterNormal(): a pure function of (key, counter), used inside parallel
 ///    loops (per ray, per pixel) so that results do not depend on the number of threads.
 
+#include <pcl_dgr/core/random.h>
+
 #include <cmath>
 #include <cstdint>
 
 namespace pcl_dgr {
 namespace synth {
 
-/// @brief SplitMix64 finaliser: a bijective 64-bit mix with good avalanche.
-inline std::uint64_t mix64(std::uint64_t x)
-{
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+// The SplitMix64 finaliser is core's (core/random.h, header-only), shared so there is one mixer.
+using core::splitMix64;
 
 /// @brief Hash of up to four 64-bit words; used to derive independent keys such as
 /// (dataset seed, scene, fragment, frame). Order matters: hashKey(a, b) != hashKey(b, a).
 inline std::uint64_t hashKey(std::uint64_t a, std::uint64_t b = 0, std::uint64_t c = 0,
                              std::uint64_t d = 0)
 {
-  std::uint64_t h = mix64(a ^ 0x6A09E667F3BCC908ull);
-  h = mix64(h ^ b);
-  h = mix64(h ^ (c + 0x3C6EF372FE94F82Bull));
-  return mix64(h ^ (d + 0xA54FF53A5F1D36F1ull));
+  std::uint64_t h = splitMix64(a ^ 0x6A09E667F3BCC908ull);
+  h = splitMix64(h ^ b);
+  h = splitMix64(h ^ (c + 0x3C6EF372FE94F82Bull));
+  return splitMix64(h ^ (d + 0xA54FF53A5F1D36F1ull));
 }
 
 /// @brief Maps 64 random bits to a double in [0, 1) with 53 random bits.
@@ -44,7 +40,7 @@ inline double bitsToUnit(std::uint64_t bits)
 /// @brief Uniform number in [0, 1) that depends only on (key, counter).
 inline double counterUniform(std::uint64_t key, std::uint64_t counter)
 {
-  return bitsToUnit(mix64(key ^ mix64(counter + 0xD1B54A32D192ED03ull)));
+  return bitsToUnit(splitMix64(key ^ splitMix64(counter + 0xD1B54A32D192ED03ull)));
 }
 
 /// @brief Inverse of the standard normal CDF (Acklam's rational approximation, relative error
@@ -80,7 +76,7 @@ inline double normalQuantile(double p)
 inline double counterNormal(std::uint64_t key, std::uint64_t counter)
 {
   // Mid-point of one of 2^53 cells: strictly inside (0, 1), so the quantile stays finite.
-  const double u = (static_cast<double>(mix64(key ^ mix64(counter + 0x8CB92BA72F3D8DD7ull)) >> 11) + 0.5) *
+  const double u = (static_cast<double>(splitMix64(key ^ splitMix64(counter + 0x8CB92BA72F3D8DD7ull)) >> 11) + 0.5) *
                    (1.0 / 9007199254740992.0);
   return normalQuantile(u);
 }
@@ -89,7 +85,7 @@ inline double counterNormal(std::uint64_t key, std::uint64_t counter)
 class Rng {
 public:
   /// @brief Starts the stream of `seed`.
-  explicit Rng(std::uint64_t seed) : state_(mix64(seed ^ 0x243F6A8885A308D3ull)) {}
+  explicit Rng(std::uint64_t seed) : state_(splitMix64(seed ^ 0x243F6A8885A308D3ull)) {}
 
   /// @brief Next raw 64-bit value.
   std::uint64_t next()

@@ -273,6 +273,8 @@ int main(int argc, char** argv)
             row.source_points = src->voxels->size();
             row.target_points = tgt->voxels->size();
             row.timings = o.timings;
+            row.scores = std::move(o.scores);
+            row.labels = std::move(o.labels);
             if (!aligned_dir.empty())
               saveAligned(aligned_dir, row, *moved, *tgt->voxels, o.transform);
             results[i].push_back(row);
@@ -349,6 +351,13 @@ int main(int argc, char** argv)
         for (const auto& st : s.median_stage_seconds.stages)
           stages.num(st.first, st.second);
         o.raw("median_stage_seconds", stages.dump());
+        if (s.classifier.problems > 0) {
+          JsonObject c;
+          c.num("problems", s.classifier.problems).num("inlier_ratio", s.classifier.inlier_ratio);
+          c.num("threshold", s.classifier.threshold).num("precision", s.classifier.precision);
+          c.num("recall", s.classifier.recall).num("pooled_auc", s.classifier.pooled_auc).num("mean_auc", s.classifier.mean_auc);
+          o.raw("classifier", c.dump());
+        }
         arr << (i ? ", " : "") << o.dump();
       }
       arr << ']';

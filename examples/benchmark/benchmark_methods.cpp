@@ -68,6 +68,18 @@ public:
     for (const auto& s : r.timings.stages)
       if (s.first != "total")
         out.timings.add(s.first, s.second);
+    if (r.weighting == "convnet6d" && r.weights.size() == r.correspondences.size()) {
+      const Eigen::Matrix3d R = in.problem.ground_truth.topLeftCorner<3, 3>();
+      const Eigen::Vector3d t = in.problem.ground_truth.topRightCorner<3, 1>();
+      const double radius = 4.0 * in.voxel_size;
+      out.scores = r.weights;
+      out.labels.reserve(r.correspondences.size());
+      for (const auto& c : r.correspondences) {
+        const Eigen::Vector3d x = (*in.moved_source)[c.index_query].getVector3fMap().cast<double>();
+        const Eigen::Vector3d y = (*in.target.voxels)[c.index_match].getVector3fMap().cast<double>();
+        out.labels.push_back((R * x + t - y).norm() < radius);
+      }
+    }
     return out;
   }
 

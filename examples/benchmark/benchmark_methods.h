@@ -27,6 +27,10 @@ struct MethodOutput {
   std::string path;                       ///< DGR: dgr/safeguard/none; peers: their name
   pcl_dgr::core::StageTimings timings;    ///< per stage, features excluded (they are shared)
   double seconds = 0.0;                   ///< wall time of the method, features excluded
+  /// DGR with the network: phi(w) of every putative correspondence and its ground-truth label
+  /// (||T* x - y|| < 4 v, the training label), for the classifier's precision, recall and ROC.
+  std::vector<float> scores;
+  std::vector<char> labels;
 };
 
 /// A registration method under test.

@@ -30,6 +30,31 @@ double mean(const std::vector<double>& v)
 
 } // namespace
 
+double rocAuc(const std::vector<float>& scores, const std::vector<char>& labels)
+{
+  std::vector<std::size_t> order(scores.size());
+  for (std::size_t i = 0; i < order.size(); ++i)
+    order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return scores[a] < scores[b]; });
+  double rank_sum = 0.0, positives = 0.0;
+  for (std::size_t r = 0; r < order.size();) {
+    std::size_t e = r;
+    while (e < order.size() && scores[order[e]] == scores[order[r]])
+      ++e;
+    const double mid_rank = 0.5 * static_cast<double>(r + e + 1); // ranks r+1 .. e
+    for (std::size_t k = r; k < e; ++k)
+      if (labels[order[k]]) {
+        rank_sum += mid_rank;
+        positives += 1.0;
+      }
+    r = e;
+  }
+  const double negatives = static_cast<double>(scores.size()) - positives;
+  if (positives == 0.0 || negatives == 0.0)
+    return 0.5;
+  return (rank_sum - positives * (positives + 1.0) / 2.0) / (positives * negatives);
+}
+
 std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const std::vector<std::string>& methods,
                                      const std::vector<std::string>& settings)
 {
@@ -41,9 +66,25 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
     std::vector<double> te_ok, re_ok, te_all, re_all, secs, totals;
     std::map<std::string, std::vector<double>> stages;
     std::vector<std::string> stage_order;
+    std::vector<float> all_scores;
+    std::vector<char> all_labels;
+    double auc_sum = 0.0, tp = 0.0, fp = 0.0, fn = 0.0;
+    ClassifierSummary& c = s.classifier;
     for (const auto& r : rows) {
       if (r.method != s.method)
         continue;
+      if (!r.scores.empty()) {
+        ++c.problems;
+        auc_sum += rocAuc(r.scores, r.labels);
+        all_scores.insert(all_scores.end(), r.scores.begin(), r.scores.end());
+        all_labels.insert(all_labels.end(), r.labels.begin(), r.labels.end());
+        for (std::size_t k = 0; k < r.scores.size(); ++k) {
+          const bool kept = r.scores[k] >= c.threshold;
+          tp += kept && r.labels[k];
+          fp += kept && !r.labels[k];
+          fn += !kept && r.labels[k];
+        }
+      }
       ++s.problems;
       s.successes += r.success ? 1 : 0;
       s.dgr_path += r.path == "dgr" ? 1 : 0;
@@ -61,6 +102,13 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
           stage_order.push_back(st.first);
         stages[st.first].push_back(st.second);
       }
+    }
+    if (c.problems > 0) {
+      c.mean_auc = auc_sum / c.problems;
+      c.pooled_auc = rocAuc(all_scores, all_labels);
+      c.precision = tp + fp > 0 ? tp / (tp + fp) : 0.0;
+      c.recall = tp + fn > 0 ? tp / (tp + fn) : 0.0;
+      c.inlier_ratio = (tp + fn) / static_cast<double>(all_scores.size());
     }
     s.recall = s.problems ? static_cast<double>(s.successes) / s.problems : 0.0;
     s.mean_te_m = mean(te_ok);
@@ -112,6 +160,23 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
       first = false;
     }
     out << " |\n";
+  }
+  bool any_classifier = false;
+  for (const auto& s : summaries)
+    any_classifier = any_classifier || s.classifier.problems > 0;
+  if (any_classifier) {
+    out << "\nThe inlier network as a classifier (label: ||T* x - y|| < 4 voxels; scores phi(w), those below "
+           "tau tie at 0):\n\n| method | pairs | inlier ratio | precision @ " << std::setprecision(2)
+        << summaries.front().classifier.threshold << " | recall @ " << summaries.front().classifier.threshold
+        << " | ROC AUC (pooled) | ROC AUC (mean per pair) |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& s : summaries) {
+      const auto& c = s.classifier;
+      if (c.problems == 0)
+        continue;
+      out << "| " << s.method << " | " << c.problems << " | " << std::setprecision(1) << 100.0 * c.inlier_ratio << " % | "
+          << 100.0 * c.precision << " % | " << 100.0 * c.recall << " % | " << std::setprecision(3) << c.pooled_auc
+          << " | " << c.mean_auc << " |\n";
+    }
   }
   out << "\nSettings:\n\n";
   for (const auto& s : summaries)

@@ -29,7 +29,22 @@ struct ResultRow {
   double feature_seconds = 0.0;  ///< FPFH of both clouds (shared by all methods)
   std::size_t source_points = 0, target_points = 0;
   pcl_dgr::core::StageTimings timings;
+  std::vector<float> scores;     ///< the network's phi(w) per correspondence (DGR with a model)
+  std::vector<char> labels;      ///< ground-truth inlier label per correspondence
 };
+
+/// The inlier network as a classifier: precision and recall at a threshold, area under the ROC.
+struct ClassifierSummary {
+  int problems = 0;                 ///< problems with scores
+  double inlier_ratio = 0.0;        ///< of the putative correspondences, pooled
+  double precision = 0.0, recall = 0.0; ///< pooled over all correspondences, at `threshold`
+  double threshold = 0.5;
+  double pooled_auc = 0.0;          ///< ROC AUC of all correspondences together
+  double mean_auc = 0.0;            ///< mean of the per-problem AUCs
+};
+
+/// ROC AUC: the probability that a random positive scores above a random negative (ties half).
+double rocAuc(const std::vector<float>& scores, const std::vector<char>& labels);
 
 /// Per-method aggregate in the paper's protocol: recall over all problems, TE and RE averaged over
 /// successful ones, times over all.
@@ -43,6 +58,7 @@ struct MethodSummary {
   double median_seconds = 0.0, mean_seconds = 0.0;
   double median_total_seconds = 0.0;               ///< including the features of both clouds
   pcl_dgr::core::StageTimings median_stage_seconds;
+  ClassifierSummary classifier;
 };
 
 std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const std::vector<std::string>& methods,

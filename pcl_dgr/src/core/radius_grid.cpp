@@ -1,49 +1,131 @@
 #include <pcl_dgr/core/radius_grid.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 
 namespace pcl_dgr {
 namespace core {
 
-RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : points_(points), radius_(radius)
+namespace {
+
+std::int64_t cellIndex(double v, double size) { return static_cast<std::int64_t>(std::floor(v / size)); }
+
+} // namespace
+
+std::uint64_t RadiusGrid::hash(const Cell& c)
+{
+  std::uint64_t h = static_cast<std::uint64_t>(c.x) * 0x9E3779B97F4A7C15ull;
+  h ^= static_cast<std::uint64_t>(c.y) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
+  h ^= static_cast<std::uint64_t>(c.z) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
+  return h ^ (h >> 29);
+}
+
+RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(radius)
 {
   if (!(radius > 0.0) || !std::isfinite(radius))
     throw std::invalid_argument("RadiusGrid: radius must be a positive number");
-  cells_.reserve(static_cast<std::size_t>(points.cols()));
+  struct Entry {
+    Cell cell;
+    std::uint64_t hash;
+    int index;
+  };
+  std::vector<Entry> entries;
+  entries.reserve(static_cast<std::size_t>(points.cols()));
   for (Eigen::Index i = 0; i < points.cols(); ++i)
-    if (points.col(i).allFinite())
-      cells_[cellOf(points.col(i))].push_back(static_cast<int>(i));
+    if (points.col(i).allFinite()) {
+      const Cell c{cellIndex(points(0, i), radius), cellIndex(points(1, i), radius), cellIndex(points(2, i), radius)};
+      entries.push_back({c, hash(c), static_cast<int>(i)});
+    }
+  // Group by cell, keeping input order inside each cell (the tie rule compares indices anyway).
+  std::stable_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+    if (a.cell.x != b.cell.x)
+      return a.cell.x < b.cell.x;
+    if (a.cell.y != b.cell.y)
+      return a.cell.y < b.cell.y;
+    return a.cell.z < b.cell.z;
+  });
+  std::size_t cells = 0;
+  for (std::size_t k = 0; k < entries.size(); ++k)
+    cells += (k == 0 || !(entries[k].cell == entries[k - 1].cell)) ? 1 : 0;
+  std::size_t capacity = 16;
+  while (capacity < 2 * cells)
+    capacity *= 2;
+  slots_.assign(capacity, Slot{});
+  mask_ = capacity - 1;
+  points_.reserve(entries.size());
+  indices_.reserve(entries.size());
+  for (std::size_t k = 0; k < entries.size();) {
+    std::size_t e = k;
+    while (e < entries.size() && entries[e].cell == entries[k].cell)
+      ++e;
+    std::uint64_t s = entries[k].hash & mask_;
+    while (slots_[s].begin != slots_[s].end)
+      s = (s + 1) & mask_;
+    slots_[s].cell = entries[k].cell;
+    slots_[s].begin = static_cast<std::uint32_t>(points_.size());
+    for (std::size_t j = k; j < e; ++j) {
+      points_.push_back(points.col(entries[j].index));
+      indices_.push_back(entries[j].index);
+    }
+    slots_[s].end = static_cast<std::uint32_t>(points_.size());
+    k = e;
+  }
 }
 
-RadiusGrid::Cell RadiusGrid::cellOf(const Eigen::Vector3d& p) const
+const RadiusGrid::Slot* RadiusGrid::find(const Cell& c) const
 {
-  return {static_cast<std::int64_t>(std::floor(p.x() / radius_)), static_cast<std::int64_t>(std::floor(p.y() / radius_)),
-          static_cast<std::int64_t>(std::floor(p.z() / radius_))};
+  for (std::uint64_t s = hash(c) & mask_;; s = (s + 1) & mask_) {
+    const Slot& slot = slots_[s];
+    if (slot.begin == slot.end)
+      return nullptr;
+    if (slot.cell == c)
+      return &slot;
+  }
 }
 
 int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) const
 {
-  if (!query.allFinite())
+  if (!query.allFinite() || points_.empty())
     return -1;
-  const Cell c = cellOf(query);
+  const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
+  // Squared distance from the query to the lower and upper face of its cell, per axis.
+  double below[3], above[3];
+  const std::int64_t cell[3] = {c.x, c.y, c.z};
+  for (int a = 0; a < 3; ++a) {
+    const double lo = static_cast<double>(cell[a]) * radius_;
+    below[a] = (query[a] - lo) * (query[a] - lo);
+    above[a] = (lo + radius_ - query[a]) * (lo + radius_ - query[a]);
+  }
   double best = radius_ * radius_;
   int best_index = -1;
-  // Any point within the radius lies in one of the 27 cells around the query's cell.
-  for (std::int64_t dx = -1; dx <= 1; ++dx)
-    for (std::int64_t dy = -1; dy <= 1; ++dy)
-      for (std::int64_t dz = -1; dz <= 1; ++dz) {
-        const auto it = cells_.find({c.x + dx, c.y + dy, c.z + dz});
-        if (it == cells_.end())
+  auto scan = [&](const Slot* slot) {
+    for (std::uint32_t k = slot->begin; k < slot->end; ++k) {
+      const double d2 = (points_[k] - query).squaredNorm();
+      const int i = indices_[k];
+      if (d2 < best || (d2 == best && best_index >= 0 && i < best_index)) {
+        best = d2;
+        best_index = i;
+      }
+    }
+  };
+  if (const Slot* own = find(c))
+    scan(own);
+  // Any point within the radius lies in one of the 27 cells around the query's cell; a neighbour
+  // whose nearest face is farther than the best so far cannot improve it (equal may still tie).
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        if (dx == 0 && dy == 0 && dz == 0)
           continue;
-        for (const int i : it->second) {
-          const double d2 = (points_.col(i) - query).squaredNorm();
-          if (d2 < best || (d2 == best && best_index >= 0 && i < best_index)) {
-            best = d2;
-            best_index = i;
-          }
-        }
+        const double gap = (dx < 0 ? below[0] : dx > 0 ? above[0] : 0.0) + (dy < 0 ? below[1] : dy > 0 ? above[1] : 0.0) +
+                           (dz < 0 ? below[2] : dz > 0 ? above[2] : 0.0);
+        if (gap > best * (1.0 + 1e-9)) // slack for the rounding of cell faces and cell assignment
+          continue;
+        if (const Slot* slot = find({c.x + dx, c.y + dy, c.z + dz}))
+          scan(slot);
       }
   if (best_index >= 0 && squared_distance)
     *squared_distance = best;

@@ -5,13 +5,16 @@
 #include <Eigen/Core>
 
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 namespace pcl_dgr {
 namespace core {
 
 /// @brief Exact nearest neighbour among points within `radius` of a query.
+///
+/// Points are stored cell by cell in one array, cells in an open-addressing table. A query visits
+/// its own cell first and then only those of the 26 neighbours that can still hold a point closer
+/// than the best so far (ICP's nearest neighbours are usually far inside the radius).
 class RadiusGrid {
 public:
   RadiusGrid(const Eigen::Matrix3Xd& points, double radius);
@@ -24,23 +27,21 @@ public:
 
 private:
   struct Cell {
-    std::int64_t x, y, z;
+    std::int64_t x = 0, y = 0, z = 0;
     bool operator==(const Cell& o) const { return x == o.x && y == o.y && z == o.z; }
   };
-  struct CellHash {
-    std::size_t operator()(const Cell& c) const
-    {
-      std::uint64_t h = static_cast<std::uint64_t>(c.x) * 0x9E3779B97F4A7C15ull;
-      h ^= static_cast<std::uint64_t>(c.y) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
-      h ^= static_cast<std::uint64_t>(c.z) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
-      return static_cast<std::size_t>(h);
-    }
+  struct Slot {
+    Cell cell;
+    std::uint32_t begin = 0, end = 0; ///< range in points_/indices_; begin == end: empty slot
   };
-  Cell cellOf(const Eigen::Vector3d& p) const;
+  static std::uint64_t hash(const Cell& c);
+  const Slot* find(const Cell& c) const;
 
-  const Eigen::Matrix3Xd& points_;
   double radius_;
-  std::unordered_map<Cell, std::vector<int>, CellHash> cells_;
+  std::vector<Slot> slots_;            ///< power-of-two open-addressing table
+  std::uint64_t mask_ = 0;
+  std::vector<Eigen::Vector3d> points_; ///< grouped by cell, in input order within a cell
+  std::vector<int> indices_;            ///< input index of each stored point
 };
 
 } // namespace core

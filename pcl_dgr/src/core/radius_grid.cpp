@@ -11,7 +11,11 @@ namespace core {
 
 namespace {
 
-std::int64_t cellIndex(double v, double size) { return static_cast<std::int64_t>(std::floor(v / size)); }
+// Clamped so that absurd but finite coordinates cannot overflow the integer cell index.
+std::int64_t cellIndex(double v, double size)
+{
+  return static_cast<std::int64_t>(std::floor(std::max(-1e15, std::min(1e15, v / size))));
+}
 
 } // namespace
 
@@ -47,6 +51,38 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
       return a.cell.y < b.cell.y;
     return a.cell.z < b.cell.z;
   });
+  for (const Entry& e : entries) {
+    points_.push_back(points.col(e.index));
+    indices_.push_back(e.index);
+  }
+  if (entries.empty())
+    return;
+
+  Cell hi = entries.front().cell;
+  lo_ = hi;
+  for (const Entry& e : entries) {
+    lo_ = {std::min(lo_.x, e.cell.x), std::min(lo_.y, e.cell.y), std::min(lo_.z, e.cell.z)};
+    hi = {std::max(hi.x, e.cell.x), std::max(hi.y, e.cell.y), std::max(hi.z, e.cell.z)};
+  }
+  size_ = {hi.x - lo_.x + 1, hi.y - lo_.y + 1, hi.z - lo_.z + 1};
+  // Dense when the box has at most 16 cells per point (and 2^24 cells in all): a few MB at most.
+  const double box = static_cast<double>(size_.x) * static_cast<double>(size_.y) * static_cast<double>(size_.z);
+  dense_ = box <= std::min(16.0 * static_cast<double>(entries.size()) + 4096.0, 16777216.0);
+  if (dense_) {
+    offsets_.assign(static_cast<std::size_t>(box) + 1, 0);
+    for (const Entry& e : entries)
+      ++offsets_[static_cast<std::size_t>(((e.cell.z - lo_.z) * size_.y + (e.cell.y - lo_.y)) * size_.x + (e.cell.x - lo_.x)) + 1];
+    std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
+    // The sort above is by (x, y, z); the dense layout wants z slowest, so store points again in its order.
+    std::vector<std::uint32_t> fill(offsets_.begin(), offsets_.end() - 1);
+    for (const Entry& e : entries) {
+      const std::size_t k =
+          static_cast<std::size_t>(((e.cell.z - lo_.z) * size_.y + (e.cell.y - lo_.y)) * size_.x + (e.cell.x - lo_.x));
+      points_[fill[k]] = points.col(e.index);
+      indices_[fill[k]++] = e.index;
+    }
+    return;
+  }
   std::size_t cells = 0;
   for (std::size_t k = 0; k < entries.size(); ++k)
     cells += (k == 0 || !(entries[k].cell == entries[k - 1].cell)) ? 1 : 0;
@@ -55,8 +91,6 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
     capacity *= 2;
   slots_.assign(capacity, Slot{});
   mask_ = capacity - 1;
-  points_.reserve(entries.size());
-  indices_.reserve(entries.size());
   for (std::size_t k = 0; k < entries.size();) {
     std::size_t e = k;
     while (e < entries.size() && entries[e].cell == entries[k].cell)
@@ -65,24 +99,27 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
     while (slots_[s].begin != slots_[s].end)
       s = (s + 1) & mask_;
     slots_[s].cell = entries[k].cell;
-    slots_[s].begin = static_cast<std::uint32_t>(points_.size());
-    for (std::size_t j = k; j < e; ++j) {
-      points_.push_back(points.col(entries[j].index));
-      indices_.push_back(entries[j].index);
-    }
-    slots_[s].end = static_cast<std::uint32_t>(points_.size());
+    slots_[s].begin = static_cast<std::uint32_t>(k);
+    slots_[s].end = static_cast<std::uint32_t>(e);
     k = e;
   }
 }
 
-const RadiusGrid::Slot* RadiusGrid::find(const Cell& c) const
+RadiusGrid::Range RadiusGrid::find(const Cell& c) const
 {
+  if (dense_) {
+    const std::int64_t x = c.x - lo_.x, y = c.y - lo_.y, z = c.z - lo_.z;
+    if (x < 0 || y < 0 || z < 0 || x >= size_.x || y >= size_.y || z >= size_.z)
+      return {};
+    const std::size_t k = static_cast<std::size_t>((z * size_.y + y) * size_.x + x);
+    return {offsets_[k], offsets_[k + 1]};
+  }
   for (std::uint64_t s = hash(c) & mask_;; s = (s + 1) & mask_) {
     const Slot& slot = slots_[s];
     if (slot.begin == slot.end)
-      return nullptr;
+      return {};
     if (slot.cell == c)
-      return &slot;
+      return {slot.begin, slot.end};
   }
 }
 
@@ -101,8 +138,8 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
   }
   double best = radius_ * radius_;
   int best_index = -1;
-  auto scan = [&](const Slot* slot) {
-    for (std::uint32_t k = slot->begin; k < slot->end; ++k) {
+  auto scan = [&](Range range) {
+    for (std::uint32_t k = range.begin; k < range.end; ++k) {
       const double d2 = (points_[k] - query).squaredNorm();
       const int i = indices_[k];
       if (d2 < best || (d2 == best && best_index >= 0 && i < best_index)) {
@@ -111,8 +148,7 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
       }
     }
   };
-  if (const Slot* own = find(c))
-    scan(own);
+  scan(find(c));
   // Any point within the radius lies in one of the 27 cells around the query's cell; a neighbour
   // whose nearest face is farther than the best so far cannot improve it (equal may still tie).
   for (int dx = -1; dx <= 1; ++dx)
@@ -124,8 +160,7 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
                            (dz < 0 ? below[2] : dz > 0 ? above[2] : 0.0);
         if (gap > best * (1.0 + 1e-9)) // slack for the rounding of cell faces and cell assignment
           continue;
-        if (const Slot* slot = find({c.x + dx, c.y + dy, c.z + dz}))
-          scan(slot);
+        scan(find({c.x + dx, c.y + dy, c.z + dz}));
       }
   if (best_index >= 0 && squared_distance)
     *squared_distance = best;

@@ -12,9 +12,10 @@ namespace core {
 
 /// @brief Exact nearest neighbour among points within `radius` of a query.
 ///
-/// Points are stored cell by cell in one array, cells in an open-addressing table. A query visits
-/// its own cell first and then only those of the 26 neighbours that can still hold a point closer
-/// than the best so far (ICP's nearest neighbours are usually far inside the radius).
+/// Points are stored cell by cell in one array. Cells are indexed densely over the bounding box
+/// when it holds few enough cells (the usual case: a scan at the ICP radius), else by an
+/// open-addressing table. A query visits its own cell first and then only those of the 26
+/// neighbours that can still hold a point closer than the best so far.
 class RadiusGrid {
 public:
   RadiusGrid(const Eigen::Matrix3Xd& points, double radius);
@@ -34,10 +35,18 @@ private:
     Cell cell;
     std::uint32_t begin = 0, end = 0; ///< range in points_/indices_; begin == end: empty slot
   };
+  struct Range {
+    std::uint32_t begin = 0, end = 0;
+  };
   static std::uint64_t hash(const Cell& c);
-  const Slot* find(const Cell& c) const;
+  Range find(const Cell& c) const;
 
   double radius_;
+  // Dense index: cell (x, y, z) of the box [lo, lo + size) has the points [offsets_[k], offsets_[k + 1]).
+  bool dense_ = false;
+  Cell lo_, size_;
+  std::vector<std::uint32_t> offsets_;
+  // Sparse index otherwise.
   std::vector<Slot> slots_;            ///< power-of-two open-addressing table
   std::uint64_t mask_ = 0;
   std::vector<Eigen::Vector3d> points_; ///< grouped by cell, in input order within a cell

@@ -8,13 +8,20 @@ using namespace pcl_dgr::core;
 
 TEST_CASE("radius grid finds the exact nearest neighbour within the radius", "[icp]")
 {
+  // Dense cell index (a compact cloud) and hash index (a far outlier makes the box huge); both
+  // against brute force, with duplicated points to exercise the lower-index tie rule.
+  const bool with_far_outlier = GENERATE(false, true);
   CounterRng rng(51, 0);
-  Eigen::Matrix3Xd pts(3, 2000);
+  Eigen::Matrix3Xd pts(3, 2001);
   for (int i = 0; i < 2000; ++i)
     pts.col(i) << rng.uniform(), rng.uniform(), rng.uniform();
+  for (int i = 1000; i < 1100; ++i)
+    pts.col(i) = pts.col(i - 1000); // exact duplicates: the lower index must win
+  pts.col(2000) = with_far_outlier ? Eigen::Vector3d(1e6, -3e5, 2e4) : Eigen::Vector3d(0.5, 0.5, 0.5);
   const RadiusGrid grid(pts, 0.05);
-  for (int q = 0; q < 300; ++q) {
-    const Eigen::Vector3d query(rng.uniform(), rng.uniform(), rng.uniform());
+  for (int q = 0; q < 600; ++q) {
+    const Eigen::Vector3d query =
+        q < 100 ? Eigen::Vector3d(pts.col(q)) : Eigen::Vector3d(rng.uniform(), rng.uniform(), rng.uniform());
     Eigen::Index best;
     const double d2 = (pts.colwise() - query).colwise().squaredNorm().minCoeff(&best);
     double got_d2 = -1.0;
@@ -26,6 +33,8 @@ TEST_CASE("radius grid finds the exact nearest neighbour within the radius", "[i
       CHECK(got == -1);
     }
   }
+  CHECK(grid.nearest(Eigen::Vector3d(1e6, -3e5, 2e4)) == (with_far_outlier ? 2000 : -1));
+  CHECK(grid.nearest(Eigen::Vector3d(std::nan(""), 0, 0)) == -1);
   CHECK_THROWS(RadiusGrid(pts, 0.0));
 }
 

@@ -110,3 +110,51 @@ TEST_CASE("safeguard decision follows the reference thresholds", "[solver]")
   CHECK_FALSE(d.converged);
   CHECK_FALSE(d.message.empty());
 }
+
+TEST_CASE("a weakly supported DGR pose is checked against the safeguard", "[solver]")
+{
+  // Confidently wrong weights, as a network gives them at low overlap: 85 % of the weight sits on
+  // random correspondences, the 15 % true inliers get little. Weights alone pass the reference's
+  // test, so only the verification can notice that the pose agrees with almost nothing.
+  CounterRng rng(71, 0);
+  const RigidTransform truth = pcl_dgr_test::randomTransform(rng, M_PI, 1.0);
+  const int n = 3000;
+  Eigen::Matrix3Xd source(3, n), target(3, n);
+  std::vector<float> weights;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d x(3 * rng.uniform(), 3 * rng.uniform(), 3 * rng.uniform());
+    source.col(i) = x;
+    const bool inlier = i % 7 == 0; // ~14 %
+    target.col(i) = inlier ? truth.apply(x) : Eigen::Vector3d(3 * rng.uniform(), 3 * rng.uniform(), 3 * rng.uniform());
+    weights.push_back(inlier ? 0.06f : 0.9f);
+  }
+  DgrSolverOptions o;
+  o.ransac.inlier_threshold = 0.05;
+  o.ransac.max_hypotheses = 20000;
+  o.consensus_threshold = 0.05;
+  o.refinement.quantization_size = 0.05;
+
+  o.verify_inlier_fraction = 0.0; // the reference: the weights decide, and they are wrong
+  const DgrSolution reference = solveDgr(source, target, weights, o);
+  CHECK(reference.path == RegistrationPath::Dgr);
+  CHECK_FALSE(reference.verified);
+  CHECK(rotationErrorDeg(reference.transform.rotation, truth.rotation) > 15.0);
+
+  o.verify_inlier_fraction = 0.05;
+  const DgrSolution verified = solveDgr(source, target, weights, o);
+  INFO(verified.message);
+  CHECK(verified.verified);
+  CHECK(verified.path == RegistrationPath::Safeguard);
+  CHECK(verified.converged);
+  CHECK(rotationErrorDeg(verified.transform.rotation, truth.rotation) < 2.0);
+  CHECK(verified.timings.get("safeguard") > 0.0);
+
+  // A well supported DGR pose is not second-guessed: no safeguard run.
+  std::vector<float> good(weights.size());
+  for (int i = 0; i < n; ++i)
+    good[static_cast<std::size_t>(i)] = i % 7 == 0 ? 0.9f : 0.0f;
+  const DgrSolution fine = solveDgr(source, target, good, o);
+  CHECK(fine.path == RegistrationPath::Dgr);
+  CHECK_FALSE(fine.verified);
+  CHECK(rotationErrorDeg(fine.transform.rotation, truth.rotation) < 1.0);
+}

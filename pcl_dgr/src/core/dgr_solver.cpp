@@ -32,6 +32,46 @@ SafeguardOutcome ransacSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Ma
   return out;
 }
 
+namespace {
+
+// Correspondences within the RANSAC threshold under T, counted the same way for every pose.
+int countInliers(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const RigidTransform& T,
+                 double threshold)
+{
+  return static_cast<int>(
+      std::lround(weightedSupport(source, target, Eigen::VectorXd::Ones(source.cols()), T, threshold)));
+}
+
+void verifyAgainstSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                            const DgrSolverOptions& options, const SafeguardFunction& safeguard, DgrSolution& sol)
+{
+  const double threshold = options.ransac.inlier_threshold;
+  const int dgr_inliers = countInliers(source, target, sol.transform, threshold);
+  const double needed = options.verify_inlier_fraction * static_cast<double>(source.cols());
+  if (dgr_inliers >= needed)
+    return;
+  sol.verified = true;
+  {
+    ScopedStageTimer t(sol.timings, "safeguard");
+    sol.safeguard = safeguard ? safeguard(source, target) : ransacSafeguard(source, target, options.ransac);
+  }
+  const int safeguard_inliers =
+      sol.safeguard.ok ? countInliers(source, target, sol.safeguard.transform, threshold) : 0;
+  std::ostringstream why;
+  why << "; DGR pose supported by " << dgr_inliers << " correspondences (< " << needed << "), safeguard pose by "
+      << safeguard_inliers;
+  if (safeguard_inliers > dgr_inliers && safeguard_inliers >= options.min_safeguard_inliers) {
+    sol.path = RegistrationPath::Safeguard;
+    sol.transform = sol.safeguard.transform;
+    why << ": safeguard pose taken";
+  } else {
+    why << ": DGR pose kept";
+  }
+  sol.message += why.str();
+}
+
+} // namespace
+
 DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const std::vector<float>& weights,
                      const DgrSolverOptions& options, const SafeguardFunction& safeguard)
 {
@@ -114,6 +154,8 @@ DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& tar
         if (sol.refinement.ok)
           sol.transform = sol.refinement.transform;
       }
+      if (options.use_safeguard && options.verify_inlier_fraction > 0.0)
+        verifyAgainstSafeguard(source, target, options, safeguard, sol);
       return sol;
     }
   }

@@ -64,6 +64,7 @@ core::DgrSolverOptions DGRParameters::solverOptions() const
   o.min_safeguard_inliers = min_safeguard_inliers;
   o.use_refinement = use_refinement;
   o.consensus_hypotheses = consensus_hypotheses;
+  o.verify_inlier_fraction = verify_inlier_fraction;
   o.consensus_threshold = ransac_threshold_factor * voxel_size;
   o.refinement = refinement;
   o.refinement.quantization_size = refinement_quantization_factor * voxel_size;
@@ -121,6 +122,7 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "policy.min_weight_sum") policy.min_weight_sum = num();
   else if (name == "policy.min_weight_fraction") policy.min_weight_fraction = num();
   else if (name == "use_safeguard") use_safeguard = flag();
+  else if (name == "verify_inlier_fraction") verify_inlier_fraction = num();
   else if (name == "safeguard_method") {
     if (v == "correspondence_ransac" || v == "ransac") safeguard_method = SafeguardMethod::CorrespondenceRansac;
     else if (v == "prerejective") safeguard_method = SafeguardMethod::Prerejective;
@@ -168,6 +170,8 @@ std::string DGRParameters::validate() const
     return "weight threshold must be in [0, 1)";
   if (policy.min_weight_sum < 0.0 || policy.min_weight_fraction < 0.0 || policy.min_weight_fraction > 1.0)
     return "safeguard thresholds must be non-negative (fraction at most 1)";
+  if (!(verify_inlier_fraction >= 0.0 && verify_inlier_fraction <= 1.0))
+    return "verify_inlier_fraction must lie in [0, 1]";
   if (icp_max_iterations < 0 || prerejective_iterations <= 0 || consensus_hypotheses < 0)
     return "iteration counts must be positive";
   return {};

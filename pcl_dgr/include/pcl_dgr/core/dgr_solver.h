@@ -56,6 +56,11 @@ struct DgrSolverOptions {
   int consensus_hypotheses = 100;
   double consensus_threshold = 0.10;  ///< usually 2 x voxel size
   bool use_safeguard = true;          ///< false: "DGR without safeguard" (always the DGR path)
+  /// Verification of the DGR pose (0: the reference, weights alone decide). When fewer than this
+  /// fraction of all correspondences lie within the RANSAC threshold under the DGR pose, the
+  /// safeguard runs too and the pose with more such inliers wins. Confident weights can be wrong
+  /// at low overlap; an inlier count cannot be argued with.
+  double verify_inlier_fraction = 0.05;
   RansacOptions ransac;               ///< the default safeguard's settings
   int min_safeguard_inliers = 10;     ///< fewer inliers than this: the safeguard failed
 };
@@ -71,6 +76,7 @@ struct DgrSolution {
   bool weights_available = false;
   ProcrustesStatus procrustes_status = ProcrustesStatus::Ok;
   bool consensus_start = false;       ///< refinement started from a consensus hypothesis, not Procrustes
+  bool verified = false;              ///< the DGR pose was weakly supported and checked against the safeguard
   RefinementResult refinement;
   SafeguardOutcome safeguard;
   StageTimings timings;

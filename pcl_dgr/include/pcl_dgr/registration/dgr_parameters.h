@@ -38,6 +38,9 @@ struct DGRParameters {
   // Weights and the safeguard decision
   core::SafeguardPolicy policy;
   bool use_safeguard = true;
+  /// Check a weakly supported DGR pose against the safeguard (see core::DgrSolverOptions; 0: off,
+  /// the reference).
+  double verify_inlier_fraction = 0.05;
   SafeguardMethod safeguard_method = SafeguardMethod::CorrespondenceRansac;
   int min_safeguard_inliers = 10;
 

@@ -76,7 +76,7 @@ void usage(std::ostream& o)
 {
   o << "Usage: pcl_dgr_bench_sparse [options]\n"
        "Measures forward time, one training step (forward + backward) and peak memory of the sparse\n"
-       "engine's ResUNet presets (compact, exact ResUNetBN2C) on realistic 6-D correspondence sets:\n"
+       "engine's ResUNet presets (small, compact, exact ResUNetBN2C) on realistic 6-D correspondence sets:\n"
        "inliers from a rigidly moved real scan voxelised at --voxel, plus uniform outliers.\n\n"
        "Options:\n"
        "  --data-dir DIR        data folder (default " PCL_DGR_DATA_DIR ")\n"
@@ -85,9 +85,9 @@ void usage(std::ostream& o)
        "  --sizes LIST          correspondence counts (default 1000,5000,20000,100000)\n"
        "  --outlier-rates LIST  outlier fractions (default 0.9,0.97)\n"
        "  --threads LIST        OpenMP thread counts (default 1,2)\n"
-       "  --presets LIST        compact,exact (default both)\n"
+       "  --presets LIST        small,compact,exact (default compact,exact; small is the shipped model's)\n"
        "  --exact-max-size N    largest N measured for the exact preset (default 100000)\n"
-       "  --train-max-size N    largest N with a training step, compact preset (default 100000)\n"
+       "  --train-max-size N    largest N with a training step, small and compact presets (default 100000)\n"
        "  --exact-train-max N   largest N with a training step, exact preset (default 5000; 0 = none)\n"
        "  --min-seconds S       time spent repeating each forward after warm-up (default 0.5)\n"
        "  --tmp-dir DIR         where the random-initialised model files are written (default /tmp)\n"
@@ -196,8 +196,8 @@ Options parseArgs(int argc, char** argv)
     if (t < 1 || t > 256)
       throw std::invalid_argument("thread counts must be in 1..256");
   for (const auto& p : o.presets)
-    if (p != "compact" && p != "exact")
-      throw std::invalid_argument("unknown preset '" + p + "' (compact, exact)");
+    if (p != "small" && p != "compact" && p != "exact")
+      throw std::invalid_argument("unknown preset '" + p + "' (small, compact, exact)");
   if (!(o.voxel > 0.0))
     throw std::invalid_argument("--voxel must be > 0");
   return o;
@@ -451,10 +451,10 @@ Result measure(const Options& o, const std::string& preset, const std::string& m
       grad(i, 0) = u(rng) / static_cast<float>(set.n);
     std::vector<double> tt, ot;
     net.zeroGrad();
-    // The optimizer (DGR's SGD settings) only for the compact network: on the exact one it would
+    // The optimizer (DGR's SGD settings) only for the small networks: on the exact one it would
     // copy the mapped weights and add 1.8 GB of state.
     std::unique_ptr<sp::SGD> sgd;
-    if (preset == "compact")
+    if (preset != "exact")
       sgd = std::make_unique<sp::SGD>(net.parameters(), 0.1, 0.8, 1e-4);
     const double tstart = nowMs();
     while (tt.size() < min_repeats || (nowMs() - tstart < o.min_seconds * 1000.0 && tt.size() < 20)) {
@@ -528,7 +528,9 @@ std::string modelPath(const Options& o, const std::string& preset)
 
 sp::ResUNetConfig presetConfig(const std::string& preset)
 {
-  return preset == "exact" ? sp::ResUNetConfig::exactResUNetBN2C(6, 1, 1, 3) : sp::ResUNetConfig::compact(6, 1, 1, 3);
+  if (preset == "exact")
+    return sp::ResUNetConfig::exactResUNetBN2C(6, 1, 1, 3);
+  return preset == "small" ? sp::ResUNetConfig::small(6, 1, 1, 3) : sp::ResUNetConfig::compact(6, 1, 1, 3);
 }
 
 } // namespace

@@ -41,7 +41,9 @@ Inputs (at least one, repeatable):
   --overlaps FILE      'src tgt overlap' lines (the synthetic generator's overlaps.txt), for recall vs overlap
 
 Options:
-  --methods LIST       comma-separated (default: all available; --list-methods shows them)
+  --methods LIST       comma-separated (default: dgr, dgr_no_safeguard, dgr_uniform, dgr_no_icp,
+                       pcl_prerejective, pcl_ransac and, with Open3D, o3d_ransac_100k, o3d_ransac_1m,
+                       o3d_fgr; --list-methods shows all)
   --set K=V[,K=V...]   DGRParameters fields for every DGR variant (e.g. ransac_max_hypotheses=200000)
   --preset NAME        indoor (5 cm voxels, 15 deg / 0.3 m success; default) or outdoor (30 cm, 5 deg / 0.6 m)
   --voxel METRES       voxel size (every radius follows it)

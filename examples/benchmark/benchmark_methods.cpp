@@ -101,6 +101,9 @@ private:
     p.downsample = false; // every method gets the same voxelised points
     switch (variant_) {
     case DgrVariant::NoSafeguard: p.use_safeguard = false; break;
+    // "Without the network": uniform weights through the same DGR path; a safeguard would hide
+    // what the weights contribute (with it, uniform weights are just the safeguard).
+    case DgrVariant::Uniform: p.use_safeguard = false; break;
     case DgrVariant::WithIcp: p.use_icp = true; break;
     case DgrVariant::NoIcp: p.use_icp = false; break;
     case DgrVariant::PrerejectiveSafeguard: p.safeguard_method = pcl_dgr::SafeguardMethod::Prerejective; break;
@@ -212,7 +215,8 @@ std::vector<std::string> methodNames()
 
 std::vector<std::string> defaultMethodNames()
 {
-  std::vector<std::string> names = {"dgr", "dgr_no_safeguard", "dgr_uniform", "dgr_icp", "pcl_prerejective", "pcl_ransac"};
+  // ICP is part of the default pipeline, so the "+ ICP" variant is "dgr" itself; dgr_no_icp shows what ICP adds.
+  std::vector<std::string> names = {"dgr", "dgr_no_safeguard", "dgr_uniform", "dgr_no_icp", "pcl_prerejective", "pcl_ransac"};
   if (open3dAvailable())
     for (const char* n : {"o3d_ransac_100k", "o3d_ransac_1m", "o3d_fgr"})
       names.push_back(n);

@@ -1,5 +1,7 @@
 #include "benchmark/benchmark_report.h"
 
+#include <pcl_dgr/train/classifier_metrics.h>
+
 #include <algorithm>
 #include <fstream>
 #include <iomanip>
@@ -30,31 +32,6 @@ double mean(const std::vector<double>& v)
 
 } // namespace
 
-double rocAuc(const std::vector<float>& scores, const std::vector<char>& labels)
-{
-  std::vector<std::size_t> order(scores.size());
-  for (std::size_t i = 0; i < order.size(); ++i)
-    order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return scores[a] < scores[b]; });
-  double rank_sum = 0.0, positives = 0.0;
-  for (std::size_t r = 0; r < order.size();) {
-    std::size_t e = r;
-    while (e < order.size() && scores[order[e]] == scores[order[r]])
-      ++e;
-    const double mid_rank = 0.5 * static_cast<double>(r + e + 1); // ranks r+1 .. e
-    for (std::size_t k = r; k < e; ++k)
-      if (labels[order[k]]) {
-        rank_sum += mid_rank;
-        positives += 1.0;
-      }
-    r = e;
-  }
-  const double negatives = static_cast<double>(scores.size()) - positives;
-  if (positives == 0.0 || negatives == 0.0)
-    return 0.5;
-  return (rank_sum - positives * (positives + 1.0) / 2.0) / (positives * negatives);
-}
-
 std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const std::vector<std::string>& methods,
                                      const std::vector<std::string>& settings)
 {
@@ -66,24 +43,18 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
     std::vector<double> te_ok, re_ok, te_all, re_all, secs, totals;
     std::map<std::string, std::vector<double>> stages;
     std::vector<std::string> stage_order;
-    std::vector<float> all_scores;
-    std::vector<char> all_labels;
-    double auc_sum = 0.0, tp = 0.0, fp = 0.0, fn = 0.0;
+    pcl_dgr::train::ClassifierEvaluation pooled;
+    double auc_sum = 0.0;
     ClassifierSummary& c = s.classifier;
     for (const auto& r : rows) {
       if (r.method != s.method)
         continue;
       if (!r.scores.empty()) {
         ++c.problems;
-        auc_sum += rocAuc(r.scores, r.labels);
-        all_scores.insert(all_scores.end(), r.scores.begin(), r.scores.end());
-        all_labels.insert(all_labels.end(), r.labels.begin(), r.labels.end());
-        for (std::size_t k = 0; k < r.scores.size(); ++k) {
-          const bool kept = r.scores[k] >= c.threshold;
-          tp += kept && r.labels[k];
-          fp += kept && !r.labels[k];
-          fn += !kept && r.labels[k];
-        }
+        pcl_dgr::train::ClassifierEvaluation single;
+        single.add(r.scores, r.labels);
+        auc_sum += single.evaluate(c.threshold).auc;
+        pooled.add(r.scores, r.labels);
       }
       ++s.problems;
       s.successes += r.success ? 1 : 0;
@@ -104,11 +75,12 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
       }
     }
     if (c.problems > 0) {
+      const pcl_dgr::train::ClassifierMetrics m = pooled.evaluate(c.threshold);
       c.mean_auc = auc_sum / c.problems;
-      c.pooled_auc = rocAuc(all_scores, all_labels);
-      c.precision = tp + fp > 0 ? tp / (tp + fp) : 0.0;
-      c.recall = tp + fn > 0 ? tp / (tp + fn) : 0.0;
-      c.inlier_ratio = (tp + fn) / static_cast<double>(all_scores.size());
+      c.pooled_auc = m.auc;
+      c.precision = m.precision;
+      c.recall = m.recall;
+      c.inlier_ratio = static_cast<double>(m.positives) / static_cast<double>(m.positives + m.negatives);
     }
     s.recall = s.problems ? static_cast<double>(s.successes) / s.problems : 0.0;
     s.mean_te_m = mean(te_ok);

@@ -43,9 +43,6 @@ struct ClassifierSummary {
   double mean_auc = 0.0;            ///< mean of the per-problem AUCs
 };
 
-/// ROC AUC: the probability that a random positive scores above a random negative (ties half).
-double rocAuc(const std::vector<float>& scores, const std::vector<char>& labels);
-
 /// Per-method aggregate in the paper's protocol: recall over all problems, TE and RE averaged over
 /// successful ones, times over all.
 struct MethodSummary {

@@ -7,6 +7,7 @@
 #include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/weighted_procrustes_estimation.h>
 #include <pcl_dgr/sparse/model_file.h>
+#include <pcl_dgr/train/classifier_metrics.h>
 
 #include <pcl/registration/transformation_estimation_svd.h>
 
@@ -51,29 +52,6 @@ LabelledMatches redkitchenMatches(std::size_t pair_index, std::uint64_t rotation
     out.inlier.push_back((R * x + t - y).norm() < 4 * voxel);
   }
   return out;
-}
-
-/// Area under the ROC curve: the probability that a random inlier scores above a random outlier.
-double rocAuc(const std::vector<float>& score, const std::vector<char>& positive)
-{
-  std::vector<std::size_t> order(score.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return score[a] < score[b]; });
-  double rank_sum = 0.0, positives = 0.0;
-  for (std::size_t r = 0; r < order.size();) {
-    std::size_t e = r;
-    while (e < order.size() && score[order[e]] == score[order[r]])
-      ++e;
-    const double mid_rank = 0.5 * static_cast<double>(r + e - 1) + 1.0;
-    for (std::size_t k = r; k < e; ++k)
-      if (positive[order[k]]) {
-        rank_sum += mid_rank;
-        positives += 1.0;
-      }
-    r = e;
-  }
-  const double negatives = static_cast<double>(score.size()) - positives;
-  return (rank_sum - positives * (positives + 1.0) / 2.0) / (positives * negatives);
 }
 
 std::string writeTemporary(const std::string& name, const std::string& bytes)
@@ -127,7 +105,9 @@ TEST_CASE("the shipped model separates inliers from outliers on an unseen real r
     kept_total += kept.size();
     total += m.inlier.size();
     total_inliers += static_cast<std::size_t>(std::count(m.inlier.begin(), m.inlier.end(), 1));
-    aucs.push_back(rocAuc(w, m.inlier));
+    pcl_dgr::train::ClassifierEvaluation evaluation;
+    evaluation.add(w, m.inlier);
+    aucs.push_back(evaluation.evaluate(0.5).auc);
 
     // The weights as a PCL pipeline would use them: Weighted Procrustes on the kept correspondences
     // and their probabilities, against plain SVD on all putative correspondences.

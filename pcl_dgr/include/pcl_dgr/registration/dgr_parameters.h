@@ -67,9 +67,8 @@ struct DGRParameters {
   double refinement_quantization_factor = 2.0;  ///< q = factor x voxel (reference: 2)
   core::RefinementOptions refinement;           ///< quantization_size is overwritten from the factor
 
-  // Final ICP, on as in the reference: on precise scans (Stanford bunny) it takes the safeguard's
-  // 2-5 degree poses to about 1 degree; on 3DMatch fragments at 5 cm it is neutral within the
-  // ground truth's accuracy (README "Design decisions").
+  // Final ICP, on as in the reference: without it the recall on the redkitchen pairs with random
+  // rotations drops from 100 % to 88.9 % (README "Design decisions").
   bool use_icp = true;
   double icp_distance_factor = 2.0;  ///< max correspondence distance = factor x voxel
   int icp_max_iterations = 30;

@@ -78,22 +78,6 @@ std::vector<std::string> split(const std::string& s, char sep)
   return out;
 }
 
-// Multiple --pairs/--3dmatch/--gt-log occurrences: the parser keeps the last, so the command line
-// is scanned for every occurrence here.
-std::vector<std::string> allValues(int argc, char** argv, const std::string& name)
-{
-  std::vector<std::string> out;
-  const std::string flag = "--" + name;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == flag && i + 1 < argc)
-      out.push_back(argv[++i]);
-    else if (a.rfind(flag + "=", 0) == 0)
-      out.push_back(a.substr(flag.size() + 1));
-  }
-  return out;
-}
-
 void saveAligned(const std::string& dir, const ResultRow& row, const Cloud& source, const Cloud& target,
                  const Eigen::Matrix4d& T)
 {

@@ -69,20 +69,6 @@ Outputs in DIR: model.pdgr (final), checkpoint.pdgr/.state (after every epoch), 
 Exit status: 0 trained, 1 runtime error, 2 usage error.
 )";
 
-std::vector<std::string> allValues(int argc, char** argv, const std::string& name)
-{
-  std::vector<std::string> out;
-  const std::string flag = "--" + name;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == flag && i + 1 < argc)
-      out.push_back(argv[++i]);
-    else if (a.rfind(flag + "=", 0) == 0)
-      out.push_back(a.substr(flag.size() + 1));
-  }
-  return out;
-}
-
 double seconds(std::chrono::steady_clock::time_point t)
 {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();

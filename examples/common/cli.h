@@ -228,4 +228,20 @@ private:
   std::chrono::steady_clock::time_point start_;
 };
 
+/// @brief Every value of a repeatable option (`--name V` or `--name=V`), in command-line order;
+/// Args keeps only the last occurrence.
+inline std::vector<std::string> allValues(int argc, char** argv, const std::string& name)
+{
+  std::vector<std::string> out;
+  const std::string flag = "--" + name;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == flag && i + 1 < argc)
+      out.push_back(argv[++i]);
+    else if (a.rfind(flag + "=", 0) == 0)
+      out.push_back(a.substr(flag.size() + 1));
+  }
+  return out;
+}
+
 } // namespace pcl_dgr_cli

@@ -3,6 +3,7 @@
 // central finite differences.
 #include <catch2/catch.hpp>
 
+#include <pcl_dgr/sparse/convolution.h>
 #include <pcl_dgr/sparse/sparse_tensor.h>
 
 #include <algorithm>
@@ -72,5 +73,20 @@ inline double centralDifference(float* x, float eps, const std::function<double(
 
 /// |a - b| / max(1, |a|, |b|)
 inline double relErr(double a, double b) { return std::abs(a - b) / std::max({1.0, std::abs(a), std::abs(b)}); }
+
+/// A convolution's settings in one call (the tests build many).
+inline pcl_dgr::sparse::ConvolutionSpec spec(int D, int cin, int cout, int k, int stride, bool transposed = false,
+                                             bool bias = false)
+{
+  pcl_dgr::sparse::ConvolutionSpec s;
+  s.dimension = D;
+  s.in_channels = cin;
+  s.out_channels = cout;
+  s.kernel_size = k;
+  s.stride = stride;
+  s.transposed = transposed;
+  s.bias = bias;
+  return s;
+}
 
 } // namespace sparse_test

@@ -6,20 +6,9 @@
 #include <pcl_dgr/sparse/convolution.h>
 
 using namespace pcl_dgr::sparse;
+using sparse_test::spec;
 
 namespace {
-ConvolutionSpec spec(int D, int cin, int cout, int k, int stride, bool transposed = false, bool bias = false)
-{
-  ConvolutionSpec s;
-  s.dimension = D;
-  s.in_channels = cin;
-  s.out_channels = cout;
-  s.kernel_size = k;
-  s.stride = stride;
-  s.transposed = transposed;
-  s.bias = bias;
-  return s;
-}
 
 void setIndexWeights(Convolution& conv)
 {

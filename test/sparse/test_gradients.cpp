@@ -27,18 +27,6 @@ using namespace sparse_test;
 
 namespace {
 
-ConvolutionSpec spec(int D, int cin, int cout, int k, int stride, bool transposed = false, bool bias = false)
-{
-  ConvolutionSpec s;
-  s.dimension = D;
-  s.in_channels = cin;
-  s.out_channels = cout;
-  s.kernel_size = k;
-  s.stride = stride;
-  s.transposed = transposed;
-  s.bias = bias;
-  return s;
-}
 
 void randomize(Parameter& p, uint64_t seed, float scale = 0.5f)
 {

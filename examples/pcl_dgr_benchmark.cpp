@@ -6,6 +6,7 @@
 
 #include <pcl_dgr/core/rigid_transform.h>
 #include <pcl_dgr/io/point_cloud_io.h>
+#include <pcl_dgr/registration/dgr_parameters.h>
 #include <pcl_dgr/version.h>
 
 #include <pcl/common/transforms.h>
@@ -31,8 +32,9 @@ namespace {
 
 const char* kUsage = R"(Usage: pcl_dgr_benchmark INPUT... [options]
 
-Runs DGR and its peers on the same voxelised clouds and FPFH features (computed once per cloud and
-timed separately) and reports recall, TE/RE over successful pairs, and time per stage.
+Runs DGR and its peers on the same voxelised clouds and FPFH features and reports recall, TE/RE over
+successful pairs, and time per stage. A moved source is moved as read from its file, before
+voxelisation and features, as a user's cloud arrives; features are timed separately.
 
 Inputs (at least one, repeatable):
   --pairs FILE         a pair list: 'src tgt' + 16 numbers (4x4, p_tgt = T p_src) or 12 (3x4, KITTI style)
@@ -50,8 +52,10 @@ Options:
   --scale-voxels LIST  run everything at each of these voxel sizes (cost as a function of N)
   --rotations K        add K seeded random rigid motions of each source (ground truth adjusted; default 0)
   --seed S             seed of the motions and of every method (default 0)
-  --max-translation M  translation range of the motions (default 1.0 m)
+  --max-translation M  translation range of the motions (default 5 m)
   --no-unrotated       run only the moved copies
+  --solver-only        SOLVER-ONLY: features computed once on the unmoved source and the voxels moved
+                       afterwards, so motions test only the solver (not the front end)
   --re-threshold DEG   success threshold on the rotation error
   --te-threshold M     success threshold on the translation error
   --limit N            only the first N problems
@@ -104,7 +108,7 @@ void saveAligned(const std::string& dir, const ResultRow& row, const Cloud& sour
 int main(int argc, char** argv)
 {
   try {
-    const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods"},
+    const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only"},
                     {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
                      "seed", "max-translation", "re-threshold", "te-threshold", "limit", "jobs", "threads", "out",
                      "save-aligned", "model", "set"});
@@ -160,7 +164,7 @@ int main(int argc, char** argv)
     if (rotations < 0)
       throw UsageError("--rotations must be >= 0");
     std::vector<Problem> problems =
-        makeProblems(pairs, rotations, seed, args.getDouble("max-translation", 1.0), !args.has("no-unrotated"));
+        makeProblems(pairs, rotations, seed, args.getDouble("max-translation", 5.0), !args.has("no-unrotated"));
     if (args.has("overlaps")) {
       const auto overlaps = readOverlaps(args.get("overlaps"));
       for (auto& p : problems) {
@@ -213,9 +217,15 @@ int main(int argc, char** argv)
       for (std::size_t p = 0; p < problems.size(); ++p)
         items.push_back({v, p});
     std::vector<std::vector<ResultRow>> results(items.size());
+    const bool solver_only = args.has("solver-only");
     std::map<double, std::unique_ptr<CloudCache>> caches;
-    for (double v : voxels)
-      caches[v] = std::make_unique<CloudCache>(v, threads);
+    for (double v : voxels) {
+      pcl_dgr::DGRParameters front = pcl_dgr::DGRParameters::forVoxelSize(v);
+      for (const auto& kv : overrides)
+        front.set(kv.first, kv.second);
+      front.voxel_size = v;
+      caches[v] = std::make_unique<CloudCache>(front.frontEndOptions(), threads);
+    }
 
     std::mutex global_random_mutex, progress_mutex, error_mutex;
     std::atomic<std::size_t> next{0}, done{0};
@@ -229,10 +239,15 @@ int main(int argc, char** argv)
         try {
           const Problem& pr = problems[items[i].problem];
           CloudCache& cache = *caches[items[i].voxel];
-          const auto src = cache.get(pr.source_path);
+          // By default the motion is applied to the file's points, before voxels and features.
+          const auto src = solver_only ? cache.get(pr.source_path) : cache.get(pr.source_path, pr.motion);
           const auto tgt = cache.get(pr.target_path);
-          auto moved = pcl::make_shared<Cloud>();
-          pcl::transformPointCloud(*src->voxels, *moved, pr.motion.cast<float>());
+          Cloud::ConstPtr moved = src->voxels;
+          if (solver_only) {
+            auto m = pcl::make_shared<Cloud>();
+            pcl::transformPointCloud(*src->voxels, *m, pr.motion.cast<float>());
+            moved = m;
+          }
           const MethodInput in{*src, *tgt, moved, pr, items[i].voxel, seed};
           for (const auto& m : methods) {
             MethodOutput o;
@@ -250,9 +265,14 @@ int main(int argc, char** argv)
             row.method = m->name();
             row.converged = o.converged;
             row.path = o.path;
-            row.re_deg = pcl_dgr::core::rotationErrorDeg(o.transform.topLeftCorner<3, 3>(),
-                                                         pcl_dgr::core::projectToRotation(pr.ground_truth.topLeftCorner<3, 3>()));
-            row.te_m = pcl_dgr::core::translationError(o.transform.topRightCorner<3, 1>(), pr.ground_truth.topRightCorner<3, 1>());
+            // Errors of the pose from the source's file frame (estimate after the motion), so that
+            // TE keeps the 3DMatch meaning and compares across motions: a translation of the
+            // source would otherwise lengthen the lever arm of every rotation error.
+            const Eigen::Matrix4d estimate = o.transform * pr.motion;
+            const Eigen::Matrix4d truth = pr.ground_truth * pr.motion;
+            row.re_deg = pcl_dgr::core::rotationErrorDeg(estimate.topLeftCorner<3, 3>(),
+                                                         pcl_dgr::core::projectToRotation(truth.topLeftCorner<3, 3>()));
+            row.te_m = pcl_dgr::core::translationError(estimate.topRightCorner<3, 1>(), truth.topRightCorner<3, 1>());
             row.success = row.re_deg < criteria.max_rotation_deg && row.te_m < criteria.max_translation_m;
             row.seconds = o.seconds;
             row.feature_seconds = src->feature_seconds + tgt->feature_seconds;
@@ -290,7 +310,10 @@ int main(int argc, char** argv)
 
     std::ostringstream header;
     header << "pcl_dgr " << pcl_dgr::version() << " benchmark: " << problems.size() << " problems ("
-           << pairs.size() << " pairs, " << rotations << " seeded rotations each, seed " << seed << ") at voxel size";
+           << pairs.size() << " pairs, " << rotations << " seeded rigid motions each, seed " << seed << ", "
+           << (solver_only ? "SOLVER-ONLY: features of the unmoved source, voxels moved afterwards"
+                           : "each motion applied to the source before voxelisation and features")
+           << ") at voxel size";
     for (double v : voxels)
       header << ' ' << v;
     header << " m, on " << machineDescription() << ", " << jobs << " job(s) x " << threads << " thread(s).\n\n";

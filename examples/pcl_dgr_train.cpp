@@ -147,7 +147,7 @@ int main(int argc, char** argv)
     std::vector<std::string> sources;
     const std::string cache = args.get("cache");
     if (!cache.empty() && fs::exists(cache)) {
-      training = train::loadCorrespondenceSets(cache);
+      training = train::loadCorrespondenceSets(cache, fe.signature());
       sources.push_back("cache " + cache);
       std::cerr << "loaded " << training.size() << " training pairs from " << cache << "\n";
     } else {
@@ -200,7 +200,7 @@ int main(int argc, char** argv)
         sources.push_back(spec);
       }
       if (!cache.empty() && !training.empty())
-        train::saveCorrespondenceSets(cache, training);
+        train::saveCorrespondenceSets(cache, training, fe.signature());
     }
     if (training.empty())
       throw UsageError("no training data: give --synthetic-pairs, --pairs, --3dmatch or --scan-crops");
@@ -215,7 +215,7 @@ int main(int argc, char** argv)
     std::vector<train::CorrespondenceSet> validation_synth;
     const std::string val_cache = args.get("validation-cache");
     if (!val_cache.empty() && fs::exists(val_cache)) {
-      validation_synth = train::loadCorrespondenceSets(val_cache);
+      validation_synth = train::loadCorrespondenceSets(val_cache, fe.signature());
     } else if (args.getInt("validation-synthetic", 0) > 0) {
       pcl_dgr::synth::DatasetParams sp;
       sp.num_pairs = static_cast<int>(args.getInt("validation-synthetic", 0));
@@ -223,7 +223,7 @@ int main(int argc, char** argv)
       const auto data = pcl_dgr::synth::generateDataset(sp, static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1)) + 1000);
       validation_synth = train::rotatedCopies(train::buildFromSynthetic(data, fe), 1, 4321, false);
       if (!val_cache.empty())
-        train::saveCorrespondenceSets(val_cache, validation_synth);
+        train::saveCorrespondenceSets(val_cache, validation_synth, fe.signature());
     }
 
     double inliers = 0.0;

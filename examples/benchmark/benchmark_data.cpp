@@ -3,6 +3,7 @@
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/frontend/fpfh_features.h>
 #include <pcl_dgr/frontend/voxel_downsample.h>
+#include <pcl/common/transforms.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 
 #include <Eigen/Geometry>
@@ -22,9 +23,32 @@ double secondsSince(std::chrono::steady_clock::time_point t)
 }
 } // namespace
 
-std::shared_ptr<const PreparedCloud> CloudCache::get(const std::string& path)
+CloudCache::CloudCache(const pcl_dgr::frontend::FrontEndOptions& front_end, int feature_threads) : front_end_(front_end)
+{
+  front_end_.threads = feature_threads > 0 ? static_cast<unsigned>(feature_threads) : 0u;
+}
+
+std::shared_ptr<const Cloud> CloudCache::raw(const std::string& path, double* load_seconds)
 {
   {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = raw_.find(path);
+    if (it != raw_.end()) {
+      *load_seconds = 0.0;
+      return it->second;
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::shared_ptr<const Cloud> cloud = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(path);
+  *load_seconds = secondsSince(t0);
+  std::lock_guard<std::mutex> lock(mutex_);
+  return raw_.emplace(path, std::move(cloud)).first->second;
+}
+
+std::shared_ptr<const PreparedCloud> CloudCache::get(const std::string& path, const Eigen::Matrix4d& motion)
+{
+  const bool moved = !motion.isIdentity();
+  if (!moved) {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto it = clouds_.find(path);
     if (it != clouds_.end())
@@ -32,20 +56,24 @@ std::shared_ptr<const PreparedCloud> CloudCache::get(const std::string& path)
   }
   auto pc = std::make_shared<PreparedCloud>();
   pc->path = path;
+  const std::shared_ptr<const Cloud> file = raw(path, &pc->load_seconds);
+  pc->raw_points = file->size();
+  Cloud::ConstPtr input = file;
+  if (moved) {
+    auto m = pcl::make_shared<Cloud>();
+    pcl::transformPointCloud(*file, *m, motion.cast<float>());
+    input = m;
+  }
   auto t0 = std::chrono::steady_clock::now();
-  const Cloud::Ptr raw = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(path);
-  pc->load_seconds = secondsSince(t0);
-  pc->raw_points = raw->size();
-  t0 = std::chrono::steady_clock::now();
-  const pcl::Indices keep = pcl_dgr::frontend::voxelDownsampleIndices(*raw, voxel_size_);
-  pc->voxels = pcl::make_shared<Cloud>(*raw, keep);
+  const pcl::Indices keep = front_end_.downsample ? pcl_dgr::frontend::voxelDownsampleIndices(*input, front_end_.voxel_size)
+                                                  : pcl_dgr::frontend::finiteIndices(*input);
+  pc->voxels = pcl::make_shared<Cloud>(*input, keep);
   pc->voxelize_seconds = secondsSince(t0);
   t0 = std::chrono::steady_clock::now();
-  pcl_dgr::frontend::FpfhOptions fo = pcl_dgr::frontend::FpfhOptions::forVoxelSize(voxel_size_);
-  fo.threads = feature_threads_ > 0 ? static_cast<unsigned>(feature_threads_) : 0u;
-  pc->features = pcl_dgr::frontend::computeFpfh<pcl::PointXYZ>(pc->voxels, fo);
+  pc->features = pcl_dgr::frontend::computeFpfh<pcl::PointXYZ>(pc->voxels, front_end_.fpfh(), &pc->valid, &pc->descriptors);
   pc->feature_seconds = secondsSince(t0);
-  pc->descriptors = pcl_dgr::frontend::toFeatureMatrix(*pc->features, &pc->valid);
+  if (moved)
+    return pc;
   std::lock_guard<std::mutex> lock(mutex_);
   return clouds_.emplace(path, std::move(pc)).first->second;
 }

@@ -1,6 +1,6 @@
 #pragma once
 // Inputs of the benchmark: registration pairs, clouds voxelised and described once, seeded motions.
-#include <pcl_dgr/frontend/feature_matching.h>
+#include <pcl_dgr/frontend/front_end.h>
 #include <pcl_dgr/io/pair_list.h>
 
 #include <pcl/point_cloud.h>
@@ -19,8 +19,8 @@ namespace pcl_dgr_bench {
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using Features = pcl::PointCloud<pcl::FPFHSignature33>;
 
-/// A cloud as every method receives it: voxelised (first point per voxel) and described by FPFH,
-/// both computed once and timed.
+/// A cloud as every method receives it: moved (when the problem moves it), then voxelised (first
+/// point per voxel) and described by FPFH, exactly as a user's cloud arrives; each step timed.
 struct PreparedCloud {
   std::string path;
   Cloud::Ptr voxels;
@@ -33,16 +33,21 @@ struct PreparedCloud {
   double feature_seconds = 0.0;
 };
 
-/// Prepares each file once (thread-safe); later requests reuse it.
+/// Reads each file once and prepares clouds through the library's front end (thread-safe).
 class CloudCache {
 public:
-  CloudCache(double voxel_size, int feature_threads) : voxel_size_(voxel_size), feature_threads_(feature_threads) {}
-  std::shared_ptr<const PreparedCloud> get(const std::string& path);
+  /// @param front_end the front end of the DGR parameters under test (voxel size, FPFH radii,
+  /// normal orientation); every method gets the clouds it produces
+  CloudCache(const pcl_dgr::frontend::FrontEndOptions& front_end, int feature_threads);
+  /// The file under `motion`, applied to the raw points before voxelisation and features. Unmoved
+  /// clouds are cached; moved ones are prepared anew on every call.
+  std::shared_ptr<const PreparedCloud> get(const std::string& path, const Eigen::Matrix4d& motion = Eigen::Matrix4d::Identity());
 
 private:
-  double voxel_size_;
-  int feature_threads_;
+  std::shared_ptr<const Cloud> raw(const std::string& path, double* load_seconds);
+  pcl_dgr::frontend::FrontEndOptions front_end_;
   std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<const Cloud>> raw_;
   std::map<std::string, std::shared_ptr<const PreparedCloud>> clouds_;
 };
 
@@ -51,7 +56,7 @@ struct Problem {
   std::string pair_name;
   int rotation = -1;              ///< -1: as given; k >= 0: the k-th seeded random motion
   std::string source_path, target_path;
-  Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();       ///< applied to the source voxels
+  Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();       ///< applied to the source as read from its file
   Eigen::Matrix4d ground_truth = Eigen::Matrix4d::Identity(); ///< of the moved pair: T M^-1
   double overlap = -1.0;          ///< when known (synthetic data), else -1
 };

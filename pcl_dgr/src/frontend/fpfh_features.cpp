@@ -1,33 +1,186 @@
 #include <pcl_dgr/frontend/fpfh_features.h>
 
-#include <pcl/common/io.h>
-#include <pcl/features/fpfh_omp.h>
-#include <pcl/features/normal_3d_omp.h>
-#include <pcl/search/kdtree.h>
+#include <pcl_dgr/frontend/surface_normals.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-#include <type_traits>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace pcl_dgr {
 namespace frontend {
 
+const char* toString(NormalOrientation orientation)
+{
+  switch (orientation) {
+  case NormalOrientation::SignInvariant: return "sign_invariant";
+  case NormalOrientation::SensorOrigin: return "sensor_origin";
+  }
+  return "unknown";
+}
+
+void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2, Eigen::Vector3f n2,
+                      bool sign_invariant, float& f1, float& f2, float& f3)
+{
+  Eigen::Vector3f d = p2 - p1;
+  const float length = d.norm();
+  if (length == 0.0f) {
+    f1 = f2 = f3 = 0.0f;
+    return;
+  }
+  if (sign_invariant) {
+    if (n1.dot(d) < 0.0f)
+      n1 = -n1;
+    if (n2.dot(d) < 0.0f)
+      n2 = -n2;
+  }
+  const float angle1 = n1.dot(d) / length, angle2 = n2.dot(d) / length;
+  // PCL takes as source the point whose normal makes the smaller angle with the line, comparing
+  // acos(|a|); acos is decreasing, so comparing |a| is the same test without the acos.
+  if (std::fabs(angle1) < std::fabs(angle2)) {
+    std::swap(n1, n2);
+    d = -d;
+    f3 = -angle2;
+  } else {
+    f3 = angle1;
+  }
+  Eigen::Vector3f v = d.cross(n1);
+  const float v_norm = v.norm();
+  if (v_norm == 0.0f) {
+    f1 = f2 = f3 = 0.0f;
+    return;
+  }
+  v /= v_norm;
+  const Eigen::Vector3f w = n1.cross(v);
+  f2 = v.dot(n2);
+  f1 = std::atan2(w.dot(n2), n1.dot(n2));
+}
+
+namespace {
+
+constexpr int kBins = 11;
+constexpr int kDims = 3 * kBins;
+
+inline int binOf(float scaled)
+{
+  const int b = static_cast<int>(std::floor(scaled));
+  return b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
+}
+
+class ThreadCount {
+public:
+  explicit ThreadCount(unsigned threads)
+  {
+#ifdef _OPENMP
+    saved_ = omp_get_max_threads();
+    if (threads > 0)
+      omp_set_num_threads(static_cast<int>(threads));
+#else
+    (void)threads;
+#endif
+  }
+  ~ThreadCount()
+  {
+#ifdef _OPENMP
+    omp_set_num_threads(saved_);
+#endif
+  }
+  ThreadCount(const ThreadCount&) = delete;
+  ThreadCount& operator=(const ThreadCount&) = delete;
+
+private:
+  int saved_ = 1;
+};
+
+} // namespace
+
+FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
+                              const RadiusNeighbourhoods& neighbourhoods, bool sign_invariant, std::vector<char>* valid)
+{
+  const std::size_t n = points.size();
+  if (normals.size() != n || neighbourhoods.numPoints() != n)
+    throw std::invalid_argument("fpfhDescriptors: points, normals and neighbourhoods differ in size");
+  const float theta_scale = static_cast<float>(kBins / (2.0 * M_PI));
+  const float pi = static_cast<float>(M_PI);
+
+  // SPFH of every point with a normal (a point without one contributes nothing).
+  FeatureMatrix spfh = FeatureMatrix::Zero(static_cast<Eigen::Index>(n), kDims);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::int64_t s = 0; s < static_cast<std::int64_t>(n); ++s) {
+    const std::size_t i = static_cast<std::size_t>(s);
+    const int k = neighbourhoods.size(i);
+    if (k < 2 || !normals[i].allFinite())
+      continue;
+    const float increment = 100.0f / static_cast<float>(k - 1);
+    const int* nb = neighbourhoods.indices(i);
+    float* row = spfh.row(s).data();
+    for (int m = 0; m < k; ++m) {
+      const std::size_t j = static_cast<std::size_t>(nb[m]);
+      if (j == i || !normals[j].allFinite())
+        continue;
+      float f1, f2, f3;
+      fpfhPairFeatures(points[i], normals[i], points[j], normals[j], sign_invariant, f1, f2, f3);
+      row[binOf((f1 + pi) * theta_scale)] += increment;
+      row[kBins + binOf((f2 + 1.0f) * (0.5f * kBins))] += increment;
+      row[2 * kBins + binOf((f3 + 1.0f) * (0.5f * kBins))] += increment;
+    }
+  }
+
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  FeatureMatrix out(static_cast<Eigen::Index>(n), kDims);
+  if (valid)
+    valid->assign(n, 0);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::int64_t s = 0; s < static_cast<std::int64_t>(n); ++s) {
+    const std::size_t i = static_cast<std::size_t>(s);
+    float* h = out.row(s).data();
+    std::fill(h, h + kDims, 0.0f);
+    double sum[3] = {0.0, 0.0, 0.0};
+    if (normals[i].allFinite()) {
+      const int k = neighbourhoods.size(i);
+      const int* nb = neighbourhoods.indices(i);
+      const float* d2 = neighbourhoods.squaredDistances(i);
+      for (int m = 0; m < k; ++m) {
+        if (d2[m] == 0.0f)
+          continue;
+        const float weight = 1.0f / d2[m];
+        const float* row = spfh.row(nb[m]).data();
+        for (int b = 0; b < kDims; ++b) {
+          const float value = row[b] * weight;
+          sum[b / kBins] += value;
+          h[b] += value;
+        }
+      }
+    }
+    const bool usable = sum[0] > 0.0 && sum[1] > 0.0 && sum[2] > 0.0;
+    if (!usable) {
+      std::fill(h, h + kDims, nan);
+      continue;
+    }
+    for (int b = 0; b < kDims; ++b)
+      h[b] = static_cast<float>(h[b] * (100.0 / sum[b / kBins]));
+    if (valid)
+      (*valid)[i] = 1;
+  }
+  return out;
+}
+
 namespace {
 
 template <typename PointT>
-bool copyInputNormals(const pcl::PointCloud<PointT>& cloud, pcl::PointCloud<pcl::Normal>& normals)
+bool copyInputNormals(const pcl::PointCloud<PointT>& cloud, std::vector<Eigen::Vector3f>& normals)
 {
   if constexpr (pcl::traits::has_normal_v<PointT>) {
     normals.resize(cloud.size());
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-      const auto& p = cloud[i];
-      if (!std::isfinite(p.normal_x) || !std::isfinite(p.normal_y) || !std::isfinite(p.normal_z))
+      const Eigen::Vector3f n(cloud[i].normal_x, cloud[i].normal_y, cloud[i].normal_z);
+      if (!n.allFinite() || !(n.squaredNorm() > 0.0f))
         return false;
-      normals[i].normal_x = p.normal_x;
-      normals[i].normal_y = p.normal_y;
-      normals[i].normal_z = p.normal_z;
+      normals[i] = n.normalized();
     }
     return true;
   } else {
@@ -41,73 +194,61 @@ bool copyInputNormals(const pcl::PointCloud<PointT>& cloud, pcl::PointCloud<pcl:
 
 template <typename PointT>
 pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
-                                                       const FpfhOptions& options, std::vector<char>* valid)
+                                                       const FpfhOptions& options, std::vector<char>* valid,
+                                                       FeatureMatrix* descriptors)
 {
   if (!cloud)
     throw std::invalid_argument("computeFpfh: null cloud");
-  if (!(options.normal_radius > 0.0) || !(options.feature_radius > 0.0))
+  if (!(options.normal_radius > 0.0) || !(options.feature_radius > 0.0) || !std::isfinite(options.normal_radius) ||
+      !std::isfinite(options.feature_radius))
     throw std::invalid_argument("computeFpfh: radii must be positive");
-  auto features = pcl::make_shared<pcl::PointCloud<pcl::FPFHSignature33>>();
-  if (cloud->empty()) {
-    if (valid)
-      valid->clear();
-    return features;
-  }
+  const ThreadCount threads(options.threads);
+  std::vector<Eigen::Vector3f> points(cloud->size());
+  for (std::size_t i = 0; i < cloud->size(); ++i)
+    points[i] = (*cloud)[i].getVector3fMap();
+  // One search at the larger radius; the normals read its inner prefix.
+  const float feature_radius = static_cast<float>(options.feature_radius);
+  const float normal_radius = static_cast<float>(std::min(options.normal_radius, options.feature_radius));
+  const RadiusNeighbourhoods neighbourhoods(points, feature_radius, normal_radius);
 
-  // Features are computed on xyz only so that every point type goes through PCL's precompiled
-  // <PointXYZ, Normal, FPFHSignature33> instantiation.
-  auto xyz = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  pcl::copyPointCloud(*cloud, *xyz);
-  auto tree = pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  tree->setInputCloud(xyz);
-
-  auto normals = pcl::make_shared<pcl::PointCloud<pcl::Normal>>();
-  if (!(options.use_input_normals && copyInputNormals(*cloud, *normals))) {
-    pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(options.threads);
-    ne.setInputCloud(xyz);
-    ne.setSearchMethod(tree);
-    ne.setRadiusSearch(options.normal_radius);
-    ne.setViewPoint(0.0f, 0.0f, 0.0f);
-    ne.compute(*normals);
-  }
-
-  pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> fpfh(options.threads);
-  fpfh.setInputCloud(xyz);
-  fpfh.setInputNormals(normals);
-  fpfh.setSearchMethod(tree);
-  fpfh.setRadiusSearch(options.feature_radius);
-  fpfh.compute(*features);
-
-  // A point without enough neighbours has no normal; PCL then still returns a finite (all-zero)
-  // histogram, which would match every other such point. Mark those invalid, with NaN entries.
-  for (std::size_t i = 0; i < features->size(); ++i) {
-    auto& h = (*features)[i].histogram;
-    const auto& n = (*normals)[i];
-    float sum = 0.0f;
-    bool finite = std::isfinite(n.normal_x) && std::isfinite(n.normal_y) && std::isfinite(n.normal_z);
-    for (float v : h) {
-      finite = finite && std::isfinite(v);
-      sum += v;
+  std::vector<Eigen::Vector3f> normals;
+  bool sign_invariant = false;
+  if (!(options.use_input_normals && copyInputNormals(*cloud, normals))) {
+    normals = estimateNormals(points, neighbourhoods);
+    switch (options.orientation) {
+    case NormalOrientation::SignInvariant: sign_invariant = true; break;
+    case NormalOrientation::SensorOrigin:
+      orientTowardViewpoint(points, normals, cloud->sensor_origin_.template head<3>());
+      break;
     }
-    if (!finite || !(sum > 0.0f))
-      std::fill(std::begin(h), std::end(h), std::numeric_limits<float>::quiet_NaN());
   }
-  if (valid) {
-    valid->assign(features->size(), 1);
-    for (std::size_t i = 0; i < features->size(); ++i)
-      (*valid)[i] = std::isfinite((*features)[i].histogram[0]) ? 1 : 0;
-  }
+  std::vector<char> ok;
+  FeatureMatrix m = fpfhDescriptors(points, normals, neighbourhoods, sign_invariant, &ok);
+
+  auto features = pcl::make_shared<pcl::PointCloud<pcl::FPFHSignature33>>();
+  features->resize(cloud->size());
+  for (std::size_t i = 0; i < cloud->size(); ++i)
+    std::copy_n(m.row(static_cast<Eigen::Index>(i)).data(), kDims, (*features)[i].histogram);
+  features->is_dense = std::all_of(ok.begin(), ok.end(), [](char c) { return c != 0; });
+  if (valid)
+    *valid = std::move(ok);
+  if (descriptors)
+    *descriptors = std::move(m);
   return features;
 }
 
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
-computeFpfh<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr&, const FpfhOptions&, std::vector<char>*);
+computeFpfh<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr&, const FpfhOptions&, std::vector<char>*,
+                           FeatureMatrix*);
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
-computeFpfh<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>::ConstPtr&, const FpfhOptions&, std::vector<char>*);
+computeFpfh<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>::ConstPtr&, const FpfhOptions&, std::vector<char>*,
+                            FeatureMatrix*);
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
-computeFpfh<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>::ConstPtr&, const FpfhOptions&, std::vector<char>*);
+computeFpfh<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>::ConstPtr&, const FpfhOptions&,
+                              std::vector<char>*, FeatureMatrix*);
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
-computeFpfh<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>::ConstPtr&, const FpfhOptions&, std::vector<char>*);
+computeFpfh<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>::ConstPtr&, const FpfhOptions&,
+                              std::vector<char>*, FeatureMatrix*);
 
 } // namespace frontend
 } // namespace pcl_dgr

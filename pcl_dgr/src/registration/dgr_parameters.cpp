@@ -51,6 +51,8 @@ frontend::FrontEndOptions DGRParameters::frontEndOptions() const
   o.normal_radius_factor = normal_radius_factor;
   o.feature_radius_factor = feature_radius_factor;
   o.downsample = downsample;
+  o.orientation = normal_orientation;
+  o.use_input_normals = use_input_normals;
   o.mutual = mutual_filter;
   o.threads = num_threads > 0 ? static_cast<unsigned>(num_threads) : 0u;
   return o;
@@ -117,6 +119,12 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "downsample") downsample = flag();
   else if (name == "normal_radius_factor") normal_radius_factor = num();
   else if (name == "feature_radius_factor") feature_radius_factor = num();
+  else if (name == "normal_orientation") {
+    if (v == "sign_invariant") normal_orientation = frontend::NormalOrientation::SignInvariant;
+    else if (v == "sensor_origin") normal_orientation = frontend::NormalOrientation::SensorOrigin;
+    else throw std::invalid_argument("normal_orientation must be 'sign_invariant' or 'sensor_origin'");
+  }
+  else if (name == "use_input_normals") use_input_normals = flag();
   else if (name == "mutual_filter") mutual_filter = flag();
   else if (name == "policy.weight_threshold") policy.weight_threshold = num();
   else if (name == "policy.min_weight_sum") policy.min_weight_sum = num();

@@ -45,7 +45,7 @@ Cloud::Ptr toCloud(const std::vector<Eigen::Vector3f>& points)
 }
 
 constexpr char kMagic[8] = {'P', 'D', 'G', 'R', 'C', 'O', 'R', 'R'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 
 template <typename T>
 void put(std::ofstream& out, const T& v)
@@ -190,13 +190,16 @@ std::vector<CorrespondenceSet> buildFromScanCrops(const std::string& scan_path, 
   return sets;
 }
 
-void saveCorrespondenceSets(const std::string& path, const std::vector<CorrespondenceSet>& sets)
+void saveCorrespondenceSets(const std::string& path, const std::vector<CorrespondenceSet>& sets,
+                            const std::string& front_end_signature)
 {
   std::ofstream out(path, std::ios::binary);
   if (!out)
     throw io::IoError("cannot write '" + path + "'");
   out.write(kMagic, 8);
   put(out, kVersion);
+  put(out, static_cast<std::uint32_t>(front_end_signature.size()));
+  out.write(front_end_signature.data(), static_cast<std::streamsize>(front_end_signature.size()));
   put(out, static_cast<std::uint64_t>(sets.size()));
   for (const auto& s : sets) {
     put(out, static_cast<std::uint32_t>(s.name.size()));
@@ -211,7 +214,7 @@ void saveCorrespondenceSets(const std::string& path, const std::vector<Correspon
     throw io::IoError("failed writing '" + path + "'");
 }
 
-std::vector<CorrespondenceSet> loadCorrespondenceSets(const std::string& path)
+std::vector<CorrespondenceSet> loadCorrespondenceSets(const std::string& path, const std::string& front_end_signature)
 {
   std::ifstream in(path, std::ios::binary);
   if (!in)
@@ -224,6 +227,17 @@ std::vector<CorrespondenceSet> loadCorrespondenceSets(const std::string& path)
   get(in, version, path);
   if (version != kVersion)
     throw io::IoError("'" + path + "' has cache version " + std::to_string(version) + ", expected " + std::to_string(kVersion));
+  std::uint32_t signature_length = 0;
+  get(in, signature_length, path);
+  if (signature_length > 4096)
+    throw io::IoError("'" + path + "' is corrupt (front-end signature length " + std::to_string(signature_length) + ")");
+  std::string signature(signature_length, '\0');
+  in.read(&signature[0], signature_length);
+  if (!in)
+    throw io::IoError("'" + path + "' is truncated");
+  if (signature != front_end_signature)
+    throw io::IoError("'" + path + "' was built by another front end (" + signature + ") than this run's (" +
+                      front_end_signature + "): delete it to rebuild");
   std::uint64_t count = 0;
   get(in, count, path);
   std::vector<CorrespondenceSet> sets;

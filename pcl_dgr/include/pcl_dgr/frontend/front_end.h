@@ -9,6 +9,9 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <sstream>
+#include <string>
+
 namespace pcl_dgr {
 namespace frontend {
 
@@ -18,6 +21,8 @@ struct FrontEndOptions {
   double normal_radius_factor = 2.0;
   double feature_radius_factor = 5.0;
   bool downsample = true;
+  NormalOrientation orientation = NormalOrientation::SignInvariant;
+  bool use_input_normals = false;
   bool mutual = false;
   unsigned int threads = 0;
 
@@ -26,8 +31,20 @@ struct FrontEndOptions {
     FpfhOptions o;
     o.normal_radius = normal_radius_factor * voxel_size;
     o.feature_radius = feature_radius_factor * voxel_size;
+    o.orientation = orientation;
+    o.use_input_normals = use_input_normals;
     o.threads = threads;
     return o;
+  }
+  /// @brief Every setting that changes the correspondences, as text (stamps training caches).
+  std::string signature() const
+  {
+    std::ostringstream s;
+    s.precision(9);
+    s << "voxel=" << voxel_size << " normal_radius=" << normal_radius_factor << " feature_radius="
+      << feature_radius_factor << " downsample=" << downsample << " orientation=" << toString(orientation)
+      << " input_normals=" << use_input_normals << " mutual=" << mutual;
+    return s.str();
   }
   MatchOptions matching() const
   {

@@ -33,6 +33,10 @@ struct DGRParameters {
   // Front end
   double normal_radius_factor = 2.0;   ///< normals radius = factor x voxel (0.10 m indoors)
   double feature_radius_factor = 5.0;  ///< FPFH radius = factor x voxel (0.25 m indoors)
+  /// How normal signs are decided for FPFH; the default does not depend on the frame of the clouds.
+  frontend::NormalOrientation normal_orientation = frontend::NormalOrientation::SignInvariant;
+  /// Use the normals of point types that have them (as given) instead of estimating them.
+  bool use_input_normals = false;
   bool mutual_filter = false;          ///< reference: one-directional nearest neighbour
 
   // Weights and the safeguard decision

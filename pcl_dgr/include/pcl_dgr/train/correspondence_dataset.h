@@ -53,10 +53,13 @@ std::vector<CorrespondenceSet> buildFromSynthetic(const synth::Dataset& dataset,
 std::vector<CorrespondenceSet> buildFromScanCrops(const std::string& scan_path, int num_pairs, double crop_size,
                                                   const frontend::FrontEndOptions& front_end, std::uint64_t seed);
 
-/// @brief Binary cache of correspondence sets (versioned, checked on load).
-void saveCorrespondenceSets(const std::string& path, const std::vector<CorrespondenceSet>& sets);
-/// @throws io::IoError if the file is missing, truncated or of another version.
-std::vector<CorrespondenceSet> loadCorrespondenceSets(const std::string& path);
+/// @brief Binary cache of correspondence sets (versioned, checked on load), stamped with the
+/// front end that built them (FrontEndOptions::signature()).
+void saveCorrespondenceSets(const std::string& path, const std::vector<CorrespondenceSet>& sets,
+                            const std::string& front_end_signature);
+/// @throws io::IoError if the file is missing, truncated, of another version, or was built by
+/// another front end than `front_end_signature` (the network must be trained on what inference gives it).
+std::vector<CorrespondenceSet> loadCorrespondenceSets(const std::string& path, const std::string& front_end_signature);
 
 } // namespace train
 } // namespace pcl_dgr

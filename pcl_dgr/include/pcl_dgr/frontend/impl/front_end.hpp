@@ -24,8 +24,7 @@ FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::Const
   FrontEndCloud<PointT> out;
   out.kept = options.downsample ? voxelDownsampleIndices(*cloud, options.voxel_size) : finiteIndices(*cloud);
   out.voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*cloud, out.kept);
-  out.features = computeFpfh<PointT>(out.voxels, options.fpfh());
-  out.descriptors = toFeatureMatrix(*out.features, &out.valid);
+  out.features = computeFpfh<PointT>(out.voxels, options.fpfh(), &out.valid, &out.descriptors);
   return out;
 }
 

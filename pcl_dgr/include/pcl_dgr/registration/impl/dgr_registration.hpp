@@ -174,29 +174,34 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   auto src_voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*input_, src_keep);
   auto tgt_voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*target_, tgt_keep);
 
-  // 2. Descriptors, computed in each cloud's own frame (normals point to its sensor at the origin).
+  // 2. Descriptors: the user's (one per input point), or FPFH on the voxels, whose normals are
+  // oriented by a rule that does not depend on the frame unless the parameters say otherwise.
   typename FeatureCloud::Ptr src_features, tgt_features;
+  std::vector<char> src_valid, tgt_valid;
+  fe::FeatureMatrix src_desc, tgt_desc;
   if (source_features_) {
     src_features = pcl::make_shared<FeatureCloud>(*source_features_, src_keep);
     tgt_features = pcl::make_shared<FeatureCloud>(*target_features_, tgt_keep);
+    try {
+      src_desc = fe::toFeatureMatrix(*src_features, &src_valid);
+      tgt_desc = fe::toFeatureMatrix(*tgt_features, &tgt_valid);
+    } catch (const std::exception& e) {
+      return fail(e.what());
+    }
   } else if constexpr (std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
     const fe::FpfhOptions fo = P.frontEndOptions().fpfh();
-    {
-      ScopedStageTimer t(result_.timings, "features_source");
-      src_features = fe::computeFpfh<PointT>(src_voxels, fo);
+    try {
+      {
+        ScopedStageTimer t(result_.timings, "features_source");
+        src_features = fe::computeFpfh<PointT>(src_voxels, fo, &src_valid, &src_desc);
+      }
+      {
+        ScopedStageTimer t(result_.timings, "features_target");
+        tgt_features = fe::computeFpfh<PointT>(tgt_voxels, fo, &tgt_valid, &tgt_desc);
+      }
+    } catch (const std::exception& e) {
+      return fail(std::string("FPFH failed: ") + e.what());
     }
-    {
-      ScopedStageTimer t(result_.timings, "features_target");
-      tgt_features = fe::computeFpfh<PointT>(tgt_voxels, fo);
-    }
-  }
-  std::vector<char> src_valid, tgt_valid;
-  fe::FeatureMatrix src_desc, tgt_desc;
-  try {
-    src_desc = fe::toFeatureMatrix(*src_features, &src_valid);
-    tgt_desc = fe::toFeatureMatrix(*tgt_features, &tgt_valid);
-  } catch (const std::exception& e) {
-    return fail(e.what());
   }
 
   // 3. Putative correspondences.

@@ -64,6 +64,8 @@ Options:
   --out DIR            write results.md, results.csv and the plots there (default: benchmark_out)
   --no-plots           do not call scripts/plot_benchmark.py
   --save-aligned DIR   one coloured PLY per problem and method: target grey, source under the estimate red
+  --fit-confidence F   fit the confidence model to the 'dgr' rows (label: success) and write its C++
+                       initialiser to F (run it on pairs of rooms the network never saw)
   --json               print the summary as JSON on stdout
   --list-methods       print the method names and exit
   -h, --help           this help
@@ -111,7 +113,7 @@ int main(int argc, char** argv)
     const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only"},
                     {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
                      "seed", "max-translation", "re-threshold", "te-threshold", "limit", "jobs", "threads", "out",
-                     "save-aligned", "model", "set"});
+                     "save-aligned", "model", "set", "fit-confidence"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -281,6 +283,8 @@ int main(int argc, char** argv)
             row.timings = o.timings;
             row.scores = std::move(o.scores);
             row.labels = std::move(o.labels);
+            row.confidence = o.confidence;
+            row.confidence_features = o.confidence_features;
             if (!aligned_dir.empty())
               saveAligned(aligned_dir, row, *moved, *tgt->voxels, o.transform);
             results[i].push_back(row);
@@ -335,6 +339,17 @@ int main(int argc, char** argv)
       f << md.str();
       std::ofstream c(fs::path(out_dir) / "results.csv");
       writeCsv(c, rows);
+    }
+    if (args.has("fit-confidence")) {
+      const std::string method = std::find(method_names.begin(), method_names.end(), "dgr") != method_names.end()
+                                     ? "dgr" : method_names.front();
+      std::ofstream f(args.get("fit-confidence"));
+      std::ostringstream fit;
+      fitConfidence(rows, method, fit);
+      f << fit.str();
+      std::cerr << fit.str();
+      if (!f)
+        throw std::runtime_error("cannot write '" + args.get("fit-confidence") + "'");
     }
     if (!args.has("no-plots")) {
       const fs::path script = fs::path(PCL_DGR_SOURCE_DIR) / "scripts" / "plot_benchmark.py";

@@ -28,7 +28,8 @@ Options:
   --preset NAME        indoor (5 cm voxels, default) or outdoor (30 cm)
   --voxel METRES       voxel size (overrides the preset; every radius scales with it)
   --weighting NAME     default | none | uniform | oracle (oracle needs a ground truth)
-  --safeguard NAME     ransac (default) | prerejective
+  --safeguard NAME     guided_ransac (default: guided by the network) | correspondence_ransac (the
+                       reference: 80 000 uniform hypotheses) | prerejective
   --no-safeguard       never fall back to sample consensus (DGR path only)
   --refinement NAME    adam (the reference's optimiser) | irls | none
   --no-icp             skip the final ICP
@@ -92,13 +93,11 @@ int main(int argc, char** argv)
     params.mutual_filter = args.has("mutual");
     params.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
     params.num_threads = static_cast<int>(args.getInt("threads", 0));
-    const std::string safeguard = args.get("safeguard", "ransac");
-    if (safeguard == "ransac")
-      params.safeguard_method = pcl_dgr::SafeguardMethod::CorrespondenceRansac;
-    else if (safeguard == "prerejective")
-      params.safeguard_method = pcl_dgr::SafeguardMethod::Prerejective;
-    else
-      throw UsageError("--safeguard must be 'ransac' or 'prerejective'");
+    try {
+      params.set("safeguard_method", args.get("safeguard", "guided_ransac"));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
     if (const std::string problem = params.validate(); !problem.empty())
       throw UsageError(problem);
 

@@ -65,6 +65,10 @@ public:
     out.converged = r.converged;
     out.transform = r.transformation;
     out.path = pcl_dgr::core::toString(r.path);
+    if (r.path != pcl_dgr::core::RegistrationPath::None) {
+      out.confidence = r.confidence;
+      out.confidence_features = r.confidence_features;
+    }
     for (const auto& s : r.timings.stages)
       if (s.first != "total")
         out.timings.add(s.first, s.second);

@@ -2,6 +2,7 @@
 // The registration methods the benchmark compares, behind one interface.
 #include "benchmark/benchmark_data.h"
 
+#include <pcl_dgr/core/registration_confidence.h>
 #include <pcl_dgr/core/stage_timer.h>
 
 #include <memory>
@@ -31,6 +32,9 @@ struct MethodOutput {
   /// (||T* x - y|| < 4 v, the training label), for the classifier's precision, recall and ROC.
   std::vector<float> scores;
   std::vector<char> labels;
+  /// DGR: the run's confidence in its pose and the measurements behind it (-1: not available).
+  double confidence = -1.0;
+  pcl_dgr::core::ConfidenceFeatures confidence_features;
 };
 
 /// A registration method under test.

@@ -1,6 +1,7 @@
 #include "benchmark/benchmark_report.h"
 
 #include <pcl_dgr/train/classifier_metrics.h>
+#include <pcl_dgr/train/confidence_calibration.h>
 
 #include <algorithm>
 #include <fstream>
@@ -58,6 +59,9 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
       }
       ++s.problems;
       s.successes += r.success ? 1 : 0;
+      s.converged += r.converged ? 1 : 0;
+      s.correct_not_converged += r.success && !r.converged ? 1 : 0;
+      s.wrong_converged += !r.success && r.converged ? 1 : 0;
       s.dgr_path += r.path == "dgr" ? 1 : 0;
       s.safeguard_path += r.path == "safeguard" ? 1 : 0;
       if (r.success) {
@@ -83,6 +87,8 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
       c.inlier_ratio = static_cast<double>(m.positives) / static_cast<double>(m.positives + m.negatives);
     }
     s.recall = s.problems ? static_cast<double>(s.successes) / s.problems : 0.0;
+    s.precision_converged = s.converged ? static_cast<double>(s.converged - s.wrong_converged) / s.converged : 0.0;
+    s.recall_converged = s.problems ? static_cast<double>(s.converged - s.wrong_converged) / s.problems : 0.0;
     s.mean_te_m = mean(te_ok);
     s.mean_re_deg = mean(re_ok);
     s.median_te_m = median(te_all);
@@ -123,6 +129,14 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
       out << "-";
     out << " |\n";
   }
+  out << "\nWhat each method reported: converged poses, the share of them that are right (precision), right "
+         "poses among all problems with the method's own convergence flag respected, right poses it did not "
+         "trust, and wrong poses it reported as converged:\n\n| method | pairs | recall | converged | precision among "
+         "converged | right and converged | right, not converged | wrong, converged |\n|---|---|---|---|---|---|---|---|\n";
+  for (const auto& s : summaries)
+    out << "| " << s.method << " | " << s.problems << " | " << std::setprecision(1) << 100.0 * s.recall << " % | "
+        << s.converged << " | " << 100.0 * s.precision_converged << " % | " << 100.0 * s.recall_converged << " % | "
+        << s.correct_not_converged << " | " << s.wrong_converged << " |\n";
   out << "\nMedian time per stage (s):\n\n| method | stages |\n|---|---|\n";
   for (const auto& s : summaries) {
     out << "| " << s.method << " | ";
@@ -163,7 +177,9 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
       if (std::find(stage_names.begin(), stage_names.end(), st.first) == stage_names.end())
         stage_names.push_back(st.first);
   out << "pair,rotation,overlap,voxel_size,method,converged,success,path,re_deg,te_m,time_s,feature_time_s,"
-         "total_time_s,source_points,target_points";
+         "total_time_s,source_points,target_points,confidence";
+  for (const char* n : pcl_dgr::core::ConfidenceFeatures::names())
+    out << ",conf_" << n;
   for (const auto& n : stage_names)
     out << ",stage_" << n;
   out << "\n" << std::setprecision(9);
@@ -171,11 +187,35 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
     out << r.pair << ',' << r.rotation << ',' << r.overlap << ',' << r.voxel_size << ',' << r.method << ','
         << (r.converged ? 1 : 0) << ',' << (r.success ? 1 : 0) << ',' << r.path << ',' << r.re_deg << ',' << r.te_m
         << ',' << r.seconds << ',' << r.feature_seconds << ',' << r.seconds + r.feature_seconds << ','
-        << r.source_points << ',' << r.target_points;
+        << r.source_points << ',' << r.target_points << ',' << r.confidence;
+    for (double v : r.confidence_features.values())
+      out << ',' << v;
     for (const auto& n : stage_names)
       out << ',' << r.timings.get(n);
     out << "\n";
   }
+}
+
+pcl_dgr::core::ConfidenceModel fitConfidence(const std::vector<ResultRow>& rows, const std::string& method, std::ostream& out)
+{
+  std::vector<std::array<double, pcl_dgr::core::ConfidenceFeatures::kCount>> x;
+  std::vector<char> y;
+  for (const auto& r : rows)
+    if (r.method == method && r.confidence >= 0.0) {
+      x.push_back(r.confidence_features.values());
+      y.push_back(r.success ? 1 : 0);
+    }
+  const pcl_dgr::train::LogisticFit fit = pcl_dgr::train::fitLogistic(x, y, 1.0);
+  pcl_dgr::core::ConfidenceModel model;
+  for (int k = 0; k < pcl_dgr::core::ConfidenceFeatures::kCount; ++k)
+    model.coefficients[static_cast<std::size_t>(k)] = fit.coefficients[static_cast<std::size_t>(k)];
+  model.intercept = fit.intercept;
+  out << "// " << method << ": " << x.size() << " problems, " << std::count(y.begin(), y.end(), 1)
+      << " right; log-loss " << fit.log_loss << " after " << fit.iterations << " Newton steps\n// features:";
+  for (const char* n : pcl_dgr::core::ConfidenceFeatures::names())
+    out << ' ' << n;
+  out << "\n" << model.toCode();
+  return model;
 }
 
 std::string machineDescription()

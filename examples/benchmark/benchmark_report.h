@@ -31,6 +31,8 @@ struct ResultRow {
   pcl_dgr::core::StageTimings timings;
   std::vector<float> scores;     ///< the network's phi(w) per correspondence (DGR with a model)
   std::vector<char> labels;      ///< ground-truth inlier label per correspondence
+  double confidence = -1.0;      ///< DGR's confidence in its pose (-1: the method has none)
+  pcl_dgr::core::ConfidenceFeatures confidence_features;
 };
 
 /// The inlier network as a classifier: precision and recall at a threshold, area under the ROC.
@@ -49,7 +51,12 @@ struct MethodSummary {
   std::string method;
   std::string settings;
   int problems = 0, successes = 0, dgr_path = 0, safeguard_path = 0;
-  double recall = 0.0;
+  int converged = 0;                 ///< problems the method reported as converged
+  int correct_not_converged = 0;     ///< right poses the method did not trust
+  int wrong_converged = 0;           ///< wrong poses reported as converged (the worst outcome)
+  double recall = 0.0;               ///< right poses / problems, whatever the method said
+  double precision_converged = 0.0;  ///< right poses among the converged ones
+  double recall_converged = 0.0;     ///< right and converged / problems
   double mean_te_m = 0.0, mean_re_deg = 0.0;       ///< over successes
   double median_te_m = 0.0, median_re_deg = 0.0;   ///< over all problems
   double median_seconds = 0.0, mean_seconds = 0.0;
@@ -64,6 +71,10 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
 void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summaries, const SuccessCriteria& criteria,
                    const std::string& header);
 void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows);
+
+/// Fits DGRParameters::confidence_model to the rows of `method` (label: success) by L2-regularised
+/// logistic regression and writes the C++ initialiser and the fit's statistics to `out`.
+pcl_dgr::core::ConfidenceModel fitConfidence(const std::vector<ResultRow>& rows, const std::string& method, std::ostream& out);
 
 /// A one-line description of the machine (CPU model, cores), for the report.
 std::string machineDescription();

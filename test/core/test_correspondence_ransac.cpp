@@ -85,3 +85,100 @@ TEST_CASE("correspondence RANSAC reports failure on unusable input", "[ransac][b
   b(0, 0) = std::numeric_limits<double>::quiet_NaN();
   CHECK_FALSE(correspondenceRansac(b, b).ok);
 }
+
+namespace {
+
+// Weights of an imperfect classifier: inliers mostly high, outliers mostly low, some of each wrong.
+std::vector<float> noisyWeights(const pcl_dgr_test::Problem& p, double flip, std::uint64_t seed)
+{
+  CounterRng rng(seed, 3);
+  std::vector<float> w(static_cast<std::size_t>(p.inlier.size()));
+  for (Eigen::Index i = 0; i < p.inlier.size(); ++i) {
+    const bool says_inlier = (p.inlier[i] != 0) != (rng.uniform() < flip);
+    w[static_cast<std::size_t>(i)] = static_cast<float>(says_inlier ? 0.6 + 0.4 * rng.uniform() : 0.3 * rng.uniform());
+  }
+  return w;
+}
+
+} // namespace
+
+TEST_CASE("guided RANSAC uses the weights: the same pose from far fewer hypotheses", "[ransac][guided]")
+{
+  CounterRng rng(53, 0);
+  const RigidTransform truth = pcl_dgr_test::randomTransform(rng, M_PI, 2.0);
+  const auto p = pcl_dgr_test::makeProblem(4000, truth, 0.01, 0.95, 21, 3.0); // 5 % inliers
+  const std::vector<float> w = noisyWeights(p, 0.1, 7);
+  RansacOptions uniform;
+  uniform.inlier_threshold = 0.05;
+  uniform.confidence = 0.999;
+  RansacOptions guided = uniform;
+  guided.sample_size = 3;
+  guided.min_hypotheses = 1000;
+  const RansacResult u = correspondenceRansac(p.source, p.target, uniform);
+  const RansacResult g = correspondenceRansac(p.source, p.target, guided, &w);
+  REQUIRE(u.ok);
+  REQUIRE(g.ok);
+  CHECK(rotationErrorDeg(g.transform.rotation, truth.rotation) < 2.0);
+  CHECK(translationError(g.transform.translation, truth.translation) < 0.05);
+  INFO("uniform " << u.hypotheses_generated << " hypotheses, guided " << g.hypotheses_generated);
+  CHECK(g.hypotheses_generated * 10 <= u.hypotheses_generated);
+  CHECK(g.score > g.num_inliers); // the gathered weight counts
+}
+
+TEST_CASE("guided RANSAC survives a confidently wrong weighting through its uniform share", "[ransac][guided]")
+{
+  CounterRng rng(59, 0);
+  const RigidTransform truth = pcl_dgr_test::randomTransform(rng, M_PI, 2.0);
+  const auto p = pcl_dgr_test::makeProblem(2000, truth, 0.01, 0.8, 23, 3.0);
+  // Inverted weights: the network is sure of every outlier and gives every inlier zero.
+  std::vector<float> w = noisyWeights(p, 1.0, 9);
+  for (Eigen::Index i = 0; i < p.inlier.size(); ++i)
+    if (p.inlier[i])
+      w[static_cast<std::size_t>(i)] = 0.0f;
+  RansacOptions o;
+  o.sample_size = 3;
+  o.inlier_threshold = 0.05;
+  o.confidence = 0.999;
+  o.min_hypotheses = 1000;
+  o.weight_score = 0.0; // score by inliers alone, so that only the sampling is tested
+  const RansacResult r = correspondenceRansac(p.source, p.target, o, &w);
+  REQUIRE(r.ok);
+  CHECK(rotationErrorDeg(r.transform.rotation, truth.rotation) < 2.0);
+  o.uniform_share = 0.0; // without it no inlier is ever drawn
+  const RansacResult locked = correspondenceRansac(p.source, p.target, o, &w);
+  CHECK((!locked.ok || rotationErrorDeg(locked.transform.rotation, truth.rotation) > 2.0));
+}
+
+TEST_CASE("guided RANSAC is deterministic per seed and independent of thread count", "[ransac][guided][determinism]")
+{
+  CounterRng rng(61, 0);
+  const RigidTransform truth = pcl_dgr_test::randomTransform(rng, M_PI, 2.0);
+  const auto p = pcl_dgr_test::makeProblem(3000, truth, 0.01, 0.9, 25, 3.0);
+  const std::vector<float> w = noisyWeights(p, 0.2, 11);
+  RansacOptions o;
+  o.inlier_threshold = 0.05;
+  o.sample_size = 3;
+  o.confidence = 0.999;
+  o.min_hypotheses = 1000;
+  o.seed = 77;
+  std::vector<RansacResult> runs;
+  for (int threads : {1, 2, 1}) {
+#ifdef _OPENMP
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(threads);
+#endif
+    runs.push_back(correspondenceRansac(p.source, p.target, o, &w));
+#ifdef _OPENMP
+    omp_set_num_threads(saved);
+#else
+    (void)threads;
+#endif
+  }
+  REQUIRE(runs[0].ok);
+  for (const auto& r : runs) {
+    CHECK(r.transform.matrix() == runs[0].transform.matrix());
+    CHECK(r.inliers == runs[0].inliers);
+    CHECK(r.hypotheses_generated == runs[0].hypotheses_generated);
+    CHECK(r.score == runs[0].score);
+  }
+}

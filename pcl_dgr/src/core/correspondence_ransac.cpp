@@ -28,15 +28,17 @@ struct PointsSoA {
 };
 
 struct Score {
+  double score = -1.0;
   int inliers = -1;
+  double weight = 0.0;
   double sse = std::numeric_limits<double>::infinity();
   long long index = std::numeric_limits<long long>::max();
 
-  // More inliers first, then lower squared error, then earlier hypothesis.
+  // Higher score first, then lower squared error, then earlier hypothesis.
   bool betterThan(const Score& o) const
   {
-    if (inliers != o.inliers)
-      return inliers > o.inliers;
+    if (score != o.score)
+      return score > o.score;
     if (sse != o.sse)
       return sse < o.sse;
     return index < o.index;
@@ -45,10 +47,20 @@ struct Score {
 
 constexpr int kChunk = 256;
 
-// Counts inliers of a hypothesis. Gives up (returns -1) as soon as it cannot reach `must_reach`
-// inliers, which never changes the winner because `must_reach` only grows.
-int countInliers(const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
-                 float threshold_sq, const std::atomic<int>& must_reach, double* sse_out)
+// Lock-free maximum of a shared double (the best score so far, which only grows).
+void raiseTo(std::atomic<double>& target, double value)
+{
+  double cur = target.load(std::memory_order_relaxed);
+  while (value > cur && !target.compare_exchange_weak(cur, value, std::memory_order_relaxed)) {
+  }
+}
+
+// Scores a hypothesis: inliers, plus weight_score x their weights when weighted. Gives up (returns
+// false) as soon as it cannot reach `must_reach`, which never changes the winner because
+// `must_reach` only grows. `remaining[c]` bounds what the chunks from c on can still add.
+bool scoreHypothesis(const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
+                     float threshold_sq, const float* weights, float weight_score, const std::vector<double>& remaining,
+                     const std::atomic<double>& must_reach, Score& out)
 {
   const int n = static_cast<int>(src.x.size());
   const float r00 = static_cast<float>(R(0, 0)), r01 = static_cast<float>(R(0, 1)), r02 = static_cast<float>(R(0, 2));
@@ -56,11 +68,11 @@ int countInliers(const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix
   const float r20 = static_cast<float>(R(2, 0)), r21 = static_cast<float>(R(2, 1)), r22 = static_cast<float>(R(2, 2));
   const float t0 = static_cast<float>(t[0]), t1 = static_cast<float>(t[1]), t2 = static_cast<float>(t[2]);
   int count = 0;
-  double sse = 0.0;
-  for (int begin = 0; begin < n; begin += kChunk) {
+  double sse = 0.0, weight = 0.0;
+  for (int begin = 0, c = 0; begin < n; begin += kChunk, ++c) {
     const int end = std::min(n, begin + kChunk);
     int chunk_count = 0;
-    float chunk_sse = 0.0f;
+    float chunk_sse = 0.0f, chunk_weight = 0.0f;
     for (int i = begin; i < end; ++i) {
       const float ex = r00 * src.x[i] + r01 * src.y[i] + r02 * src.z[i] + t0 - tgt.x[i];
       const float ey = r10 * src.x[i] + r11 * src.y[i] + r12 * src.z[i] + t1 - tgt.y[i];
@@ -69,14 +81,20 @@ int countInliers(const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix
       const bool in = d2 < threshold_sq;
       chunk_count += in ? 1 : 0;
       chunk_sse += in ? d2 : 0.0f;
+      if (weights)
+        chunk_weight += in ? weights[i] : 0.0f;
     }
     count += chunk_count;
     sse += chunk_sse;
-    if (count + (n - end) < must_reach.load(std::memory_order_relaxed))
-      return -1;
+    weight += chunk_weight;
+    if (count + weight_score * weight + remaining[static_cast<std::size_t>(c) + 1] < must_reach.load(std::memory_order_relaxed))
+      return false;
   }
-  *sse_out = sse;
-  return count;
+  out.score = count + weight_score * weight;
+  out.inliers = count;
+  out.weight = weight;
+  out.sse = sse;
+  return true;
 }
 
 bool edgeLengthsAgree(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const int* idx, int k,
@@ -119,7 +137,7 @@ std::vector<int> inliersOf(const Eigen::Matrix3Xd& source, const Eigen::Matrix3X
 } // namespace
 
 RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                                  const RansacOptions& options)
+                                  const RansacOptions& options, const std::vector<float>* weights)
 {
   RansacResult result;
   const int n = static_cast<int>(source.cols());
@@ -127,6 +145,53 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   if (target.cols() != n || n < 3 || k < 3 || k > 16 || options.max_hypotheses <= 0 ||
       !(options.inlier_threshold > 0.0) || !source.allFinite() || !target.allFinite())
     return result;
+  if (weights && weights->size() != static_cast<std::size_t>(n))
+    return result;
+
+  // Guidance: cumulative weights for proportional draws; without usable weights, uniform draws.
+  std::vector<double> cdf;
+  double total_weight = 0.0;
+  if (weights) {
+    cdf.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const float w = (*weights)[static_cast<std::size_t>(i)];
+      total_weight += std::isfinite(w) && w > 0.0f ? static_cast<double>(w) : 0.0;
+      cdf[static_cast<std::size_t>(i)] = total_weight;
+    }
+  }
+  const bool guided = total_weight > 0.0;
+  const double uniform_share = guided ? std::clamp(options.uniform_share, 0.0, 1.0) : 1.0;
+  const float weight_score = guided ? static_cast<float>(std::max(0.0, options.weight_score)) : 0.0f;
+  std::vector<float> clean_weights;
+  if (guided) {
+    clean_weights.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const float w = (*weights)[static_cast<std::size_t>(i)];
+      clean_weights[static_cast<std::size_t>(i)] = std::isfinite(w) && w > 0.0f ? std::min(w, 1.0f) : 0.0f;
+    }
+  }
+  const float* score_weights = guided ? clean_weights.data() : nullptr;
+  // remaining[c]: the most that chunks c, c+1, ... can add to a score.
+  const int chunks = (n + kChunk - 1) / kChunk;
+  std::vector<double> remaining(static_cast<std::size_t>(chunks) + 1, 0.0);
+  for (int c = chunks - 1; c >= 0; --c) {
+    double add = 0.0;
+    for (int i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i)
+      add += 1.0 + (score_weights ? weight_score * score_weights[i] : 0.0);
+    remaining[static_cast<std::size_t>(c)] = remaining[static_cast<std::size_t>(c) + 1] + add;
+  }
+  auto drawSample = [&](long long h, int* idx) {
+    CounterRng rng(options.seed, static_cast<std::uint64_t>(h));
+    const bool uniform = uniform_share >= 1.0 || rng.uniform() < uniform_share;
+    for (int j = 0; j < k; ++j) {
+      if (uniform) {
+        idx[j] = static_cast<int>(rng.uniformIndex(static_cast<std::uint64_t>(n)));
+      } else {
+        const auto it = std::upper_bound(cdf.begin(), cdf.end(), rng.uniform() * total_weight);
+        idx[j] = std::min(n - 1, static_cast<int>(it - cdf.begin()));
+      }
+    }
+  };
 
   const PointsSoA src(source), tgt(target);
   const float thr2 = static_cast<float>(options.inlier_threshold * options.inlier_threshold);
@@ -135,7 +200,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   const long long block = 1024;
 
   Score best;
-  std::atomic<int> must_reach{k};
+  std::atomic<double> must_reach{static_cast<double>(k)};
   std::atomic<long long> scored{0};
   long long generated = 0;
   const long long total = options.max_hypotheses;
@@ -151,9 +216,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
       Eigen::Matrix3Xd xs(3, k), ys(3, k);
 #pragma omp for schedule(static) nowait
       for (long long h = begin; h < end; ++h) {
-        CounterRng rng(options.seed, static_cast<std::uint64_t>(h));
-        for (int j = 0; j < k; ++j)
-          idx[j] = static_cast<int>(rng.uniformIndex(static_cast<std::uint64_t>(n)));
+        drawSample(h, idx);
         if (options.edge_length_similarity > 0.0 &&
             !edgeLengthsAgree(source, target, idx, k, options.edge_length_similarity))
           continue;
@@ -173,16 +236,14 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
             continue;
         }
         ++local_scored;
-        double sse = 0.0;
-        const int count = countInliers(src, tgt, fit.transform.rotation, fit.transform.translation, thr2, must_reach, &sse);
-        if (count < 0)
+        Score s;
+        s.index = h;
+        if (!scoreHypothesis(src, tgt, fit.transform.rotation, fit.transform.translation, thr2, score_weights, weight_score,
+                             remaining, must_reach, s))
           continue;
-        Score s{count, sse, h};
         if (s.betterThan(local)) {
           local = s;
-          int cur = must_reach.load(std::memory_order_relaxed);
-          while (count > cur && !must_reach.compare_exchange_weak(cur, count, std::memory_order_relaxed)) {
-          }
+          raiseTo(must_reach, s.score);
         }
       }
       scored += local_scored;
@@ -194,9 +255,13 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
       best = block_best;
     generated = end;
 
-    if (options.confidence < 1.0 && best.inliers > 0) {
-      const double ratio = static_cast<double>(best.inliers) / n;
-      const double p_all = std::pow(ratio, k);
+    // Stop once a better all-inlier sample would most likely have been drawn already: the chance
+    // that one draw is an inlier of the best pose mixes the uniform and the weighted draws.
+    if (options.confidence < 1.0 && best.inliers > 0 && generated >= options.min_hypotheses) {
+      double q = static_cast<double>(best.inliers) / n;
+      if (guided)
+        q = uniform_share * q + (1.0 - uniform_share) * std::min(1.0, best.weight / total_weight);
+      const double p_all = std::pow(q, k);
       if (p_all >= 1.0)
         break;
       if (p_all > 0.0) {
@@ -214,12 +279,12 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
 
   // Regenerate the winning hypothesis (cheaper than storing every model).
   {
-    CounterRng rng(options.seed, static_cast<std::uint64_t>(best.index));
+    int idx[16];
+    drawSample(best.index, idx);
     Eigen::Matrix3Xd xs(3, k), ys(3, k);
     for (int j = 0; j < k; ++j) {
-      const int i = static_cast<int>(rng.uniformIndex(static_cast<std::uint64_t>(n)));
-      xs.col(j) = source.col(i);
-      ys.col(j) = target.col(i);
+      xs.col(j) = source.col(idx[j]);
+      ys.col(j) = target.col(idx[j]);
     }
     result.transform = weightedProcrustes(xs, ys, unit).transform;
   }
@@ -245,6 +310,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   result.num_inliers = static_cast<int>(result.inliers.size());
   result.fitness = static_cast<double>(result.num_inliers) / n;
   result.inlier_rmse = result.num_inliers > 0 ? std::sqrt(sse / result.num_inliers) : 0.0;
+  result.score = best.score;
   result.ok = result.num_inliers >= k;
   return result;
 }

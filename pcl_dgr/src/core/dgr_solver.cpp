@@ -18,11 +18,12 @@ const char* toString(RegistrationPath path)
 }
 
 SafeguardOutcome ransacSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                                 const RansacOptions& options)
+                                 const RansacOptions& options, const std::vector<float>* weights)
 {
   SafeguardOutcome out;
-  out.method = "correspondence_ransac";
-  const RansacResult r = correspondenceRansac(source, target, options);
+  out.method = weights ? "guided_ransac" : "correspondence_ransac";
+  const RansacResult r = correspondenceRansac(source, target, options, weights);
+  out.hypotheses = r.hypotheses_generated;
   out.ok = r.ok;
   out.transform = r.transform;
   out.num_inliers = r.num_inliers;
@@ -46,6 +47,7 @@ void verifyAgainstSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3
                             const DgrSolverOptions& options, const SafeguardFunction& safeguard, DgrSolution& sol)
 {
   const double threshold = options.ransac.inlier_threshold;
+  const std::vector<float>* guide = options.guided_safeguard && !sol.weights.empty() ? &sol.weights : nullptr;
   const int dgr_inliers = countInliers(source, target, sol.transform, threshold);
   const double needed = options.verify_inlier_fraction * static_cast<double>(source.cols());
   if (dgr_inliers >= needed)
@@ -53,7 +55,7 @@ void verifyAgainstSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3
   sol.verified = true;
   {
     ScopedStageTimer t(sol.timings, "safeguard");
-    sol.safeguard = safeguard ? safeguard(source, target) : ransacSafeguard(source, target, options.ransac);
+    sol.safeguard = safeguard ? safeguard(source, target) : ransacSafeguard(source, target, options.ransac, guide);
   }
   const int safeguard_inliers =
       sol.safeguard.ok ? countInliers(source, target, sol.safeguard.transform, threshold) : 0;
@@ -169,8 +171,9 @@ DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& tar
   }
   sol.path = RegistrationPath::Safeguard;
   {
+    const std::vector<float>* guide = options.guided_safeguard && !sol.weights.empty() ? &sol.weights : nullptr;
     ScopedStageTimer t(sol.timings, "safeguard");
-    sol.safeguard = safeguard ? safeguard(source, target) : ransacSafeguard(source, target, options.ransac);
+    sol.safeguard = safeguard ? safeguard(source, target) : ransacSafeguard(source, target, options.ransac, guide);
   }
   sol.converged = sol.safeguard.ok && sol.safeguard.num_inliers >= options.min_safeguard_inliers;
   if (sol.converged) {

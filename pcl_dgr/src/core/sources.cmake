@@ -9,4 +9,5 @@ set(PCL_DGR_CORE_SOURCES
   src/core/radius_grid.cpp
   src/core/point_to_point_icp.cpp
   src/core/inlier_network.cpp
+  src/core/registration_confidence.cpp
 )

@@ -17,14 +17,14 @@ namespace frontend {
 const char* toString(NormalOrientation orientation)
 {
   switch (orientation) {
-  case NormalOrientation::SignInvariant: return "sign_invariant";
+  case NormalOrientation::Neighbourhood: return "neighbourhood";
   case NormalOrientation::SensorOrigin: return "sensor_origin";
   }
   return "unknown";
 }
 
 void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2, Eigen::Vector3f n2,
-                      bool sign_invariant, float& f1, float& f2, float& f3)
+                      bool coplanar_rule, float& f1, float& f2, float& f3)
 {
   Eigen::Vector3f d = p2 - p1;
   const float length = d.norm();
@@ -32,13 +32,15 @@ void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen
     f1 = f2 = f3 = 0.0f;
     return;
   }
-  if (sign_invariant) {
-    if (n1.dot(d) < 0.0f)
-      n1 = -n1;
-    if (n2.dot(d) < 0.0f)
-      n2 = -n2;
+  const float angle1 = n1.dot(d) / length;
+  float angle2 = n2.dot(d) / length;
+  // On a plane both tangent planes contain the line and n1 . n2 = +-1 decides theta (0 or pi);
+  // a per-point sign vote is weakest there, so such a pair takes its relative sign from geometry.
+  if (coplanar_rule && std::fabs(angle1) < kCoplanarCosine && std::fabs(angle2) < kCoplanarCosine &&
+      n1.dot(n2) < 0.0f) {
+    n2 = -n2;
+    angle2 = -angle2;
   }
-  const float angle1 = n1.dot(d) / length, angle2 = n2.dot(d) / length;
   // PCL takes as source the point whose normal makes the smaller angle with the line, comparing
   // acos(|a|); acos is decreasing, so comparing |a| is the same test without the acos.
   if (std::fabs(angle1) < std::fabs(angle2)) {
@@ -58,6 +60,53 @@ void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen
   const Eigen::Vector3f w = n1.cross(v);
   f2 = v.dot(n2);
   f1 = std::atan2(w.dot(n2), n1.dot(n2));
+}
+
+void orientTowardNeighbourhood(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::Vector3f>& normals,
+                               const RadiusNeighbourhoods& neighbourhoods)
+{
+  const std::size_t n = points.size();
+  // Measured on the redkitchen pairs and 40 synthetic pairs (matching inlier ratio): 0 (vote
+  // alone) 0.108 / 0.0245, 0.1 0.112 / 0.0251, 0.3 0.113 / 0.0239.
+  constexpr double tau = 0.1;
+  // The vote of each point: how decidedly its neighbours lie on one side of its tangent plane.
+  std::vector<double> clarity(n, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t s = 0; s < static_cast<std::int64_t>(n); ++s) {
+    const std::size_t i = static_cast<std::size_t>(s);
+    if (!normals[i].allFinite())
+      continue;
+    const Eigen::Vector3d normal = normals[i].cast<double>();
+    const int* nb = neighbourhoods.indices(i);
+    double vote = 0.0, magnitude = 0.0;
+    for (int m = 0; m < neighbourhoods.size(i); ++m) {
+      const double h = normal.dot((points[static_cast<std::size_t>(nb[m])] - points[i]).cast<double>());
+      vote += h;
+      magnitude += std::abs(h);
+    }
+    if (vote < 0.0)
+      normals[i] = -normals[i];
+    clarity[i] = magnitude > 0.0 ? std::abs(vote) / magnitude : 0.0;
+  }
+  // Where the vote is close to a tie (a plane, where float noise could decide it), agree with the
+  // neighbours whose vote was clear instead.
+  std::vector<Eigen::Vector3f> decided = normals;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t s = 0; s < static_cast<std::int64_t>(n); ++s) {
+    const std::size_t i = static_cast<std::size_t>(s);
+    if (clarity[i] >= tau || !normals[i].allFinite())
+      continue;
+    const int* nb = neighbourhoods.indices(i);
+    double agreement = 0.0;
+    for (int m = 0; m < neighbourhoods.size(i); ++m) {
+      const std::size_t j = static_cast<std::size_t>(nb[m]);
+      if (j != i && clarity[j] >= tau)
+        agreement += clarity[j] * static_cast<double>(normals[i].dot(normals[j]));
+    }
+    if (agreement < 0.0)
+      decided[i] = -normals[i];
+  }
+  normals = std::move(decided);
 }
 
 namespace {
@@ -99,7 +148,7 @@ private:
 } // namespace
 
 FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
-                              const RadiusNeighbourhoods& neighbourhoods, bool sign_invariant, std::vector<char>* valid)
+                              const RadiusNeighbourhoods& neighbourhoods, bool coplanar_rule, std::vector<char>* valid)
 {
   const std::size_t n = points.size();
   if (normals.size() != n || neighbourhoods.numPoints() != n)
@@ -123,7 +172,7 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
       if (j == i || !normals[j].allFinite())
         continue;
       float f1, f2, f3;
-      fpfhPairFeatures(points[i], normals[i], points[j], normals[j], sign_invariant, f1, f2, f3);
+      fpfhPairFeatures(points[i], normals[i], points[j], normals[j], coplanar_rule, f1, f2, f3);
       row[binOf((f1 + pi) * theta_scale)] += increment;
       row[kBins + binOf((f2 + 1.0f) * (0.5f * kBins))] += increment;
       row[2 * kBins + binOf((f3 + 1.0f) * (0.5f * kBins))] += increment;
@@ -195,7 +244,7 @@ bool copyInputNormals(const pcl::PointCloud<PointT>& cloud, std::vector<Eigen::V
 template <typename PointT>
 pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
                                                        const FpfhOptions& options, std::vector<char>* valid,
-                                                       FeatureMatrix* descriptors)
+                                                       FeatureMatrix* descriptors, std::vector<Eigen::Vector3f>* normals_out)
 {
   if (!cloud)
     throw std::invalid_argument("computeFpfh: null cloud");
@@ -212,18 +261,21 @@ pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::Point
   const RadiusNeighbourhoods neighbourhoods(points, feature_radius, normal_radius);
 
   std::vector<Eigen::Vector3f> normals;
-  bool sign_invariant = false;
+  bool coplanar_rule = false;
   if (!(options.use_input_normals && copyInputNormals(*cloud, normals))) {
     normals = estimateNormals(points, neighbourhoods);
     switch (options.orientation) {
-    case NormalOrientation::SignInvariant: sign_invariant = true; break;
+    case NormalOrientation::Neighbourhood:
+      orientTowardNeighbourhood(points, normals, neighbourhoods);
+      coplanar_rule = true;
+      break;
     case NormalOrientation::SensorOrigin:
       orientTowardViewpoint(points, normals, cloud->sensor_origin_.template head<3>());
       break;
     }
   }
   std::vector<char> ok;
-  FeatureMatrix m = fpfhDescriptors(points, normals, neighbourhoods, sign_invariant, &ok);
+  FeatureMatrix m = fpfhDescriptors(points, normals, neighbourhoods, coplanar_rule, &ok);
 
   auto features = pcl::make_shared<pcl::PointCloud<pcl::FPFHSignature33>>();
   features->resize(cloud->size());
@@ -234,21 +286,39 @@ pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::Point
     *valid = std::move(ok);
   if (descriptors)
     *descriptors = std::move(m);
+  if (normals_out)
+    *normals_out = std::move(normals);
   return features;
+}
+
+template <typename PointT>
+std::vector<Eigen::Vector3f> voxelNormals(const pcl::PointCloud<PointT>& cloud, double radius)
+{
+  if (!(radius > 0.0) || !std::isfinite(radius))
+    throw std::invalid_argument("voxelNormals: the radius must be positive");
+  std::vector<Eigen::Vector3f> points(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    points[i] = cloud[i].getVector3fMap();
+  const RadiusNeighbourhoods neighbourhoods(points, static_cast<float>(radius), static_cast<float>(radius));
+  return estimateNormals(points, neighbourhoods);
 }
 
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr&, const FpfhOptions&, std::vector<char>*,
-                           FeatureMatrix*);
+                           FeatureMatrix*, std::vector<Eigen::Vector3f>*);
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>::ConstPtr&, const FpfhOptions&, std::vector<char>*,
-                            FeatureMatrix*);
+                            FeatureMatrix*, std::vector<Eigen::Vector3f>*);
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>::ConstPtr&, const FpfhOptions&,
-                              std::vector<char>*, FeatureMatrix*);
+                              std::vector<char>*, FeatureMatrix*, std::vector<Eigen::Vector3f>*);
 template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>::ConstPtr&, const FpfhOptions&,
-                              std::vector<char>*, FeatureMatrix*);
+                              std::vector<char>*, FeatureMatrix*, std::vector<Eigen::Vector3f>*);
+template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>&, double);
+template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>&, double);
+template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>&, double);
+template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>&, double);
 
 } // namespace frontend
 } // namespace pcl_dgr

@@ -8,6 +8,7 @@ namespace pcl_dgr {
 const char* toString(SafeguardMethod method)
 {
   switch (method) {
+  case SafeguardMethod::GuidedRansac: return "guided_ransac";
   case SafeguardMethod::CorrespondenceRansac: return "correspondence_ransac";
   case SafeguardMethod::Prerejective: return "prerejective";
   }
@@ -77,6 +78,14 @@ core::DgrSolverOptions DGRParameters::solverOptions() const
   o.ransac.confidence = ransac_confidence;
   o.ransac.refine_on_inliers = ransac_refine_on_inliers;
   o.ransac.seed = seed;
+  o.guided_safeguard = safeguard_method == SafeguardMethod::GuidedRansac;
+  if (o.guided_safeguard) {
+    o.ransac.sample_size = guided_sample_size;
+    o.ransac.confidence = guided_confidence;
+    o.ransac.uniform_share = guided_uniform_share;
+    o.ransac.weight_score = guided_weight_score;
+    o.ransac.min_hypotheses = guided_min_hypotheses;
+  }
   return o;
 }
 
@@ -120,9 +129,9 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "normal_radius_factor") normal_radius_factor = num();
   else if (name == "feature_radius_factor") feature_radius_factor = num();
   else if (name == "normal_orientation") {
-    if (v == "sign_invariant") normal_orientation = frontend::NormalOrientation::SignInvariant;
+    if (v == "neighbourhood") normal_orientation = frontend::NormalOrientation::Neighbourhood;
     else if (v == "sensor_origin") normal_orientation = frontend::NormalOrientation::SensorOrigin;
-    else throw std::invalid_argument("normal_orientation must be 'sign_invariant' or 'sensor_origin'");
+    else throw std::invalid_argument("normal_orientation must be 'neighbourhood' or 'sensor_origin'");
   }
   else if (name == "use_input_normals") use_input_normals = flag();
   else if (name == "mutual_filter") mutual_filter = flag();
@@ -132,9 +141,10 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "use_safeguard") use_safeguard = flag();
   else if (name == "verify_inlier_fraction") verify_inlier_fraction = num();
   else if (name == "safeguard_method") {
-    if (v == "correspondence_ransac" || v == "ransac") safeguard_method = SafeguardMethod::CorrespondenceRansac;
+    if (v == "guided_ransac" || v == "guided") safeguard_method = SafeguardMethod::GuidedRansac;
+    else if (v == "correspondence_ransac" || v == "ransac") safeguard_method = SafeguardMethod::CorrespondenceRansac;
     else if (v == "prerejective") safeguard_method = SafeguardMethod::Prerejective;
-    else throw std::invalid_argument("safeguard_method must be 'ransac' or 'prerejective'");
+    else throw std::invalid_argument("safeguard_method must be 'guided_ransac', 'correspondence_ransac' or 'prerejective'");
   }
   else if (name == "min_safeguard_inliers") min_safeguard_inliers = integer();
   else if (name == "ransac_threshold_factor") ransac_threshold_factor = num();
@@ -143,6 +153,11 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "ransac_edge_length_similarity") ransac_edge_length_similarity = num();
   else if (name == "ransac_confidence") ransac_confidence = num();
   else if (name == "ransac_refine_on_inliers") ransac_refine_on_inliers = flag();
+  else if (name == "guided_sample_size") guided_sample_size = integer();
+  else if (name == "guided_confidence") guided_confidence = num();
+  else if (name == "guided_uniform_share") guided_uniform_share = num();
+  else if (name == "guided_weight_score") guided_weight_score = num();
+  else if (name == "guided_min_hypotheses") guided_min_hypotheses = integer();
   else if (name == "prerejective_iterations") prerejective_iterations = integer();
   else if (name == "use_refinement") use_refinement = flag();
   else if (name == "consensus_hypotheses") consensus_hypotheses = integer();
@@ -155,6 +170,7 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "use_icp") use_icp = flag();
   else if (name == "icp_distance_factor") icp_distance_factor = num();
   else if (name == "icp_max_iterations") icp_max_iterations = integer();
+  else if (name == "min_confidence") min_confidence = num();
   else if (name == "seed") seed = static_cast<std::uint64_t>(integer());
   else if (name == "num_threads") num_threads = integer();
   else throw std::invalid_argument("unknown parameter '" + name + "'");
@@ -170,16 +186,22 @@ std::string DGRParameters::validate() const
   if (!positive(ransac_threshold_factor) || !positive(refinement_quantization_factor) || !positive(icp_distance_factor) ||
       !positive(prerejective_distance_factor))
     return "distance factors must be positive";
-  if (ransac_max_hypotheses <= 0 || ransac_sample_size < 3 || ransac_sample_size > 16)
+  if (ransac_max_hypotheses <= 0 || ransac_sample_size < 3 || ransac_sample_size > 16 || guided_sample_size < 3 ||
+      guided_sample_size > 16)
     return "RANSAC needs max_hypotheses > 0 and a sample size in [3, 16]";
-  if (!(ransac_confidence > 0.0 && ransac_confidence <= 1.0))
+  if (!(ransac_confidence > 0.0 && ransac_confidence <= 1.0) || !(guided_confidence > 0.0 && guided_confidence <= 1.0))
     return "RANSAC confidence must be in (0, 1]";
+  if (!(guided_uniform_share >= 0.0 && guided_uniform_share <= 1.0) || !(guided_weight_score >= 0.0) ||
+      guided_min_hypotheses < 0)
+    return "guided safeguard: uniform share in [0, 1], weight score >= 0, min hypotheses >= 0";
   if (!(policy.weight_threshold >= 0.0 && policy.weight_threshold < 1.0))
     return "weight threshold must be in [0, 1)";
   if (policy.min_weight_sum < 0.0 || policy.min_weight_fraction < 0.0 || policy.min_weight_fraction > 1.0)
     return "safeguard thresholds must be non-negative (fraction at most 1)";
   if (!(verify_inlier_fraction >= 0.0 && verify_inlier_fraction <= 1.0))
     return "verify_inlier_fraction must lie in [0, 1]";
+  if (!(min_confidence >= 0.0 && min_confidence <= 1.0))
+    return "min_confidence must lie in [0, 1]";
   if (icp_max_iterations < 0 || prerejective_iterations <= 0 || consensus_hypotheses < 0)
     return "iteration counts must be positive";
   return {};

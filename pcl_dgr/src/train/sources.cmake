@@ -3,5 +3,6 @@ set(PCL_DGR_TRAIN_SOURCES
   src/train/correspondence_dataset.cpp
   src/train/losses.cpp
   src/train/classifier_metrics.cpp
+  src/train/confidence_calibration.cpp
   src/train/trainer.cpp
 )

@@ -26,6 +26,15 @@ struct RansacOptions {
   double confidence = 1.0;
   /// Re-estimate the best hypothesis on all its inliers (least squares), repeated while it gains inliers.
   bool refine_on_inliers = false;
+  /// With weights (correspondenceRansac's `weights`): the share of hypotheses whose sample is drawn
+  /// uniformly; the others draw each correspondence with probability proportional to its weight.
+  /// The uniform share keeps a confidently wrong weighting from locking the search out.
+  double uniform_share = 0.25;
+  /// With weights: a hypothesis scores (inliers + weight_score x the inliers' summed weight), so
+  /// that the weighting breaks near-ties between poses. 0: the inlier count alone.
+  double weight_score = 1.0;
+  /// The confidence stop is not checked before this many hypotheses.
+  int min_hypotheses = 0;
   std::uint64_t seed = 0;
 };
 
@@ -36,6 +45,7 @@ struct RansacResult {
   int num_inliers = 0;
   double fitness = 0.0;           ///< inlier fraction over all correspondences
   double inlier_rmse = 0.0;       ///< RMSE of the inlier residuals (metres)
+  double score = 0.0;             ///< inliers + weight_score x their weight (the inlier count without weights)
   int hypotheses_generated = 0;
   int hypotheses_scored = 0;      ///< generated minus those pre-rejected
   std::vector<int> inliers;       ///< indices of the inlier correspondences of the best hypothesis
@@ -43,8 +53,11 @@ struct RansacResult {
 
 /// @brief Robustly fits a rigid transform to correspondences (column i of source <-> column i of
 /// target). Deterministic for a given seed, independent of the number of OpenMP threads.
+/// @param weights optional non-negative weight per correspondence (the network's inlier
+/// probabilities): samples are drawn guided by them and hypotheses scored by the weight they
+/// gather (RansacOptions::uniform_share, weight_score); null or all-zero: uniform, the reference.
 RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                                  const RansacOptions& options = {});
+                                  const RansacOptions& options = {}, const std::vector<float>* weights = nullptr);
 
 /// @brief Outcome of weightedConsensus().
 struct WeightedConsensusResult {

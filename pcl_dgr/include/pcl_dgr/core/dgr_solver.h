@@ -41,7 +41,8 @@ struct SafeguardOutcome {
   RigidTransform transform;
   int num_inliers = 0;
   double fitness = 0.0;     ///< inlier fraction of the correspondences
-  std::string method;       ///< e.g. "correspondence_ransac", "prerejective"
+  int hypotheses = 0;       ///< hypotheses generated (RANSAC safeguards)
+  std::string method;       ///< e.g. "guided_ransac", "correspondence_ransac", "prerejective"
   std::string message;
 };
 
@@ -62,6 +63,9 @@ struct DgrSolverOptions {
   /// at low overlap; an inlier count cannot be argued with.
   double verify_inlier_fraction = 0.05;
   RansacOptions ransac;               ///< the default safeguard's settings
+  /// The default safeguard draws its samples guided by the clipped weights and scores hypotheses by
+  /// the weight they gather (RansacOptions::uniform_share, weight_score); false: uniform, the reference.
+  bool guided_safeguard = true;
   int min_safeguard_inliers = 10;     ///< fewer inliers than this: the safeguard failed
 };
 
@@ -86,9 +90,10 @@ struct DgrSolution {
 /// @brief Signature of a safeguard estimator on the correspondences.
 using SafeguardFunction = std::function<SafeguardOutcome(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target)>;
 
-/// @brief The default safeguard: correspondence RANSAC (the reference's choice).
+/// @brief The default safeguard: correspondence RANSAC (the reference's choice), guided by
+/// `weights` when given.
 SafeguardOutcome ransacSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                                 const RansacOptions& options);
+                                 const RansacOptions& options, const std::vector<float>* weights = nullptr);
 
 /// @brief Chooses and runs the DGR path or the safeguard for weighted correspondences.
 /// @param weights raw weights in [0, 1] (one per column), or empty when no weighting stage ran

@@ -17,10 +17,13 @@ namespace frontend {
 
 /// @brief How the sign of the normals is decided before FPFH, which depends on it.
 enum class NormalOrientation {
-  /// No orientation: each pair feature is computed with both normals turned toward the other
-  /// point of the pair, so the descriptor does not depend on any normal's sign, nor on the frame
-  /// the cloud is given in. The default (see docs/architecture.md, "Frame invariance").
-  SignInvariant,
+  /// Frame-free (the default): each normal points to the side of its tangent plane where its
+  /// FPFH neighbourhood lies (n . sum_j (p_j - p) >= 0, the sign disambiguation of local reference
+  /// frames such as SHOT's), and a pair whose normals are both nearly perpendicular to the line
+  /// between the points (coplanar tangent planes, where that vote is weakest) has its second
+  /// normal turned to agree with the first. Nothing depends on the frame the cloud is given in
+  /// (docs/architecture.md, "Frame invariance").
+  Neighbourhood,
   /// Toward the cloud's `sensor_origin_` (PCL's NormalEstimation convention; the origin unless
   /// set), then PCL's FPFH. Right for a cloud in its sensor frame, wrong once the cloud is moved
   /// (pcl::transformPointCloud does not move sensor_origin_).
@@ -36,7 +39,7 @@ struct FpfhOptions {
   double feature_radius = 0.25;
   /// Threads for the parallel loops (0: the OpenMP setting).
   unsigned int threads = 0;
-  NormalOrientation orientation = NormalOrientation::SignInvariant;
+  NormalOrientation orientation = NormalOrientation::Neighbourhood;
   /// Use the cloud's own normals when the point type has them and all are finite; they are used
   /// as given (oriented by the user), with PCL's signed FPFH.
   bool use_input_normals = false;
@@ -53,26 +56,41 @@ struct FpfhOptions {
 /// @brief The three pair features of PCL's computePairFeatures (Rusu 2009): theta (f1, angle in
 /// [-pi, pi]), alpha (f2) and phi (f3), for points p1, p2 with unit normals n1, n2. A degenerate
 /// pair (coincident points, or a normal along the line) gives zeros, as PCL's FPFH bins it.
-/// With `sign_invariant`, both normals are first turned toward the other point of the pair.
+/// With `coplanar_rule`, when both normals are within kCoplanarCosine of perpendicular to the line
+/// and point to opposite sides, the second is flipped first (NormalOrientation::Neighbourhood).
 void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2, Eigen::Vector3f n2,
-                      bool sign_invariant, float& f1, float& f2, float& f3);
+                      bool coplanar_rule, float& f1, float& f2, float& f3);
+
+/// @brief |n . d| below which a pair counts as coplanar for the coplanar rule (about 6 degrees).
+constexpr float kCoplanarCosine = 0.1f;
+
+/// @brief Flips every normal toward the side of its tangent plane where its neighbourhood lies.
+void orientTowardNeighbourhood(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::Vector3f>& normals,
+                               const RadiusNeighbourhoods& neighbourhoods);
 
 /// @brief FPFH (33 bins, each third summing to 100) of every point from its neighbourhood within
 /// the feature radius, with PCL's conventions: SPFH increments 100 / (k - 1), neighbours weighted
 /// by 1 / squared distance, the point's own SPFH not added. Points without a normal or with an
 /// empty histogram get an all-NaN row and `valid[i] = 0`.
 FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
-                              const RadiusNeighbourhoods& neighbourhoods, bool sign_invariant,
+                              const RadiusNeighbourhoods& neighbourhoods, bool coplanar_rule,
                               std::vector<char>* valid = nullptr);
 
 /// @brief FPFH of every point of `cloud` (normals estimated on the cloud itself and oriented as
 /// `options.orientation` says). Points without a usable normal get an all-NaN histogram.
-/// @param descriptors optional: the same descriptors as a FeatureMatrix
 /// @param valid set to 1 for points whose descriptor is usable
+/// @param descriptors optional: the same descriptors as a FeatureMatrix
+/// @param normals optional: the oriented unit normals used (NaN: none)
 template <typename PointT>
 pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
                                                        const FpfhOptions& options, std::vector<char>* valid = nullptr,
-                                                       FeatureMatrix* descriptors = nullptr);
+                                                       FeatureMatrix* descriptors = nullptr,
+                                                       std::vector<Eigen::Vector3f>* normals = nullptr);
+
+/// @brief Unoriented unit normals of every point from its neighbours within `radius` (NaN where
+/// fewer than 3), as the FPFH front end estimates them.
+template <typename PointT>
+std::vector<Eigen::Vector3f> voxelNormals(const pcl::PointCloud<PointT>& cloud, double radius);
 
 } // namespace frontend
 } // namespace pcl_dgr

@@ -21,7 +21,7 @@ struct FrontEndOptions {
   double normal_radius_factor = 2.0;
   double feature_radius_factor = 5.0;
   bool downsample = true;
-  NormalOrientation orientation = NormalOrientation::SignInvariant;
+  NormalOrientation orientation = NormalOrientation::Neighbourhood;
   bool use_input_normals = false;
   bool mutual = false;
   unsigned int threads = 0;

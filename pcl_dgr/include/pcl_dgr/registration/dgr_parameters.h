@@ -2,6 +2,7 @@
 /// @file Parameters of the DGR pipeline and the indoor/outdoor presets.
 
 #include <pcl_dgr/core/dgr_solver.h>
+#include <pcl_dgr/core/registration_confidence.h>
 #include <pcl_dgr/frontend/front_end.h>
 
 #include <cstdint>
@@ -11,8 +12,11 @@ namespace pcl_dgr {
 
 /// @brief The estimator used when the weights say too few correspondences are valid.
 enum class SafeguardMethod {
-  /// RANSAC on the same putative correspondences, as the reference (default; see README
-  /// "Safeguard" for the measurement behind the choice).
+  /// RANSAC on the putative correspondences, its samples drawn guided by the network's weights
+  /// (with a uniform share) and its hypotheses scored by inliers and the weight they gather,
+  /// stopped by a confidence criterion (default; README "Design decisions").
+  GuidedRansac,
+  /// The reference's safeguard: RANSAC with 80 000 uniformly drawn hypotheses.
   CorrespondenceRansac,
   /// pcl::SampleConsensusPrerejective on the voxelised clouds and their features.
   Prerejective
@@ -34,7 +38,7 @@ struct DGRParameters {
   double normal_radius_factor = 2.0;   ///< normals radius = factor x voxel (0.10 m indoors)
   double feature_radius_factor = 5.0;  ///< FPFH radius = factor x voxel (0.25 m indoors)
   /// How normal signs are decided for FPFH; the default does not depend on the frame of the clouds.
-  frontend::NormalOrientation normal_orientation = frontend::NormalOrientation::SignInvariant;
+  frontend::NormalOrientation normal_orientation = frontend::NormalOrientation::Neighbourhood;
   /// Use the normals of point types that have them (as given) instead of estimating them.
   bool use_input_normals = false;
   bool mutual_filter = false;          ///< reference: one-directional nearest neighbour
@@ -45,7 +49,7 @@ struct DGRParameters {
   /// Check a weakly supported DGR pose against the safeguard (see core::DgrSolverOptions; 0: off,
   /// the reference).
   double verify_inlier_fraction = 0.05;
-  SafeguardMethod safeguard_method = SafeguardMethod::CorrespondenceRansac;
+  SafeguardMethod safeguard_method = SafeguardMethod::GuidedRansac;
   int min_safeguard_inliers = 10;
 
   // Correspondence RANSAC safeguard
@@ -53,8 +57,15 @@ struct DGRParameters {
   int ransac_max_hypotheses = 80000;     ///< reference: exactly 80 000
   int ransac_sample_size = 4;
   double ransac_edge_length_similarity = 0.0;
-  double ransac_confidence = 1.0;
+  double ransac_confidence = 1.0;        ///< uniform safeguard: 1 = all hypotheses (the reference)
   bool ransac_refine_on_inliers = false;
+
+  // Guided RANSAC safeguard (the threshold and the hypothesis cap are the ones above)
+  int guided_sample_size = 3;            ///< minimal samples: the weighted draws are inliers far more often
+  double guided_confidence = 0.999;      ///< stop once a better pose is this unlikely to be missed
+  double guided_uniform_share = 0.25;    ///< share of uniformly drawn samples
+  double guided_weight_score = 1.0;      ///< score = inliers + this x their summed weight
+  int guided_min_hypotheses = 1000;
 
   // Prerejective safeguard (tutorial settings; distances follow the voxel)
   int prerejective_iterations = 50000;
@@ -76,6 +87,10 @@ struct DGRParameters {
   bool use_icp = true;
   double icp_distance_factor = 2.0;  ///< max correspondence distance = factor x voxel
   int icp_max_iterations = 30;
+
+  // Confidence: hasConverged() only when confidence_model says the pose is likely right.
+  core::ConfidenceModel confidence_model = core::ConfidenceModel::defaultModel();
+  double min_confidence = 0.5;
 
   /// Seed of every random choice (RANSAC samples, prerejective's rand()).
   std::uint64_t seed = 0;

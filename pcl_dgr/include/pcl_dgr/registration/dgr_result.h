@@ -2,6 +2,7 @@
 /// @file What pcl::DGRRegistration::align() did, as a plain struct.
 
 #include <pcl_dgr/core/dgr_solver.h>
+#include <pcl_dgr/core/registration_confidence.h>
 
 #include <pcl/correspondence.h>
 
@@ -40,6 +41,11 @@ struct DGRResult {
   /// Fraction of downsampled source points with a target point within that threshold after the
   /// final pose (Open3D's "fitness").
   double fitness = 0.0;
+  /// Probability that the pose is right (RE < 15 deg, TE < 30 cm at 5 cm voxels), from
+  /// DGRParameters::confidence_model over `confidence_features`; `converged` requires
+  /// confidence >= DGRParameters::min_confidence.
+  double confidence = 0.0;
+  core::ConfidenceFeatures confidence_features;
 
   core::StageTimings timings;         ///< seconds per stage, in execution order
 };

@@ -11,6 +11,7 @@
 #include <pcl/registration/sample_consensus_prerejective.h>
 
 #include <cmath>
+#include <sstream>
 #include <cstdlib>
 #include <exception>
 #include <type_traits>
@@ -178,6 +179,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   // oriented by a rule that does not depend on the frame unless the parameters say otherwise.
   typename FeatureCloud::Ptr src_features, tgt_features;
   std::vector<char> src_valid, tgt_valid;
+  std::vector<Eigen::Vector3f> tgt_normals; // for the confidence: how well the overlap constrains the pose
   fe::FeatureMatrix src_desc, tgt_desc;
   if (source_features_) {
     src_features = pcl::make_shared<FeatureCloud>(*source_features_, src_keep);
@@ -185,6 +187,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
     try {
       src_desc = fe::toFeatureMatrix(*src_features, &src_valid);
       tgt_desc = fe::toFeatureMatrix(*tgt_features, &tgt_valid);
+      tgt_normals = fe::voxelNormals<PointT>(*tgt_voxels, P.normal_radius_factor * voxel);
     } catch (const std::exception& e) {
       return fail(e.what());
     }
@@ -197,7 +200,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       }
       {
         ScopedStageTimer t(result_.timings, "features_target");
-        tgt_features = fe::computeFpfh<PointT>(tgt_voxels, fo, &tgt_valid, &tgt_desc);
+        tgt_features = fe::computeFpfh<PointT>(tgt_voxels, fo, &tgt_valid, &tgt_desc, &tgt_normals);
       }
     } catch (const std::exception& e) {
       return fail(std::string("FPFH failed: ") + e.what());
@@ -323,35 +326,44 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       T = icp.transform.matrix();
   }
 
-  // Fitness and inliers under the final pose.
+  // Fitness, inliers and confidence under the final pose.
   {
     ScopedStageTimer t(result_.timings, "evaluate");
     const double thr = P.ransac_threshold_factor * voxel;
     const pcl_dgr::core::RigidTransform final_pose = pcl_dgr::core::RigidTransform::fromMatrix(T);
-    int in = 0;
+    Eigen::Matrix3Xd corr_src(3, static_cast<Eigen::Index>(matches.size())), corr_tgt(3, corr_src.cols());
     for (std::size_t k = 0; k < matches.size(); ++k) {
-      const Eigen::Vector3d s = src_all.col(matches.source[k]);
-      const Eigen::Vector3d d = tgt_all.col(matches.target[k]);
-      if ((final_pose.apply(s) - d).squaredNorm() < thr * thr) {
-        ++in;
+      corr_src.col(static_cast<Eigen::Index>(k)) = src_all.col(matches.source[k]);
+      corr_tgt.col(static_cast<Eigen::Index>(k)) = tgt_all.col(matches.target[k]);
+      if ((final_pose.apply(corr_src.col(static_cast<Eigen::Index>(k))) - corr_tgt.col(static_cast<Eigen::Index>(k)))
+              .squaredNorm() < thr * thr)
         inliers_.push_back(src_keep[static_cast<std::size_t>(matches.source[k])]);
-      }
     }
-    result_.inlier_ratio = static_cast<double>(in) / matches.size();
-    const pcl_dgr::core::RadiusGrid grid(tgt_all, thr);
-    int close = 0;
-    for (Eigen::Index i = 0; i < src_all.cols(); ++i)
-      close += grid.nearest(final_pose.apply(src_all.col(i))) >= 0 ? 1 : 0;
-    result_.fitness = static_cast<double>(close) / src_all.cols();
+    result_.confidence_features = pcl_dgr::core::measureConfidenceFeatures(
+        src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights, final_pose, thr,
+        solution.path == RegistrationPath::Safeguard);
+    result_.inlier_ratio = result_.confidence_features.inlier_ratio;
+    result_.fitness = result_.confidence_features.fitness;
+    result_.confidence = P.confidence_model.predict(result_.confidence_features);
   }
 
+  // A pose is reported as converged only when the run's own evidence says it is likely right; a
+  // weaker one is still returned (getFinalTransformation(), getResult()) but not as converged.
   final_transformation_ = T.cast<float>();
   transformation_ = final_transformation_;
-  converged_ = true;
-  result_.converged = true;
+  converged_ = result_.confidence >= P.min_confidence;
+  result_.converged = converged_;
   result_.path = solution.path;
   result_.transformation = T;
   result_.message = solution.message;
+  if (!converged_) {
+    std::ostringstream why;
+    why << "; confidence " << result_.confidence << " below min_confidence " << P.min_confidence << " (inlier ratio "
+        << result_.inlier_ratio << ", overlap " << result_.fitness << ", constraint "
+        << result_.confidence_features.constraint << "): pose not trusted";
+    result_.message += why.str();
+    PCL_WARN("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), result_.message.c_str());
+  }
   dgr_detail::transformCloud(*input_, output, final_transformation_);
 }
 

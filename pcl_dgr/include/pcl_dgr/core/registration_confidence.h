@@ -1,0 +1,60 @@
+#pragma once
+/// @file How likely a registration is right, from what the run itself knows: a logistic model over
+/// frame-invariant measurements of the final pose, calibrated on synthetic pairs of rooms the network
+/// never saw (pcl_dgr_benchmark --fit-confidence; README "Confidence").
+
+#include <pcl_dgr/core/rigid_transform.h>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace pcl_dgr {
+namespace core {
+
+/// @brief Measurements of a final pose. Every one is invariant to a rigid motion of either cloud.
+struct ConfidenceFeatures {
+  static constexpr int kCount = 8;
+
+  double inlier_ratio = 0.0;        ///< correspondences within the inlier threshold under the pose
+  double log_inliers = 0.0;         ///< log(1 + their number)
+  double fitness = 0.0;             ///< voxels of the source with a target voxel within the threshold
+  double weighted_inlier_ratio = 0.0; ///< their share of the summed weights (inlier_ratio without weights)
+  double log_weight_sum = 0.0;      ///< log(1 + sum of the clipped weights) (0 without weights)
+  double constraint = 0.0;          ///< smallest eigenvalue of the normalised point-to-plane information
+                                    ///< of the overlap: 0 when the overlap leaves a direction free (planes)
+  double inlier_rmse = 1.0;         ///< RMSE of the overlap's distances / threshold
+  double safeguard_path = 0.0;      ///< 1 when the safeguard produced the pose
+
+  std::array<double, kCount> values() const;
+  static std::array<const char*, kCount> names();
+};
+
+/// @brief confidence = sigmoid(intercept + sum_k coefficient_k x feature_k).
+struct ConfidenceModel {
+  std::array<double, ConfidenceFeatures::kCount> coefficients{};
+  double intercept = 0.0;
+
+  double predict(const ConfidenceFeatures& features) const;
+  /// @brief The calibration of the shipped model with the default parameters.
+  static ConfidenceModel defaultModel();
+  /// @brief C++ initialiser text of this model (what --fit-confidence prints).
+  std::string toCode() const;
+};
+
+/// @brief Measures a final pose on the voxelised clouds.
+/// @param source_voxels, target_voxels all voxel points (3 x N), the source in its own frame
+/// @param target_normals unit normals of the target voxels (sign irrelevant; NaN: unknown)
+/// @param corr_source, corr_target the putative correspondences' points (source in its own frame)
+/// @param weights clipped weights per correspondence (empty without a weighting stage)
+/// @param threshold inlier threshold (metres)
+ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxels, const Eigen::Matrix3Xd& target_voxels,
+                                             const std::vector<Eigen::Vector3f>& target_normals,
+                                             const Eigen::Matrix3Xd& corr_source, const Eigen::Matrix3Xd& corr_target,
+                                             const std::vector<float>& weights, const RigidTransform& pose,
+                                             double threshold, bool safeguard_path);
+
+} // namespace core
+} // namespace pcl_dgr

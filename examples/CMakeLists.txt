@@ -10,6 +10,8 @@ endfunction()
 
 pcl_dgr_add_tool(pcl_dgr_register pcl_dgr_register.cpp)
 pcl_dgr_add_tool(alignment_dgr alignment_dgr.cpp)
+# PCL's tutorial keeps its own PCL front end (VoxelGrid, NormalEstimationOMP, FPFHEstimationOMP, pcd_io).
+target_link_libraries(alignment_dgr PRIVATE pcl_features pcl_filters pcl_io)
 pcl_dgr_add_tool(pcl_dgr_train pcl_dgr_train.cpp)
 
 # The benchmark compares DGR with PCL's sample consensus and, when Debian's libopen3d-dev is
@@ -23,6 +25,7 @@ find_program(PCL_DGR_PYTHON3 python3)
 target_compile_definitions(pcl_dgr_benchmark PRIVATE PCL_DGR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PCL_DGR_PYTHON="${PCL_DGR_PYTHON3}")
 pcl_dgr_allow_eigen_svd_false_positive(benchmark/benchmark_methods.cpp)
+target_link_libraries(pcl_dgr_benchmark PRIVATE pcl_registration pcl_sample_consensus)
 if(PCL_DGR_WITH_OPEN3D)
   find_package(Open3D QUIET)
   if(Open3D_FOUND)

@@ -7,6 +7,9 @@ Writes into --out:
   time_per_stage.png         median time per stage and method, plus the shared features
   recall_vs_overlap.png      when the CSV has overlaps (synthetic pairs)
   time_vs_points.png         when the CSV has several voxel sizes (cost as a function of N)
+  confidence_pr.png          precision of the converged poses against recall as the confidence
+                             threshold varies (methods that report a confidence)
+  confidence_reliability.png reliability diagram: share of right poses per confidence bin
 """
 import argparse
 import csv
@@ -29,6 +32,7 @@ def load(path):
     for r in rows:
         for k in ("re_deg", "te_m", "time_s", "feature_time_s", "overlap", "voxel_size"):
             r[k] = float(r[k])
+        r["confidence"] = float(r.get("confidence", -1) or -1)
         r["source_points"] = int(r["source_points"])
         for k in list(r):
             if k.startswith("stage_"):
@@ -138,6 +142,63 @@ def time_vs_points(rows, out):
     plt.close(fig)
 
 
+def confidence_plots(rows, out):
+    groups = [(n, rs) for n, rs in by_method(rows).items() if all(r["confidence"] >= 0 for r in rs)]
+    groups = [(n, rs) for n, rs in groups if rs]
+    if not groups:
+        return
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for name, rs in groups:
+        ranked = sorted(rs, key=lambda r: -r["confidence"])
+        right, xs, ys = 0, [], []
+        for k, r in enumerate(ranked, 1):
+            right += int(r["success"])
+            xs.append(right / len(rs))
+            ys.append(right / k)
+        ax.plot(xs, ys, label=name)
+        # the operating point: what the method reported as converged
+        conv = [r for r in rs if int(r["converged"])]
+        if conv:
+            ax.plot([sum(int(r["success"]) for r in conv) / len(rs)],
+                    [sum(int(r["success"]) for r in conv) / len(conv)], "o", color=ax.lines[-1].get_color())
+    ax.axhline(0.95, color="grey", ls="--", lw=0.8)
+    ax.set_xlabel("recall (right poses above the threshold / all problems)")
+    ax.set_ylabel("precision (right / above the threshold)")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlim(0, 1.0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Confidence as a detector of right poses (dot: converged)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "confidence_pr.png"), dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    edges = [i / 10 for i in range(11)]
+    for name, rs in groups:
+        xs, ys, ns = [], [], []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            inside = [r for r in rs if lo <= r["confidence"] < hi or (hi == 1.0 and r["confidence"] == 1.0)]
+            if inside:
+                xs.append(sum(r["confidence"] for r in inside) / len(inside))
+                ys.append(sum(int(r["success"]) for r in inside) / len(inside))
+                ns.append(len(inside))
+        ax.plot(xs, ys, marker="o", label=name)
+        for x, y, n in zip(xs, ys, ns):
+            ax.annotate(str(n), (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points")
+    ax.plot([0, 1], [0, 1], color="grey", ls="--", lw=0.8)
+    ax.set_xlabel("mean confidence in the bin")
+    ax.set_ylabel("share of right poses")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Reliability of the confidence (numbers: problems per bin)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "confidence_reliability.png"), dpi=120)
+    plt.close(fig)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("csv")
@@ -151,6 +212,7 @@ def main():
     time_per_stage(rows, a.out)
     recall_vs_overlap(rows, a.out)
     time_vs_points(rows, a.out)
+    confidence_plots(rows, a.out)
 
 
 if __name__ == "__main__":

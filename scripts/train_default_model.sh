@@ -17,8 +17,14 @@ build="${1:-build}"
 out="${2:-$build/default_model}"
 data="${3:-../shared/data}"
 [ -f "$build/CMakeCache.txt" ] || cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release
-cmake --build "$build" --target pcl_dgr_train -j"$(nproc)"
+cmake --build "$build" --target pcl_dgr_train pcl_dgr_synth_tool -j"$(nproc)"
 mkdir -p "$out"
+# The training scenes are written once (about 15 minutes) and reused by later runs, whose front end
+# may differ; the correspondence cache is stamped with the front end and rebuilt when it changes.
+synthetic="$out/synthetic_seed1"
+if [ ! -f "$synthetic/pairs.txt" ]; then
+  "$build/examples/pcl_dgr_synth" --out "$synthetic" --seed 1 --scenes 100 --pairs 2000 --quiet
+fi
 validation=()
 if [ -f "$data/3dmatch/pairs.txt" ]; then
   validation=(--validation-pairs "$data/3dmatch/pairs.txt" --validation-rotations 3)
@@ -27,7 +33,7 @@ else
 fi
 start=$(date +%s)
 "$build/examples/pcl_dgr_train" --out "$out" \
-  --synthetic-pairs 2000 --synthetic-scenes 100 --synthetic-seed 1 \
+  --pairs "$synthetic/pairs.txt" --synthetic-seed 1 \
   --cache "$out/training_correspondences.bin" \
   --validation-synthetic 120 --validation-cache "$out/validation_correspondences.bin" \
   "${validation[@]}" \

@@ -4,10 +4,12 @@
 #include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 
+#include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -101,10 +103,10 @@ TEST_CASE("float PLY and PCD files round-trip, integer fields convert", "[io]")
 TEST_CASE("the real scans load with the right point counts", "[io][real]")
 {
   CHECK(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"))->size() == 258342);
-  // The original scans carry a range_grid: PCL reads them as an organised 512 x 400 cloud with
-  // NaN where the scanner saw nothing.
+  // The original scans carry a range_grid element after their vertices: PCL rebuilds an organised
+  // 512 x 400 cloud with NaN where the scanner saw nothing; we read the 40256 measured points.
   const auto grid = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("stanford_bunny/original/bun000.ply"));
-  CHECK(grid->size() == 512 * 400);
+  CHECK(grid->size() == 40256);
   CHECK(std::count_if(grid->begin(), grid->end(), [](const pcl::PointXYZ& p) { return std::isfinite(p.x); }) == 40256);
   CHECK(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("stanford_bunny/pcl_test/bun0.pcd"))->size() == 397);
   const auto hdl = pcl_dgr::io::loadPointCloud<pcl::PointXYZI>(pcl_dgr_test::dataFile("small_gicp_hdl32/source.ply"));
@@ -166,4 +168,122 @@ TEST_CASE("pair lists, gt.log and matrices parse with the documented conventions
   const std::string m = tempFile("m.txt").string();
   std::ofstream(m) << "1 0 0 1\n0 1 0 2\n0 0 1 3\n0 0 0 1\n";
   CHECK(pcl_dgr::io::readMatrix(m)(1, 3) == 2.0);
+}
+
+TEST_CASE("hostile headers end in a clear error before anything is allocated", "[io][bad-input]")
+{
+  pcl::PointCloud<pcl::PointXYZ> c;
+  auto write = [](const std::string& name, const std::string& bytes) {
+    const std::string path = tempFile(name).string();
+    std::ofstream(path, std::ios::binary) << bytes;
+    return path;
+  };
+  auto expectFast = [&](const std::string& path, const std::string& message) {
+    const auto t0 = std::chrono::steady_clock::now();
+    CHECK_THROWS_WITH(pcl_dgr::io::loadPointCloud(path, c), Catch::Contains(message));
+    CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 1.0);
+  };
+  // A billion vertices declared, no data (PCL allocates 9 GB for this).
+  expectFast(write("billion.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\n"
+                                  "property float y\nproperty float z\nend_header\n"),
+             "ReadOptions::max_points");
+  expectFast(write("million.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float x\n"
+                                  "property float y\nproperty float z\nend_header\n0123456789"),
+             "exceeds what the file holds");
+  expectFast(write("million_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1000000\nproperty float x\n"
+                                        "property float y\nproperty float z\nend_header\n1 2 3\n"),
+             "exceeds what the file holds");
+  // Two billion points in a PCD, and a COUNT whose record size would overflow 32 bits.
+  expectFast(write("billion.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2000000000\n"
+                                  "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2000000000\nDATA binary\n"),
+             "ReadOptions::max_points");
+  expectFast(write("count.pcd", "VERSION .7\nFIELDS x y z f\nSIZE 4 4 4 8\nTYPE F F F F\nCOUNT 1 1 1 4294967295\n"
+                                "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n"),
+             "COUNT");
+  expectFast(write("mismatch.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 10\n"
+                                   "POINTS 7\nDATA ascii\n"),
+             "differs from WIDTH x HEIGHT");
+  expectFast(write("short.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000\nHEIGHT 1\n"
+                                "POINTS 1000\nDATA binary\n0123"),
+             "exceeds what the file holds");
+  expectFast(write("lzf.pcd", std::string("VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000\n"
+                                          "HEIGHT 1\nPOINTS 1000\nDATA binary_compressed\n") +
+                                  std::string("\x64\x00\x00\x00\xe0\x2e\x00\x00", 8) + std::string(100, '\xff')),
+             "corrupt compressed data");
+  expectFast(write("fields.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                                 "POINTS 1\nDATA ascii\n1 2 3\n"),
+             "differ in length");
+  // The ceiling is the caller's to set.
+  const std::string small = write("small.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                               "property float z\nend_header\n1 2 3\n4 5 6\n7 8 9\n");
+  pcl_dgr::io::ReadOptions tight;
+  tight.max_points = 2;
+  CHECK_THROWS_WITH(pcl_dgr::io::loadPointCloud(small, c, tight), Catch::Contains("max_points"));
+  pcl_dgr::io::loadPointCloud(small, c);
+  CHECK(c.size() == 3);
+}
+
+TEST_CASE("PCD binary_compressed, big-endian PLY and elements before the vertices read as PCL writes them", "[io]")
+{
+  pcl::PointCloud<pcl::PointXYZI> cloud;
+  for (int i = 0; i < 500; ++i) {
+    pcl::PointXYZI p;
+    p.x = 0.01f * i;
+    p.y = std::sin(0.1f * i);
+    p.z = -1.0f + 0.002f * i;
+    p.intensity = static_cast<float>(i % 7);
+    cloud.push_back(p);
+  }
+  cloud.sensor_origin_ = Eigen::Vector4f(1.0f, 2.0f, 3.0f, 0.0f);
+  const std::string compressed = tempFile("compressed.pcd").string();
+  REQUIRE(pcl::io::savePCDFileBinaryCompressed(compressed, cloud) == 0);
+  pcl::PointCloud<pcl::PointXYZI> back;
+  pcl_dgr::io::loadPointCloud(compressed, back);
+  REQUIRE(back.size() == cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); i += 37) {
+    CHECK(back[i].x == cloud[i].x);
+    CHECK(back[i].z == cloud[i].z);
+    CHECK(back[i].intensity == cloud[i].intensity);
+  }
+  CHECK(back.sensor_origin_.head<3>() == cloud.sensor_origin_.head<3>());
+  // Our own writers round-trip through PCL's readers too.
+  const std::string ours = tempFile("ours.pcd").string();
+  pcl_dgr::io::savePointCloud(ours, cloud);
+  pcl::PointCloud<pcl::PointXYZI> pcl_read;
+  REQUIRE(pcl::io::loadPCDFile(ours, pcl_read) == 0);
+  REQUIRE(pcl_read.size() == cloud.size());
+  CHECK(pcl_read[123].intensity == cloud[123].intensity);
+
+  // Big-endian binary PLY with a face element before the vertices.
+  const std::string be = tempFile("big_endian.ply").string();
+  {
+    std::ofstream out(be, std::ios::binary);
+    out << "ply\nformat binary_big_endian 1.0\nelement face 1\nproperty list uchar int vertex_indices\n"
+           "element vertex 2\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+           "property uchar green\nproperty uchar blue\nend_header\n";
+    auto putBig = [&](const void* v, std::size_t n) {
+      const char* b = static_cast<const char*>(v);
+      for (std::size_t k = n; k-- > 0;)
+        out.put(b[k]);
+    };
+    out.put(static_cast<char>(3));
+    for (int idx : {0, 1, 0})
+      putBig(&idx, 4);
+    const float xyz[2][3] = {{1.0f, 2.0f, 3.0f}, {-4.0f, 5.5f, 6.25f}};
+    for (const auto& p : xyz) {
+      for (float v : p)
+        putBig(&v, 4);
+      out.put(static_cast<char>(200));
+      out.put(static_cast<char>(100));
+      out.put(static_cast<char>(50));
+    }
+  }
+  pcl::PointCloud<pcl::PointXYZRGB> rgb;
+  pcl_dgr::io::loadPointCloud(be, rgb);
+  REQUIRE(rgb.size() == 2);
+  CHECK(rgb[1].x == -4.0f);
+  CHECK(rgb[1].z == 6.25f);
+  CHECK(static_cast<int>(rgb[1].r) == 200);
+  CHECK(static_cast<int>(rgb[1].g) == 100);
+  CHECK(static_cast<int>(rgb[1].b) == 50);
 }

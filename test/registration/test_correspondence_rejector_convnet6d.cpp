@@ -92,14 +92,19 @@ TEST_CASE("the shipped model separates inliers from outliers on an unseen real r
     const auto& w = rejector.getWeights();
     REQUIRE(w.size() == m.correspondences.size());
 
+    const auto& kept_w = rejector.getRemainingWeights();
+    REQUIRE(kept_w.size() == kept.size());
     std::size_t next = 0; // kept is an ordered subsequence of the input
-    for (const auto& c : kept) {
-      REQUIRE(c.weight >= rejector.getInlierThreshold());
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      const auto& c = kept[k];
+      REQUIRE(kept_w[k] >= rejector.getInlierThreshold());
       while (next < m.correspondences.size() && (m.correspondences[next].index_query != c.index_query ||
                                                  m.correspondences[next].index_match != c.index_match))
         ++next;
       REQUIRE(next < m.correspondences.size());
-      REQUIRE(w[next] == c.weight);
+      REQUIRE(w[next] == static_cast<float>(kept_w[k]));
+      // PCL's meaning of `distance` is kept for the next rejector of a chain.
+      REQUIRE(c.distance == m.correspondences[next].distance);
       kept_inliers += m.inlier[next++];
     }
     kept_total += kept.size();
@@ -112,7 +117,7 @@ TEST_CASE("the shipped model separates inliers from outliers on an unseen real r
     // The weights as a PCL pipeline would use them: Weighted Procrustes on the kept correspondences
     // and their probabilities, against plain SVD on all putative correspondences.
     pcl::registration::WeightedProcrustesEstimation<pcl::PointXYZ, pcl::PointXYZ> procrustes;
-    procrustes.setUseCorrespondenceWeights(true);
+    procrustes.setWeights(kept_w);
     pcl::registration::TransformationEstimationSVD<pcl::PointXYZ, pcl::PointXYZ> svd;
     Eigen::Matrix4f T_net = Eigen::Matrix4f::Identity(), T_uniform;
     if (kept.size() >= 3)

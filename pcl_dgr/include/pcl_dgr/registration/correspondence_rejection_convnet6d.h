@@ -21,12 +21,13 @@ namespace registration {
  * Each correspondence (p in the source, q in the target) becomes the 6D point
  * [floor(p / v), floor(q / v)] at voxel size v; the network predicts its inlier probability.
  * getCorrespondences() returns the correspondences whose probability is at least the inlier
- * threshold, with the probability in `weight` (the `distance` of the input is overwritten: the two
- * share storage in pcl::Correspondence). getWeights() holds the probability of every input
- * correspondence.
+ * threshold, unchanged: their `distance` keeps PCL's meaning (pcl::Correspondence stores `weight`
+ * in the same place, so writing a probability there would turn it into a distance for the next
+ * rejector of the chain). The probabilities are returned beside them: getWeights() for every
+ * input correspondence, getRemainingWeights() for the kept ones, in their order.
  *
- * Usable on its own in a PCL pipeline (then followed by TransformationEstimationSVD or
- * WeightedProcrustesEstimation with setUseCorrespondenceWeights(true)), and as the weighting stage
+ * Usable on its own in a PCL pipeline (then followed by TransformationEstimationSVD, or by
+ * WeightedProcrustesEstimation with setWeights(getRemainingWeights())), and as the weighting stage
  * of pcl::DGRRegistration (it is a pcl_dgr::core::InlierWeighting; DGR passes its own points and
  * voxel size).
  *
@@ -69,6 +70,9 @@ public:
 
   /** \brief Probability of every input correspondence of the last rejection, in input order. */
   const std::vector<float>& getWeights() const { return weights_; }
+  /** \brief Probability of every kept correspondence of the last rejection, in output order (as
+   * doubles, for WeightedProcrustesEstimation::setWeights()). */
+  const std::vector<double>& getRemainingWeights() const { return remaining_weights_; }
 
   void getRemainingCorrespondences(const pcl::Correspondences& original, pcl::Correspondences& remaining) override;
 
@@ -93,6 +97,7 @@ protected:
   double voxel_size_ = 0.0; // 0: the model's
   float threshold_ = 0.5f;
   std::vector<float> weights_;
+  std::vector<double> remaining_weights_;
 };
 
 } // namespace registration

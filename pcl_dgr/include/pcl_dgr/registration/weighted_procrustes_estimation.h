@@ -6,6 +6,7 @@
 
 #include <pcl/registration/transformation_estimation.h>
 
+#include <atomic>
 #include <vector>
 
 namespace pcl {
@@ -39,6 +40,18 @@ public:
   using Matrix4 = typename TransformationEstimation<PointSource, PointTarget, Scalar>::Matrix4;
 
   WeightedProcrustesEstimation() = default;
+  WeightedProcrustesEstimation(const WeightedProcrustesEstimation& other)
+      : weights_(other.weights_), use_correspondence_weights_(other.use_correspondence_weights_),
+        last_status_(other.last_status_.load())
+  {
+  }
+  WeightedProcrustesEstimation& operator=(const WeightedProcrustesEstimation& other)
+  {
+    weights_ = other.weights_;
+    use_correspondence_weights_ = other.use_correspondence_weights_;
+    last_status_.store(other.last_status_.load());
+    return *this;
+  }
   ~WeightedProcrustesEstimation() override = default;
 
   void estimateRigidTransformation(const pcl::PointCloud<PointSource>& cloud_src,
@@ -71,9 +84,10 @@ public:
   void setUseCorrespondenceWeights(bool use) { use_correspondence_weights_ = use; }
   bool getUseCorrespondenceWeights() const { return use_correspondence_weights_; }
 
-  /** \brief Outcome of the last estimation (Ok, or why the identity was returned). */
-  pcl_dgr::core::ProcrustesStatus getLastStatus() const { return last_status_; }
-  bool lastEstimationSucceeded() const { return last_status_ == pcl_dgr::core::ProcrustesStatus::Ok; }
+  /** \brief Outcome of the last estimation (Ok, or why the identity was returned). An estimator
+   * shared between threads records the status of whichever call finished last, without a race. */
+  pcl_dgr::core::ProcrustesStatus getLastStatus() const { return last_status_.load(); }
+  bool lastEstimationSucceeded() const { return getLastStatus() == pcl_dgr::core::ProcrustesStatus::Ok; }
 
 protected:
   /** \brief Solves and writes T (identity on failure), recording the status. */
@@ -84,7 +98,8 @@ protected:
 
   std::vector<double> weights_;
   bool use_correspondence_weights_ = false;
-  mutable pcl_dgr::core::ProcrustesStatus last_status_ = pcl_dgr::core::ProcrustesStatus::Ok;
+  /// Written by const estimation calls, which PCL lets several threads make on one estimator.
+  mutable std::atomic<pcl_dgr::core::ProcrustesStatus> last_status_{pcl_dgr::core::ProcrustesStatus::Ok};
 };
 
 } // namespace registration

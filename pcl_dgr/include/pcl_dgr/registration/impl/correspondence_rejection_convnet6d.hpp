@@ -72,6 +72,7 @@ void CorrespondenceRejectorConvNet6D<PointT>::getRemainingCorrespondences(const 
 {
   remaining.clear(); // PCL leaves the output untouched on empty input; we never do
   weights_.clear();
+  remaining_weights_.clear();
   if (original.empty())
     return;
   if (!source_ || !target_) {
@@ -96,12 +97,19 @@ void CorrespondenceRejectorConvNet6D<PointT>::getRemainingCorrespondences(const 
               getClassName().c_str());
     return;
   }
-  weights_ = network_->probabilities(s, t, getVoxelSize());
+  // Nothing may throw through PCL's rejection chain: a failure is reported and rejects everything.
+  try {
+    weights_ = network_->probabilities(s, t, getVoxelSize());
+  } catch (const std::exception& e) {
+    weights_.clear();
+    PCL_ERROR("[pcl::registration::%s::getRemainingCorrespondences] the network failed: %s\n", getClassName().c_str(),
+              e.what());
+    return;
+  }
   for (std::size_t i = 0; i < original.size(); ++i)
     if (weights_[i] >= threshold_) {
-      pcl::Correspondence c = original[i];
-      c.weight = weights_[i];
-      remaining.push_back(c);
+      remaining.push_back(original[i]);
+      remaining_weights_.push_back(weights_[i]);
     }
 }
 

@@ -9,6 +9,7 @@ packages=(
   libpcl-dev libeigen3-dev libflann-dev libboost-dev
   catch2
   python3 python3-matplotlib
+  clang libclang-rt-14-dev
 )
 for arg in "$@"; do
   case "$arg" in

@@ -2,9 +2,10 @@
 # The whole test suite, from a fresh Debian 12 machine (run as root): install the dependencies,
 # build in Release and run every test with ctest, build again with AddressSanitizer and UBSan and
 # run the tests under them, then install the library and build and run a downstream consumer
-# project against it (find_package(pcl_dgr)).
+# project against it (find_package(pcl_dgr)), and run the libFuzzer targets (model file, PLY/PCD
+# readers) for a fixed number of inputs each.
 #
-# Options: --no-sanitizers  skip the sanitizer build (quicker local runs)
+# Options: --no-sanitizers  skip the sanitizer build and the fuzzers (quicker local runs)
 # Environment: PCL_DGR_DATA_DIR (default: ../shared/data next to this checkout), JOBS.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -49,5 +50,9 @@ if [ "$sanitizers" -eq 1 ]; then
   # libgomp's thread pool is intentionally never freed: leak checks would only report that.
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure --no-tests=error -j "$jobs"
+fi
+if [ "$sanitizers" -eq 1 ]; then
+  section "fuzzers (clang, libFuzzer + ASan + UBSan)"
+  scripts/fuzz.sh --runs 20000 build-fuzz
 fi
 section "all tests passed"

@@ -124,7 +124,14 @@ void loadPointCloud(const std::string& path, pcl::PointCloud<PointT>& cloud, con
   detail::SensorPose sensor;
   loadBlob(path, blob, options, sensor);
   addMissingFields<PointT>(blob);
-  pcl::fromPCLPointCloud2(blob, cloud);
+  if (blob.width == 0 || blob.height == 0) {
+    // PCL's conversion takes &cloud[0] of the empty cloud (undefined behaviour): nothing to convert.
+    cloud.clear();
+    cloud.width = 0;
+    cloud.height = 1;
+  } else {
+    pcl::fromPCLPointCloud2(blob, cloud);
+  }
   if (cloud.size() != static_cast<std::size_t>(blob.width) * blob.height)
     throw IoError("'" + path + "': point count mismatch after conversion");
   cloud.sensor_origin_ = sensor.origin;

@@ -17,7 +17,8 @@ pcl_dgr_add_tool(pcl_dgr_train pcl_dgr_train.cpp)
 # The benchmark compares DGR with PCL's sample consensus and, when Debian's libopen3d-dev is
 # installed, Open3D's RANSAC and FGR (an optional, benchmark-only dependency).
 pcl_dgr_add_tool(pcl_dgr_benchmark pcl_dgr_benchmark.cpp benchmark/benchmark_data.cpp
-  benchmark/benchmark_methods.cpp benchmark/benchmark_report.cpp benchmark/benchmark_open3d.cpp)
+  benchmark/benchmark_methods.cpp benchmark/benchmark_report.cpp benchmark/benchmark_open3d.cpp
+  benchmark/benchmark_from_files.cpp)
 # Plots need Debian's python3-matplotlib, which belongs to /usr/bin/python3: prefer it to any other
 # python3 on the PATH (pyenv, venvs).
 find_program(PCL_DGR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)

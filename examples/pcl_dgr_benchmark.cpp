@@ -1,5 +1,6 @@
 // pcl_dgr_benchmark: recall, errors and time of DGR and its peers on the same inputs.
 #include "benchmark/benchmark_data.h"
+#include "benchmark/benchmark_from_files.h"
 #include "benchmark/benchmark_methods.h"
 #include "benchmark/benchmark_report.h"
 #include "common/cli.h"
@@ -56,6 +57,9 @@ Options:
   --no-unrotated       run only the moved copies
   --solver-only        SOLVER-ONLY: features computed once on the unmoved source and the voxels moved
                        afterwards, so motions test only the solver (not the front end)
+  --from-files         FROM FILES: each method runs its whole pipeline from the two files, reading and
+                       features included, one problem at a time; dgr_cli runs pcl_dgr_register (start-up
+                       included). Methods: dgr_cli, dgr and, with Open3D, o3d_ransac_100k, o3d_fgr
   --re-threshold DEG   success threshold on the rotation error
   --te-threshold M     success threshold on the translation error
   --limit N            only the first N problems
@@ -110,7 +114,7 @@ void saveAligned(const std::string& dir, const ResultRow& row, const Cloud& sour
 int main(int argc, char** argv)
 {
   try {
-    const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only"},
+    const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
                     {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
                      "seed", "max-translation", "re-threshold", "te-threshold", "limit", "jobs", "threads", "out",
                      "save-aligned", "model", "set", "fit-confidence"});
@@ -179,8 +183,42 @@ int main(int argc, char** argv)
     if (limit > 0 && static_cast<std::size_t>(limit) < problems.size())
       problems.resize(static_cast<std::size_t>(limit));
 
+    const bool from_files = args.has("from-files");
     const std::vector<std::string> method_names =
-        args.has("methods") ? split(args.get("methods"), ',') : defaultMethodNames();
+        args.has("methods") ? split(args.get("methods"), ',') : (from_files ? fromFilesMethodNames() : defaultMethodNames());
+    if (from_files) {
+      if (voxels.size() != 1)
+        throw UsageError("--from-files runs at one voxel size");
+      FromFilesOptions fo;
+      fo.register_tool = (fs::path(argv[0]).parent_path() / "pcl_dgr_register").string();
+      const std::string out_dir = args.get("out", "benchmark_out");
+      fo.scratch_dir = (fs::path(out_dir) / "moved_sources").string();
+      fo.threads = static_cast<int>(args.getInt("threads", std::max(1u, std::thread::hardware_concurrency())));
+      fo.voxel_size = voxels.front();
+      fo.seed = seed;
+      fo.criteria = criteria;
+      fs::create_directories(out_dir);
+      pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+      ProgressBar bar(problems.size() * method_names.size(), "from files");
+      std::size_t done = 0;
+      const std::vector<ResultRow> rows =
+          runFromFiles(problems, method_names, fo, [&](const std::string& m) { bar.update(++done, m); });
+      bar.finish();
+      fs::remove_all(fo.scratch_dir);
+      std::ostringstream header;
+      header << "pcl_dgr " << pcl_dgr::version() << " benchmark FROM FILES: " << problems.size() << " problems ("
+             << pairs.size() << " pairs, " << rotations << " seeded rigid motions each written to a file first, seed "
+             << seed << ") at voxel size " << fo.voxel_size << " m, on " << machineDescription() << ", " << fo.threads
+             << " thread(s), one problem at a time. Times are wall times of the whole pipeline from the two files "
+                "(reading, voxels, features, registration; dgr_cli: the pcl_dgr_register process, start-up included).\n\n";
+      std::ostringstream md;
+      writeMarkdown(md, summarise(rows, method_names, std::vector<std::string>(method_names.size())), criteria, header.str());
+      std::ofstream(fs::path(out_dir) / "results.md") << md.str();
+      std::ofstream csv(fs::path(out_dir) / "results.csv");
+      writeCsv(csv, rows);
+      std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
+      return kOk;
+    }
     ParameterOverrides overrides;
     for (const auto& kv : split(args.get("set"), ',')) {
       const auto eq = kv.find('=');

@@ -168,7 +168,13 @@ int main(int argc, char** argv)
       out.num("num_target_points", static_cast<double>(r.num_target_points));
       out.num("num_correspondences", static_cast<double>(r.correspondences.size()));
       out.num("weight_sum", r.weight_sum).num("num_valid_weights", r.num_valid_weights);
-      out.num("inlier_ratio", r.inlier_ratio).num("fitness", r.fitness);
+      out.num("inlier_ratio", r.inlier_ratio).num("fitness", r.fitness).num("confidence", r.confidence);
+      JsonObject features;
+      const auto values = r.confidence_features.values();
+      const auto names = pcl_dgr::core::ConfidenceFeatures::names();
+      for (std::size_t k = 0; k < values.size(); ++k)
+        features.num(names[k], values[k]);
+      out.raw("confidence_features", features.dump());
       out.raw("timings_s", timings.dump());
       if (have_gt) {
         out.num("rotation_error_deg", re).num("translation_error_m", te);
@@ -178,8 +184,9 @@ int main(int argc, char** argv)
     } else {
       std::cout << std::fixed << std::setprecision(6);
       std::cout << "transformation (p_tgt = T p_src):\n" << r.transformation << "\n";
-      std::cout << "converged: " << (r.converged ? "yes" : "no") << "\npath: " << pcl_dgr::core::toString(r.path)
-                << " (" << r.message << ")\n";
+      std::cout << "converged: " << (r.converged ? "yes" : "no") << " (confidence " << std::setprecision(3)
+                << r.confidence << ")\npath: " << pcl_dgr::core::toString(r.path) << " (" << r.message << ")\n"
+                << std::setprecision(6);
       std::cout << "weighting: " << r.weighting << "\npoints after downsampling: " << r.num_source_points << " / "
                 << r.num_target_points << "\ncorrespondences: " << r.correspondences.size()
                 << "\ninlier ratio: " << std::setprecision(3) << r.inlier_ratio << "  fitness: " << r.fitness << "\n";

@@ -2,6 +2,7 @@
 // with controlled overlap) to a folder, in the layout and formats of the real data in shared/data.
 //
 // Exit codes: 0 success, 1 runtime failure (generation or I/O), 2 usage error.
+#include <pcl_dgr/core/random.h>
 #include <pcl_dgr/synth/synth.h>
 
 #include <chrono>
@@ -40,6 +41,8 @@ Output:
   DIR/fragments/scene_XXX/frag_YYY.info.txt  'scene_XXX synth first last' + 4x4 fragment->world pose
   DIR/pairs.txt     src tgt + 16 numbers, row-major T with p_tgt = T * p_src (paths relative to DIR)
   DIR/overlaps.txt  src tgt overlap (share of src points within the threshold of tgt after T)
+  DIR/unrelated.txt with --unrelated: pairs of fragments of two different rooms, which no pose
+                    registers; their T is a translation of 1000 m, so no estimate counts as right
   DIR/PROVENANCE.md generator version, seed, parameters, statistics
 
 Options:
@@ -47,6 +50,7 @@ Options:
   --seed S                   random seed (default 0); same seed and options -> same data
   --scenes N                 number of rooms (default 10)
   --pairs N                  number of pairs (default 200)
+  --unrelated N              also write N pairs of fragments of different rooms (default 0)
   --min-overlap F            lower end of the overlap range (default 0.1)
   --max-overlap F            upper end of the overlap range (default 0.9)
   --bin-width F              pairs are spread evenly over bins of this width (default 0.1)
@@ -107,6 +111,7 @@ std::uint64_t parseSeed(const std::string& v)
 struct Options {
   std::string out;
   std::uint64_t seed = 0;
+  int unrelated = 0;
   bool json = false, quiet = false;
   synth::DatasetParams params;
 };
@@ -128,6 +133,7 @@ Options parse(int argc, char** argv, bool& help)
     else if (a == "--seed") o.seed = parseSeed(value());
     else if (a == "--scenes") o.params.num_scenes = static_cast<int>(parseInt(a, value(), 1, 100000));
     else if (a == "--pairs") o.params.num_pairs = static_cast<int>(parseInt(a, value(), 0, 10000000));
+    else if (a == "--unrelated") o.unrelated = static_cast<int>(parseInt(a, value(), 0, 10000000));
     else if (a == "--min-overlap") o.params.min_overlap = parseDouble(a, value());
     else if (a == "--max-overlap") o.params.max_overlap = parseDouble(a, value());
     else if (a == "--bin-width") o.params.bin_width = parseDouble(a, value());
@@ -268,6 +274,22 @@ void writeOutputs(const Options& o, const synth::Dataset& d, const std::string& 
     overlaps << s << " " << t << " " << std::setprecision(6) << std::fixed << p.overlap << std::defaultfloat << "\n";
   }
   if (!pairs || !overlaps) throw std::runtime_error("write failed in '" + root.string() + "'");
+  if (o.unrelated > 0) {
+    if (d.scenes.size() < 2) throw UsageError("--unrelated needs at least two scenes");
+    std::ofstream unrelated(root / "unrelated.txt");
+    for (int k = 0; k < o.unrelated; ++k) {
+      pcl_dgr::core::CounterRng rng(o.seed ^ 0xD1FFull, static_cast<std::uint64_t>(k));
+      std::size_t a = 0, b = 0;
+      while (d.fragments[a].scene == d.fragments[b].scene) {
+        a = rng.uniformIndex(d.fragments.size());
+        b = rng.uniformIndex(d.fragments.size());
+      }
+      Eigen::Matrix4d impossible = Eigen::Matrix4d::Identity();
+      impossible(0, 3) = 1000.0;
+      unrelated << fragmentPath(d.fragments[a]) << ".ply " << fragmentPath(d.fragments[b]) << ".ply " << matrixRow(impossible) << "\n";
+    }
+    if (!unrelated) throw std::runtime_error("cannot write unrelated.txt in '" + root.string() + "'");
+  }
 
   const synth::DatasetParams& p = o.params;
   std::size_t points = 0;

@@ -18,7 +18,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-enum class DgrVariant { Full, NoSafeguard, Uniform, WithIcp, NoIcp, Oracle, PrerejectiveSafeguard };
+enum class DgrVariant { Full, NoSafeguard, Uniform, WithIcp, NoIcp, Oracle, PrerejectiveSafeguard, UniformSafeguard };
 
 class DgrMethod : public Method {
 public:
@@ -111,6 +111,7 @@ private:
     case DgrVariant::WithIcp: p.use_icp = true; break;
     case DgrVariant::NoIcp: p.use_icp = false; break;
     case DgrVariant::PrerejectiveSafeguard: p.safeguard_method = pcl_dgr::SafeguardMethod::Prerejective; break;
+    case DgrVariant::UniformSafeguard: p.safeguard_method = pcl_dgr::SafeguardMethod::CorrespondenceRansac; break;
     default: break;
     }
     return p;
@@ -214,13 +215,15 @@ public:
 std::vector<std::string> methodNames()
 {
   return {"dgr",        "dgr_no_safeguard", "dgr_uniform",     "dgr_icp",        "dgr_no_icp", "dgr_oracle",
-          "dgr_sg_prerejective", "pcl_prerejective", "pcl_ransac", "o3d_ransac_100k", "o3d_ransac_1m", "o3d_fgr"};
+          "dgr_sg_uniform", "dgr_sg_prerejective", "pcl_prerejective", "pcl_ransac", "o3d_ransac_100k", "o3d_ransac_1m",
+          "o3d_fgr"};
 }
 
 std::vector<std::string> defaultMethodNames()
 {
   // ICP is part of the default pipeline, so the "+ ICP" variant is "dgr" itself; dgr_no_icp shows what ICP adds.
-  std::vector<std::string> names = {"dgr", "dgr_no_safeguard", "dgr_uniform", "dgr_no_icp", "pcl_prerejective", "pcl_ransac"};
+  std::vector<std::string> names = {"dgr", "dgr_sg_uniform", "dgr_no_safeguard", "dgr_uniform", "dgr_no_icp",
+                                    "pcl_prerejective", "pcl_ransac"};
   if (open3dAvailable())
     for (const char* n : {"o3d_ransac_100k", "o3d_ransac_1m", "o3d_fgr"})
       names.push_back(n);
@@ -242,6 +245,8 @@ std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& m
     return std::make_unique<DgrMethod>(name, DgrVariant::NoIcp, model_path, o);
   if (name == "dgr_oracle")
     return std::make_unique<DgrMethod>(name, DgrVariant::Oracle, model_path, o);
+  if (name == "dgr_sg_uniform")
+    return std::make_unique<DgrMethod>(name, DgrVariant::UniformSafeguard, model_path, o);
   if (name == "dgr_sg_prerejective")
     return std::make_unique<DgrMethod>(name, DgrVariant::PrerejectiveSafeguard, model_path, o);
   if (name == "pcl_prerejective")

@@ -63,5 +63,10 @@ std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& m
 // Implemented in benchmark_open3d.cpp when Open3D is found, else stubs report it unavailable.
 bool open3dAvailable();
 std::unique_ptr<Method> makeOpen3dMethod(const std::string& name);
+/// Open3D's whole pipeline from two files (ReadPointCloud, VoxelDownSample, EstimateNormals,
+/// ComputeFPFHFeature, then RANSAC or FGR with the tutorial settings). @return converged
+bool runOpen3dFromFiles(const std::string& name, const std::string& source_path, const std::string& target_path,
+                        double voxel_size, std::uint64_t seed, int threads, Eigen::Matrix4d& transform,
+                        pcl_dgr::core::StageTimings& timings);
 
 } // namespace pcl_dgr_bench

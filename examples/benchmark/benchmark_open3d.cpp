@@ -6,6 +6,9 @@
 #endif
 
 #include <chrono>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <stdexcept>
 
 namespace pcl_dgr_bench {
@@ -92,6 +95,52 @@ private:
 
 bool open3dAvailable() { return true; }
 
+bool runOpen3dFromFiles(const std::string& name, const std::string& source_path, const std::string& target_path,
+                        double voxel_size, std::uint64_t seed, int threads, Eigen::Matrix4d& transform,
+                        pcl_dgr::core::StageTimings& timings)
+{
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+  auto t = Clock::now();
+  auto lap = [&](const char* stage) {
+    timings.add(stage, std::chrono::duration<double>(Clock::now() - t).count());
+    t = Clock::now();
+  };
+  open3d::geometry::PointCloud src, tgt;
+  if (!open3d::io::ReadPointCloud(source_path, src) || !open3d::io::ReadPointCloud(target_path, tgt))
+    throw std::runtime_error("Open3D cannot read '" + source_path + "' or '" + target_path + "'");
+  lap("read");
+  // Open3D's global registration tutorial: normals 2 voxels (30 neighbours), FPFH 5 voxels (100).
+  auto prepare = [&](const open3d::geometry::PointCloud& in) {
+    auto down = in.VoxelDownSample(voxel_size);
+    down->EstimateNormals(open3d::geometry::KDTreeSearchParamHybrid(2.0 * voxel_size, 30));
+    auto feature = reg::ComputeFPFHFeature(*down, open3d::geometry::KDTreeSearchParamHybrid(5.0 * voxel_size, 100));
+    return std::make_pair(down, feature);
+  };
+  const auto s = prepare(src), g = prepare(tgt);
+  lap("features");
+  open3d::utility::random::Seed(static_cast<int>(seed));
+  reg::RegistrationResult r;
+  if (name == "o3d_fgr") {
+    r = reg::FastGlobalRegistrationBasedOnFeatureMatching(*s.first, *g.first, *s.second, *g.second,
+                                                          reg::FastGlobalRegistrationOption(1.4, false, true, 0.5 * voxel_size));
+  } else {
+    const double dist = 1.5 * voxel_size;
+    reg::CorrespondenceCheckerBasedOnEdgeLength edge(0.9);
+    reg::CorrespondenceCheckerBasedOnDistance distance(dist);
+    std::vector<std::reference_wrapper<const reg::CorrespondenceChecker>> checkers = {edge, distance};
+    r = reg::RegistrationRANSACBasedOnFeatureMatching(*s.first, *g.first, *s.second, *g.second, true, dist,
+                                                      reg::TransformationEstimationPointToPoint(false), 3, checkers,
+                                                      reg::RANSACConvergenceCriteria(name == "o3d_ransac_1m" ? 1000000 : 100000, 0.999));
+  }
+  lap("registration");
+  transform = r.transformation_;
+  return !r.correspondence_set_.empty() && r.fitness_ > 0.0;
+}
+
 std::unique_ptr<Method> makeOpen3dMethod(const std::string& name)
 {
   if (name == "o3d_ransac_100k")
@@ -108,6 +157,12 @@ std::unique_ptr<Method> makeOpen3dMethod(const std::string& name)
 bool open3dAvailable() { return false; }
 
 std::unique_ptr<Method> makeOpen3dMethod(const std::string& name)
+{
+  throw std::invalid_argument("method '" + name + "' needs Open3D, which this build does not have");
+}
+
+bool runOpen3dFromFiles(const std::string& name, const std::string&, const std::string&, double, std::uint64_t, int,
+                        Eigen::Matrix4d&, pcl_dgr::core::StageTimings&)
 {
   throw std::invalid_argument("method '" + name + "' needs Open3D, which this build does not have");
 }

@@ -1,9 +1,12 @@
 // pcl::DGRRegistration as a PCL user meets it: the Registration interface, bad input, determinism.
 #include "registration_test_utils.h"
 
+#include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/dgr_registration.h>
+#include <pcl_dgr/registration/weighted_procrustes_estimation.h>
 
 #include <limits>
+#include <thread>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -187,4 +190,56 @@ TEST_CASE("DGRRegistration is deterministic for a seed and across thread counts"
   const Eigen::Matrix4f a = run(1, 3), b = run(1, 3), c = run(2, 3);
   CHECK(a == b);
   CHECK((a - c).cwiseAbs().maxCoeff() < 1e-5f); // float noise at most
+}
+
+TEST_CASE("Registrations sharing one network and one Procrustes estimator run in parallel threads", "[api][threads]")
+{
+  // PCL lets several threads use one const estimator; DGRRegistration objects share the default
+  // network. Concurrent runs must give exactly what the same runs give one after the other.
+  const auto pairs = pairList("3dmatch/pairs.txt");
+  const PreparedCloud& a_src = prepared(pairs[0].source_path, 0.05);
+  const PreparedCloud& a_tgt = prepared(pairs[0].target_path, 0.05);
+  const PreparedCloud& b_src = prepared(pairs[2].source_path, 0.05);
+  const PreparedCloud& b_tgt = prepared(pairs[2].target_path, 0.05);
+  const auto weighting = pcl_dgr::defaultWeighting();
+  auto run = [&](const PreparedCloud& s, const PreparedCloud& t) {
+    pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::indoor();
+    p.downsample = false;
+    p.num_threads = 1;
+    pcl::DGRRegistration<pcl::PointXYZ> dgr(p);
+    dgr.setWeighting(weighting);
+    dgr.setInputSource(s.voxels);
+    dgr.setInputTarget(t.voxels);
+    Cloud out;
+    dgr.align(out);
+    return dgr.getResult().transformation;
+  };
+  pcl::registration::WeightedProcrustesEstimation<pcl::PointXYZ, pcl::PointXYZ> shared_estimator;
+  auto estimate = [&](const PreparedCloud& s) {
+    pcl::Correspondences c;
+    for (int i = 0; i < 200; ++i)
+      c.emplace_back(i, i, 0.0f);
+    Eigen::Matrix4f T;
+    for (int repeat = 0; repeat < 50; ++repeat)
+      shared_estimator.estimateRigidTransformation(*s.voxels, *s.voxels, c, T);
+    return T;
+  };
+  const Eigen::Matrix4d seq_a = run(a_src, a_tgt), seq_b = run(b_src, b_tgt);
+  Eigen::Matrix4d par_a, par_b;
+  Eigen::Matrix4f est_a, est_b;
+  std::thread ta([&] {
+    par_a = run(a_src, a_tgt);
+    est_a = estimate(a_src);
+  });
+  std::thread tb([&] {
+    par_b = run(b_src, b_tgt);
+    est_b = estimate(b_src);
+  });
+  ta.join();
+  tb.join();
+  CHECK(par_a == seq_a);
+  CHECK(par_b == seq_b);
+  CHECK(est_a.isApprox(Eigen::Matrix4f::Identity(), 1e-4f));
+  CHECK(est_b.isApprox(Eigen::Matrix4f::Identity(), 1e-4f));
+  CHECK(shared_estimator.lastEstimationSucceeded());
 }

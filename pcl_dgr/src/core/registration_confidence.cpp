@@ -25,6 +25,8 @@ std::array<const char*, ConfidenceFeatures::kCount> ConfidenceFeatures::names()
 
 double ConfidenceModel::predict(const ConfidenceFeatures& features) const
 {
+  if (features.constraint < degenerate_constraint)
+    return 0.0;
   const auto x = features.values();
   double z = intercept;
   for (int k = 0; k < ConfidenceFeatures::kCount; ++k)
@@ -46,10 +48,12 @@ std::string ConfidenceModel::toCode() const
 
 ConfidenceModel ConfidenceModel::defaultModel()
 {
-  // Placeholder until calibrated: the inlier ratio alone.
+  // scripts/calibrate_confidence.sh with the shipped model: 300 synthetic pairs of 30 rooms never
+  // trained on (10-90 % overlap) and 60 pairs of two different rooms, each unmoved and under one
+  // seeded motion (720 problems, 497 right); log-loss 0.104. Order as ConfidenceFeatures::names().
   ConfidenceModel m;
-  m.coefficients = {20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  m.intercept = -1.0;
+  m.coefficients = {19.3613, 2.99679, 1.13872, -1.69896, -0.110112, 12.4354, -16.1853, -1.23048};
+  m.intercept = -6.96253;
   return m;
 }
 

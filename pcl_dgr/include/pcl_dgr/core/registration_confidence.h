@@ -32,10 +32,15 @@ struct ConfidenceFeatures {
   static std::array<const char*, kCount> names();
 };
 
-/// @brief confidence = sigmoid(intercept + sum_k coefficient_k x feature_k).
+/// @brief confidence = sigmoid(intercept + sum_k coefficient_k x feature_k), and 0 when the overlap
+/// leaves the pose undetermined.
 struct ConfidenceModel {
   std::array<double, ConfidenceFeatures::kCount> coefficients{};
   double intercept = 0.0;
+  /// Below this `constraint` a direction of motion is free (a plane on a plane, a long corridor):
+  /// every slide along it fits as well, so no pose is right by evidence. The right poses of the
+  /// calibration set all lie above 0.0017; a plane against a plane measures 1e-4.
+  double degenerate_constraint = 1e-3;
 
   double predict(const ConfidenceFeatures& features) const;
   /// @brief The calibration of the shipped model with the default parameters.

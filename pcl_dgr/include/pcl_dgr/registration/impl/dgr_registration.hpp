@@ -9,11 +9,13 @@
 #include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
+#include <pcl/search/kdtree.h>
 
 #include <cmath>
 #include <sstream>
 #include <cstdlib>
 #include <exception>
+#include <mutex>
 #include <type_traits>
 
 #ifdef _OPENMP
@@ -46,6 +48,49 @@ public:
 
 private:
   int saved_ = 1;
+};
+
+/// The target search tree pcl::Registration::initCompute() builds on every align(): DGR never
+/// searches it, so the k-d tree is built only if someone does (getFitnessScore()).
+template <typename PointT>
+class LazyKdTree : public pcl::search::KdTree<PointT> {
+public:
+  using Base = pcl::search::KdTree<PointT>;
+  using typename Base::IndicesConstPtr;
+  using typename Base::PointCloudConstPtr;
+  using Base::nearestKSearch;
+  using Base::radiusSearch;
+
+  void setInputCloud(const PointCloudConstPtr& cloud, const IndicesConstPtr& indices = IndicesConstPtr()) override
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    this->input_ = cloud;
+    this->indices_ = indices;
+    built_ = false;
+  }
+  int nearestKSearch(const PointT& point, int k, pcl::Indices& k_indices, std::vector<float>& k_sqr_distances) const override
+  {
+    build();
+    return Base::nearestKSearch(point, k, k_indices, k_sqr_distances);
+  }
+  int radiusSearch(const PointT& point, double radius, pcl::Indices& k_indices, std::vector<float>& k_sqr_distances,
+                   unsigned int max_nn = 0) const override
+  {
+    build();
+    return Base::radiusSearch(point, radius, k_indices, k_sqr_distances, max_nn);
+  }
+
+private:
+  void build() const
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!built_ && this->input_) {
+      const_cast<LazyKdTree*>(this)->Base::setInputCloud(this->input_, this->indices_);
+      built_ = true;
+    }
+  }
+  mutable std::mutex mutex_;
+  mutable bool built_ = false;
 };
 
 template <typename PointT>
@@ -90,6 +135,7 @@ DGRRegistration<PointT, FeatureT>::DGRRegistration(const pcl_dgr::DGRParameters&
     : parameters_(parameters), weighting_(pcl_dgr::defaultWeighting())
 {
   reg_name_ = "DGRRegistration";
+  this->setSearchMethodTarget(pcl::make_shared<dgr_detail::LazyKdTree<PointT>>());
 }
 
 template <typename PointT, typename FeatureT>
@@ -358,6 +404,8 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   result_.message = solution.message;
   if (!converged_) {
     std::ostringstream why;
+    if (result_.confidence_features.constraint < P.confidence_model.degenerate_constraint)
+      why << "; degenerate geometry: the overlap leaves the pose free along some direction";
     why << "; confidence " << result_.confidence << " below min_confidence " << P.min_confidence << " (inlier ratio "
         << result_.inlier_ratio << ", overlap " << result_.fitness << ", constraint "
         << result_.confidence_features.constraint << "): pose not trusted";

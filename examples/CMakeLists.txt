@@ -13,6 +13,7 @@ pcl_dgr_add_tool(alignment_dgr alignment_dgr.cpp)
 # PCL's tutorial keeps its own PCL front end (VoxelGrid, NormalEstimationOMP, FPFHEstimationOMP, pcd_io).
 target_link_libraries(alignment_dgr PRIVATE pcl_features pcl_filters pcl_io)
 pcl_dgr_add_tool(pcl_dgr_train pcl_dgr_train.cpp)
+target_link_libraries(pcl_dgr_train PRIVATE pcl_dgr_training)
 
 # The benchmark compares DGR with PCL's sample consensus and, when Debian's libopen3d-dev is
 # installed, Open3D's RANSAC and FGR (an optional, benchmark-only dependency).
@@ -26,7 +27,7 @@ find_program(PCL_DGR_PYTHON3 python3)
 target_compile_definitions(pcl_dgr_benchmark PRIVATE PCL_DGR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PCL_DGR_PYTHON="${PCL_DGR_PYTHON3}")
 pcl_dgr_allow_eigen_svd_false_positive(benchmark/benchmark_methods.cpp)
-target_link_libraries(pcl_dgr_benchmark PRIVATE pcl_registration pcl_sample_consensus)
+target_link_libraries(pcl_dgr_benchmark PRIVATE pcl_dgr_training pcl_registration pcl_sample_consensus)
 if(PCL_DGR_WITH_OPEN3D)
   find_package(Open3D QUIET)
   if(Open3D_FOUND)
@@ -43,10 +44,11 @@ endif()
 add_executable(pcl_dgr_bench_sparse pcl_dgr_bench_sparse.cpp)
 target_compile_options(pcl_dgr_bench_sparse PRIVATE ${PCL_DGR_WARNINGS})
 target_include_directories(pcl_dgr_bench_sparse PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(pcl_dgr_bench_sparse PRIVATE pcl_dgr_sparse pcl_io pcl_common)
+target_link_libraries(pcl_dgr_bench_sparse PRIVATE pcl_dgr_sparse pcl_dgr_sparse_training pcl_io pcl_common)
 target_compile_definitions(pcl_dgr_bench_sparse PRIVATE PCL_DGR_DATA_DIR="${PCL_DGR_DATA_DIR}")
 
 # Synthetic dataset generator (synth room). The target is not called pcl_dgr_synth because that
 # name belongs to the room's object library; the executable is.
 pcl_dgr_add_tool(pcl_dgr_synth_tool pcl_dgr_synth.cpp)
 set_target_properties(pcl_dgr_synth_tool PROPERTIES OUTPUT_NAME pcl_dgr_synth)
+target_link_libraries(pcl_dgr_synth_tool PRIVATE pcl_dgr_training)

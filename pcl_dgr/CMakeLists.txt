@@ -2,11 +2,16 @@
 #   registration (PCL-facing classes) -> core (DGR math, Eigen only) -> sparse (engine, Eigen only)
 #   frontend (voxels, FPFH, matching; PCL), io (files; PCL), synth (scene generator), train.
 # sparse and core know nothing of PCL; they are object libraries so that their tests build without it.
+# Two installed libraries: pcl_dgr::pcl_dgr, the runtime a PCL user links (registration, core,
+# frontend, io, sparse inference, the embedded model), and pcl_dgr::training (synth, train, the
+# optimisers), which links the runtime. Symbols are hidden unless a public header declares them
+# (pcl_dgr/export.h).
 
 set(PCL_DGR_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 function(pcl_dgr_room_defaults target)
   target_compile_options(${target} PRIVATE ${PCL_DGR_WARNINGS})
+  set_target_properties(${target} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
   target_include_directories(${target} PUBLIC
     $<BUILD_INTERFACE:${PCL_DGR_INCLUDE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${target} PUBLIC Eigen3::Eigen)
@@ -20,12 +25,13 @@ include(src/core/sources.cmake)     # sets PCL_DGR_CORE_SOURCES
 include(src/synth/sources.cmake)    # sets PCL_DGR_SYNTH_SOURCES
 
 # An object library per PCL-free room (an empty one still gets a target, so links never break).
-foreach(room sparse core synth)
+foreach(room sparse sparse_training core synth)
   string(TOUPPER ${room} _room)
   add_library(pcl_dgr_${room} OBJECT ${PCL_DGR_${_room}_SOURCES} src/room_anchor.cpp)
   pcl_dgr_room_defaults(pcl_dgr_${room})
 endforeach()
 target_link_libraries(pcl_dgr_core PUBLIC pcl_dgr_sparse)
+target_link_libraries(pcl_dgr_sparse_training PUBLIC pcl_dgr_sparse)
 
 include(src/frontend/sources.cmake) # sets PCL_DGR_FRONTEND_SOURCES
 include(src/io/sources.cmake)       # sets PCL_DGR_IO_SOURCES
@@ -36,11 +42,9 @@ add_library(pcl_dgr SHARED
   src/version.cpp
   $<TARGET_OBJECTS:pcl_dgr_sparse>
   $<TARGET_OBJECTS:pcl_dgr_core>
-  $<TARGET_OBJECTS:pcl_dgr_synth>
   ${PCL_DGR_FRONTEND_SOURCES}
   ${PCL_DGR_IO_SOURCES}
-  ${PCL_DGR_REGISTRATION_SOURCES}
-  ${PCL_DGR_TRAIN_SOURCES})
+  ${PCL_DGR_REGISTRATION_SOURCES})
 add_library(pcl_dgr::pcl_dgr ALIAS pcl_dgr)
 pcl_dgr_room_defaults(pcl_dgr)
 set_target_properties(pcl_dgr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
@@ -64,7 +68,21 @@ else()
   message(WARNING "pcl_dgr: no default model at ${PCL_DGR_DEFAULT_MODEL}; DGRRegistration will use the safeguard only")
 endif()
 
-install(TARGETS pcl_dgr EXPORT pcl_dgrTargets
+# The training component: synthetic data, the trainer, the optimisers.
+add_library(pcl_dgr_training SHARED
+  $<TARGET_OBJECTS:pcl_dgr_sparse_training>
+  $<TARGET_OBJECTS:pcl_dgr_synth>
+  ${PCL_DGR_TRAIN_SOURCES})
+add_library(pcl_dgr::training ALIAS pcl_dgr_training)
+pcl_dgr_room_defaults(pcl_dgr_training)
+set_target_properties(pcl_dgr_training PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME training
+  # RUNPATH is not inherited from the executable: the installed training library must find the
+  # runtime library that sits beside it on its own.
+  INSTALL_RPATH "$ORIGIN")
+target_link_libraries(pcl_dgr_training PUBLIC pcl_dgr)
+
+install(TARGETS pcl_dgr pcl_dgr_training EXPORT pcl_dgrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

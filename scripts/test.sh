@@ -40,6 +40,9 @@ cmake -S test/consumer -B build-ci/consumer -G Ninja -DCMAKE_PREFIX_PATH="$root/
 cmake --build build-ci/consumer
 PCL_DGR_DATA_DIR="$data_dir" build-ci/consumer/pcl_dgr_consumer "$data_dir/stanford_bunny/xyz/bun045.ply" \
   "$data_dir/stanford_bunny/xyz/bun000.ply"
+cmake -S test/consumer_training -B build-ci/consumer_training -G Ninja -DCMAKE_PREFIX_PATH="$root/build-ci/install"
+cmake --build build-ci/consumer_training
+build-ci/consumer_training/pcl_dgr_training_consumer
 
 if [ "$sanitizers" -eq 1 ]; then
   section "AddressSanitizer + UBSan build"

@@ -1,5 +1,8 @@
 #pragma once
 #include <string>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 
@@ -7,3 +10,5 @@ namespace pcl_dgr {
 std::string version();
 
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

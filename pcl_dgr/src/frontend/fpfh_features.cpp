@@ -303,22 +303,22 @@ std::vector<Eigen::Vector3f> voxelNormals(const pcl::PointCloud<PointT>& cloud, 
   return estimateNormals(points, neighbourhoods);
 }
 
-template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
+template PCL_DGR_INSTANTIATION pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr&, const FpfhOptions&, std::vector<char>*,
                            FeatureMatrix*, std::vector<Eigen::Vector3f>*);
-template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
+template PCL_DGR_INSTANTIATION pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>::ConstPtr&, const FpfhOptions&, std::vector<char>*,
                             FeatureMatrix*, std::vector<Eigen::Vector3f>*);
-template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
+template PCL_DGR_INSTANTIATION pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>::ConstPtr&, const FpfhOptions&,
                               std::vector<char>*, FeatureMatrix*, std::vector<Eigen::Vector3f>*);
-template pcl::PointCloud<pcl::FPFHSignature33>::Ptr
+template PCL_DGR_INSTANTIATION pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>::ConstPtr&, const FpfhOptions&,
                               std::vector<char>*, FeatureMatrix*, std::vector<Eigen::Vector3f>*);
-template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>&, double);
-template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>&, double);
-template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>&, double);
-template std::vector<Eigen::Vector3f> voxelNormals<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>&, double);
 
 } // namespace frontend
 } // namespace pcl_dgr

@@ -135,6 +135,7 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   }
   else if (name == "use_input_normals") use_input_normals = flag();
   else if (name == "mutual_filter") mutual_filter = flag();
+  else if (name == "max_voxel_ratio") max_voxel_ratio = num();
   else if (name == "policy.weight_threshold") policy.weight_threshold = num();
   else if (name == "policy.min_weight_sum") policy.min_weight_sum = num();
   else if (name == "policy.min_weight_fraction") policy.min_weight_fraction = num();
@@ -181,6 +182,8 @@ std::string DGRParameters::validate() const
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(voxel_size))
     return "voxel_size must be a positive number";
+  if (!(std::isfinite(max_voxel_ratio) && max_voxel_ratio >= 1.0))
+    return "max_voxel_ratio must be at least 1";
   if (!positive(normal_radius_factor) || !positive(feature_radius_factor))
     return "normal and feature radius factors must be positive";
   if (!positive(ransac_threshold_factor) || !positive(refinement_quantization_factor) || !positive(icp_distance_factor) ||

@@ -10,8 +10,12 @@ set(PCL_DGR_SPARSE_SOURCES
   src/sparse/gemm.cpp
   src/sparse/kernel_map.cpp
   src/sparse/model_file.cpp
-  src/sparse/optimizer.cpp
   src/sparse/parameter.cpp
   src/sparse/resunet.cpp
   src/sparse/sparse_tensor.cpp
+)
+# Training only (pcl_dgr::training): the optimisers. The backward passes stay with the layers:
+# the input gradient of a convolution is the transposed convolution that inference runs too.
+set(PCL_DGR_SPARSE_TRAINING_SOURCES
+  src/sparse/optimizer.cpp
 )

@@ -7,6 +7,9 @@
 
 #include <cstdint>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -80,3 +83,5 @@ double weightedSupport(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& t
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

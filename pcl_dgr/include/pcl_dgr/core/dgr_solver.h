@@ -14,6 +14,9 @@
 #include <functional>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -103,3 +106,5 @@ DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& tar
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -12,6 +12,9 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -71,6 +74,7 @@ public:
     return true;
   }
   const InlierNetwork::Ptr& network() const { return network_; }
+  double trainedVoxelSize() const override { return network_->metadata().voxel_size; }
 
 private:
   InlierNetwork::Ptr network_;
@@ -81,3 +85,5 @@ inline float sigmoid(float x) { return x >= 0.0f ? 1.0f / (1.0f + std::exp(-x)) 
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

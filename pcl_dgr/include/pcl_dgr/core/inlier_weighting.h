@@ -7,6 +7,9 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -30,6 +33,9 @@ public:
   /// @throws std::exception subclasses on failure (e.g. a model that cannot run)
   virtual bool computeWeights(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, double voxel_size,
                               std::vector<float>& weights) = 0;
+
+  /// @brief Voxel size the stage was trained at (a learned model's), or 0 when any voxel size suits it.
+  virtual double trainedVoxelSize() const { return 0.0; }
 };
 
 /// @brief The "no network" stage: produces no weights, so the pipeline always takes the safeguard.
@@ -87,3 +93,5 @@ private:
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

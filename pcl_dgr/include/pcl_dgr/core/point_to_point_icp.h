@@ -4,6 +4,9 @@
 #include <pcl_dgr/core/rigid_transform.h>
 
 #include <Eigen/Core>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -32,3 +35,5 @@ IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -6,6 +6,9 @@
 
 #include <cstdint>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -55,3 +58,5 @@ private:
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

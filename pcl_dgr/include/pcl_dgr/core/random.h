@@ -3,6 +3,9 @@
 /// same numbers whatever the thread count and schedule.
 
 #include <cstdint>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -50,3 +53,5 @@ private:
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

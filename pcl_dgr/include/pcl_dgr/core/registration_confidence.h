@@ -10,6 +10,9 @@
 #include <array>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -63,3 +66,5 @@ ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxe
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -3,6 +3,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -45,3 +48,5 @@ Eigen::Matrix3d projectToRotation(const Eigen::Matrix3d& m);
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

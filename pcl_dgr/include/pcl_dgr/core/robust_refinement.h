@@ -6,6 +6,9 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -65,3 +68,5 @@ RefinementResult refineRigidTransform(const Eigen::Matrix3Xd& source, const Eige
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -3,6 +3,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -22,3 +25,5 @@ Vector6d rotationFrom6DBackward(const Vector6d& a, const Eigen::Matrix3d& grad_r
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -5,6 +5,9 @@
 #include <string>
 #include <utility>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -71,3 +74,5 @@ private:
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -4,6 +4,9 @@
 #include <pcl_dgr/core/rigid_transform.h>
 
 #include <Eigen/Core>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace core {
@@ -80,3 +83,5 @@ Eigen::VectorXd weightedProcrustesBackward(const Eigen::Matrix3Xd& source, const
 
 } // namespace core
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -10,6 +10,9 @@
 #include <string>
 #include <type_traits>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
@@ -90,3 +93,5 @@ FeatureMatrix toFeatureMatrix(const pcl::PointCloud<FeatureT>& features, std::ve
 
 } // namespace frontend
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -11,6 +11,9 @@
 #include <Eigen/Core>
 
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
@@ -94,3 +97,5 @@ std::vector<Eigen::Vector3f> voxelNormals(const pcl::PointCloud<PointT>& cloud, 
 
 } // namespace frontend
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -11,6 +11,9 @@
 
 #include <sstream>
 #include <string>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
@@ -76,3 +79,5 @@ FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::Const
 } // namespace pcl_dgr
 
 #include <pcl_dgr/frontend/impl/front_end.hpp>
+
+PCL_DGR_API_END

@@ -4,6 +4,9 @@
 /// a function-level target attribute, so no shared inline (Eigen) code is emitted with AVX.
 
 #include <cstdint>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
@@ -20,3 +23,5 @@ const char* nearestDescriptorIsa();
 
 } // namespace frontend
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -7,6 +7,9 @@
 
 #include <cstdint>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
@@ -45,3 +48,5 @@ private:
 
 } // namespace frontend
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -7,6 +7,9 @@
 #include <Eigen/Core>
 
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
@@ -26,3 +29,5 @@ void orientTowardViewpoint(const std::vector<Eigen::Vector3f>& points, std::vect
 
 } // namespace frontend
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -3,6 +3,9 @@
 
 #include <pcl/point_cloud.h>
 #include <pcl/types.h>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
@@ -19,3 +22,5 @@ pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double
 } // namespace pcl_dgr
 
 #include <pcl_dgr/frontend/impl/voxel_downsample.hpp>
+
+PCL_DGR_API_END

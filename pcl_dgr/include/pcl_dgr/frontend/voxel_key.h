@@ -5,11 +5,19 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace frontend {
 
-/// @brief The integer voxel floor(p / v) of a point (coordinates already divided by v).
+/// @brief Largest |floor(p / v)| the voxel grid accepts: integer voxel coordinates are 32-bit, here
+/// and in the network's 6D grid.
+constexpr double kMaxVoxelIndex = 1073741824.0; // 2^30
+
+/// @brief The integer voxel floor(p / v) of a point (coordinates already divided by v, each within
+/// kMaxVoxelIndex: callers check, the cast of a larger value would be undefined).
 struct VoxelKey {
   std::int32_t x = 0, y = 0, z = 0;
 
@@ -34,3 +42,5 @@ struct VoxelKeyHash {
 
 } // namespace frontend
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

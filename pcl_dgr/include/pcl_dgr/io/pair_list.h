@@ -7,6 +7,9 @@
 
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace io {
@@ -49,3 +52,5 @@ Eigen::Matrix4d readMatrix(const std::string& path);
 
 } // namespace io
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

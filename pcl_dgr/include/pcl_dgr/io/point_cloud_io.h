@@ -14,6 +14,9 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace io {
@@ -61,3 +64,5 @@ void savePointCloud(const std::string& path, const pcl::PointCloud<PointT>& clou
 
 } // namespace io
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -11,6 +11,9 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl {
 namespace registration {
@@ -85,6 +88,7 @@ public:
   std::string name() const override { return "convnet6d"; }
   bool computeWeights(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, double voxel_size,
                       std::vector<float>& weights) override;
+  double trainedVoxelSize() const override { return network_->metadata().voxel_size; }
 
 protected:
   void applyRejection(pcl::Correspondences& correspondences) override
@@ -107,8 +111,10 @@ protected:
 #include <pcl_dgr/registration/impl/correspondence_rejection_convnet6d.hpp>
 #else
 #include <pcl/point_types.h>
-extern template class pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointXYZ>;
-extern template class pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointXYZI>;
-extern template class pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointXYZRGB>;
-extern template class pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointNormal>;
+extern template class PCL_DGR_INSTANTIATION pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointXYZ>;
+extern template class PCL_DGR_INSTANTIATION pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointXYZI>;
+extern template class PCL_DGR_INSTANTIATION pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointXYZRGB>;
+extern template class PCL_DGR_INSTANTIATION pcl::registration::CorrespondenceRejectorConvNet6D<pcl::PointNormal>;
 #endif
+
+PCL_DGR_API_END

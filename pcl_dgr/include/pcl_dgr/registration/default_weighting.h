@@ -4,6 +4,9 @@
 
 #include <pcl_dgr/core/inlier_network.h>
 #include <pcl_dgr/core/inlier_weighting.h>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 
@@ -19,3 +22,5 @@ core::InlierNetwork::Ptr defaultInlierNetwork();
 core::InlierWeighting::Ptr defaultWeighting();
 
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

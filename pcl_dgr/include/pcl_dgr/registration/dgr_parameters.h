@@ -7,6 +7,9 @@
 
 #include <cstdint>
 #include <string>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 
@@ -18,7 +21,8 @@ enum class SafeguardMethod {
   GuidedRansac,
   /// The reference's safeguard: RANSAC with 80 000 uniformly drawn hypotheses.
   CorrespondenceRansac,
-  /// pcl::SampleConsensusPrerejective on the voxelised clouds and their features.
+  /// pcl::SampleConsensusPrerejective on the voxelised clouds and their features. It draws from
+  /// the process-wide rand(), which pcl_dgr does not reseed: not deterministic per seed.
   Prerejective
 };
 
@@ -44,6 +48,9 @@ struct DGRParameters {
   bool mutual_filter = false;          ///< reference: one-directional nearest neighbour
 
   // Weights and the safeguard decision
+  /// A learned weighting is used only within this factor of the voxel size it was trained at
+  /// (the shipped model: 5 cm); beyond it the safeguard decides, and getResult().message says so.
+  double max_voxel_ratio = 1.5;
   core::SafeguardPolicy policy;
   bool use_safeguard = true;
   /// Check a weakly supported DGR pose against the safeguard (see core::DgrSolverOptions; 0: off,
@@ -122,3 +129,5 @@ struct DGRParameters {
 };
 
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -9,6 +9,9 @@
 #include <pcl/registration/registration.h>
 
 #include <memory>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl {
 
@@ -137,8 +140,10 @@ public:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_dgr/registration/impl/dgr_registration.hpp>
 #else
-extern template class pcl::DGRRegistration<pcl::PointXYZ, pcl::FPFHSignature33>;
-extern template class pcl::DGRRegistration<pcl::PointXYZI, pcl::FPFHSignature33>;
-extern template class pcl::DGRRegistration<pcl::PointXYZRGB, pcl::FPFHSignature33>;
-extern template class pcl::DGRRegistration<pcl::PointNormal, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZ, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZI, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZRGB, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointNormal, pcl::FPFHSignature33>;
 #endif
+
+PCL_DGR_API_END

@@ -10,6 +10,9 @@
 
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 
@@ -51,3 +54,5 @@ struct DGRResult {
 };
 
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -8,6 +8,9 @@
 
 #include <atomic>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl {
 namespace registration {
@@ -106,3 +109,5 @@ protected:
 } // namespace pcl
 
 #include <pcl_dgr/registration/impl/weighted_procrustes_estimation.hpp>
+
+PCL_DGR_API_END

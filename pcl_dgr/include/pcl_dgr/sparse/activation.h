@@ -4,6 +4,9 @@
 /// their backward functions.
 
 #include <pcl_dgr/sparse/sparse_tensor.h>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -30,3 +33,5 @@ FeatureMatrix normalizeRowsBackward(const FeatureMatrix& grad_output, const Feat
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -4,6 +4,9 @@
 
 #include <pcl_dgr/sparse/batch_norm.h>
 #include <pcl_dgr/sparse/convolution.h>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -42,3 +45,5 @@ public:
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -5,6 +5,9 @@
 
 #include <pcl_dgr/sparse/parameter.h>
 #include <pcl_dgr/sparse/sparse_tensor.h>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -60,3 +63,5 @@ private:
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -4,6 +4,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -18,3 +21,5 @@ uint64_t checksum64(const void* data, size_t size, uint64_t seed = 0);
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

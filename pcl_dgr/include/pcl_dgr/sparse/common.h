@@ -9,6 +9,9 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -43,3 +46,5 @@ bool retainFreedMemory(size_t max_retained_bytes = size_t(1) << 30);
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

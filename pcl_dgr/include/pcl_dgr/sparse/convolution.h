@@ -7,6 +7,9 @@
 #include <pcl_dgr/sparse/sparse_tensor.h>
 
 #include <string>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -93,3 +96,5 @@ private:
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

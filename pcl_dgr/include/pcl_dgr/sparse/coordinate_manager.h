@@ -8,6 +8,9 @@
 #include <map>
 #include <memory>
 #include <tuple>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -67,3 +70,5 @@ private:
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -7,6 +7,9 @@
 
 #include <memory>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -80,3 +83,5 @@ inline bool equalCoordinates(const int32_t* a, const int32_t* b, int n)
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -8,6 +8,9 @@
 /// (the project builds without -march=native to match Debian's PCL).
 
 #include <cstdint>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -43,3 +46,5 @@ void weightGradAccumulate(int64_t n, const int32_t* src, const int32_t* dst, con
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

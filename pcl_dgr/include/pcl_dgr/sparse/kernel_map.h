@@ -7,6 +7,9 @@
 
 #include <memory>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -146,3 +149,5 @@ private:
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -8,6 +8,9 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -151,3 +154,5 @@ private:
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -7,6 +7,9 @@
 
 #include <memory>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace sparse {
@@ -79,3 +82,5 @@ Deduplication deduplicateCoordinates(int dimension, const std::vector<int32_t>& 
 
 } // namespace sparse
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -27,6 +27,9 @@
 #include <functional>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -134,3 +137,5 @@ std::string validate(const DatasetParams& params);
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

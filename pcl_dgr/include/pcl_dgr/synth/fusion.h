@@ -6,6 +6,9 @@
 #include <Eigen/Core>
 
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -42,3 +45,5 @@ std::vector<Eigen::Vector3f> fuseFrames(const std::vector<DepthFrame>& frames,
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

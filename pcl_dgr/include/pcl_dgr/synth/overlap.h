@@ -6,6 +6,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -52,3 +55,5 @@ double computeOverlap(const std::vector<Eigen::Vector3f>& source, const std::vec
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

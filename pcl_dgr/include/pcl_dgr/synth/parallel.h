@@ -3,6 +3,9 @@
 /// without OpenMP.
 #ifdef _OPENMP
 #include <omp.h>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 #endif
 
 namespace pcl_dgr {
@@ -48,3 +51,5 @@ private:
 } // namespace detail
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

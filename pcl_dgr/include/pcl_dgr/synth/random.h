@@ -13,6 +13,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -136,3 +139,5 @@ private:
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

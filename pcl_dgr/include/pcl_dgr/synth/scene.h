@@ -10,6 +10,9 @@
 #include <cstdint>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -135,3 +138,5 @@ private:
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -9,6 +9,9 @@
 
 #include <array>
 #include <cstdint>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -52,3 +55,5 @@ private:
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

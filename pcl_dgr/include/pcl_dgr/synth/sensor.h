@@ -11,6 +11,9 @@
 
 #include <cstdint>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -106,3 +109,5 @@ std::vector<Eigen::Vector3f> backProject(const DepthFrame& frame, const CameraIn
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -7,6 +7,9 @@
 #include <Eigen/Core>
 
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -67,3 +70,5 @@ std::vector<Eigen::Matrix4d> makeClip(const Scene& scene, const Eigen::Matrix4d&
 
 } // namespace synth
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -3,6 +3,9 @@
 
 #include <cstddef>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace train {
@@ -31,3 +34,5 @@ private:
 
 } // namespace train
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

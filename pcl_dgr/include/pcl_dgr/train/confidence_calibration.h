@@ -6,6 +6,9 @@
 
 #include <array>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace train {
@@ -26,3 +29,5 @@ LogisticFit fitLogistic(const std::vector<std::array<double, core::ConfidenceFea
 
 } // namespace train
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -10,6 +10,9 @@
 #include <functional>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace synth {
@@ -63,3 +66,5 @@ std::vector<CorrespondenceSet> loadCorrespondenceSets(const std::string& path, c
 
 } // namespace train
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -4,6 +4,9 @@
 #include <Eigen/Core>
 
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace train {
@@ -39,3 +42,5 @@ ProcrustesLoss procrustesLoss(const Eigen::Matrix3Xd& source, const Eigen::Matri
 
 } // namespace train
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

@@ -13,6 +13,9 @@
 #include <memory>
 #include <string>
 #include <vector>
+#include <pcl_dgr/export.h>
+
+PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 namespace train {
@@ -123,3 +126,5 @@ std::vector<CorrespondenceSet> rotatedCopies(const std::vector<CorrespondenceSet
 
 } // namespace train
 } // namespace pcl_dgr
+
+PCL_DGR_API_END

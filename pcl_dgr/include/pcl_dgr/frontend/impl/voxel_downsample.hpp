@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <unordered_set>
 
 namespace pcl_dgr {
@@ -21,7 +22,11 @@ pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double
     const auto& p = cloud[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       continue;
-    const VoxelKey key = VoxelKey::of(double(p.x) / voxel_size, double(p.y) / voxel_size, double(p.z) / voxel_size);
+    const double sx = double(p.x) / voxel_size, sy = double(p.y) / voxel_size, sz = double(p.z) / voxel_size;
+    if (std::abs(sx) > kMaxVoxelIndex || std::abs(sy) > kMaxVoxelIndex || std::abs(sz) > kMaxVoxelIndex)
+      throw std::invalid_argument("point " + std::to_string(i) + " lies beyond the voxel grid at this voxel size (" +
+                                  std::to_string(voxel_size) + " m)");
+    const VoxelKey key = VoxelKey::of(sx, sy, sz);
     if (seen.insert(key).second)
       kept.push_back(static_cast<pcl::index_t>(i));
   }

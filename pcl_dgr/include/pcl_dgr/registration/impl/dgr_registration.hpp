@@ -11,6 +11,7 @@
 #include <pcl/registration/sample_consensus_prerejective.h>
 #include <pcl/search/kdtree.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <cstdlib>
@@ -201,6 +202,19 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
                   "setTargetFeatures()");
   }
 
+  // Coordinates must fit the integer voxel grid (and the network's 6D grid) at this voxel size.
+  {
+    double extent = 0.0;
+    for (const auto* cloud : {&*input_, &*target_})
+      for (const auto& p : cloud->points)
+        if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
+          extent = std::max({extent, std::abs(double(p.x)), std::abs(double(p.y)), std::abs(double(p.z))});
+    if (extent / voxel > pcl_dgr::frontend::kMaxVoxelIndex)
+      return fail("coordinates up to " + std::to_string(extent) + " m at a voxel size of " + std::to_string(voxel) +
+                  " m exceed the voxel grid (at most " + std::to_string(pcl_dgr::frontend::kMaxVoxelIndex) +
+                  " voxels from the origin): move the clouds nearer the origin or use a larger voxel size");
+  }
+
   // 1. Voxel downsampling (first point per voxel, as the reference).
   pcl::Indices src_keep, tgt_keep;
   {
@@ -253,6 +267,19 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
     }
   }
 
+  if (!source_features_) {
+    const auto usable = [](const std::vector<char>& v) { return std::count(v.begin(), v.end(), 1); };
+    const long src_ok = usable(src_valid), tgt_ok = usable(tgt_valid);
+    if (src_ok < 3 || tgt_ok < 3 || src_ok * 10 < static_cast<long>(src_valid.size()) ||
+        tgt_ok * 10 < static_cast<long>(tgt_valid.size()))
+      return fail("only " + std::to_string(src_ok) + " of " + std::to_string(src_valid.size()) + " source and " +
+                  std::to_string(tgt_ok) + " of " + std::to_string(tgt_valid.size()) +
+                  " target voxels have an FPFH descriptor: FPFH needs neighbours within " +
+                  std::to_string(P.normal_radius_factor * voxel) + " m (normals) and " +
+                  std::to_string(P.feature_radius_factor * voxel) +
+                  " m (histograms), so the voxel size is probably far below the point spacing");
+  }
+
   // 3. Putative correspondences.
   fe::FeatureMatches matches;
   {
@@ -271,10 +298,23 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   const Eigen::Matrix3Xd src_pts = dgr_detail::gatherPoints(*src_voxels, matches.source, guess_d);
   const Eigen::Matrix3Xd tgt_pts = dgr_detail::gatherPoints(*tgt_voxels, matches.target, Eigen::Matrix4d::Identity());
 
-  // 4. Weights.
+  // 4. Weights. A learned stage far from its training voxel size sees coordinates it never saw:
+  // its weights are not used, and the safeguard decides.
   std::vector<float> weights;
   result_.weighting = weighting_ ? weighting_->name() : "none";
-  if (weighting_) {
+  std::string weighting_note;
+  if (weighting_ && weighting_->trainedVoxelSize() > 0.0) {
+    const double ratio = voxel / weighting_->trainedVoxelSize();
+    if (ratio > P.max_voxel_ratio || ratio < 1.0 / P.max_voxel_ratio) {
+      std::ostringstream note;
+      note << "the network was trained at " << weighting_->trainedVoxelSize() << " m voxels and is not used at " << voxel
+           << " m (max_voxel_ratio " << P.max_voxel_ratio << "): the safeguard decides; ";
+      weighting_note = note.str();
+      PCL_WARN("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), weighting_note.c_str());
+      result_.weighting += " (not used)";
+    }
+  }
+  if (weighting_ && weighting_note.empty()) {
     ScopedStageTimer t(result_.timings, "weighting");
     try {
       if (!weighting_->computeWeights(src_pts, tgt_pts, voxel, weights))
@@ -320,7 +360,8 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       sac.setSimilarityThreshold(P.prerejective_similarity);
       sac.setMaxCorrespondenceDistance(P.prerejective_distance_factor * voxel);
       sac.setInlierFraction(P.prerejective_inlier_fraction);
-      std::srand(static_cast<unsigned>(P.seed)); // prerejective draws from the global rand()
+      // SampleConsensusPrerejective draws from the process-wide rand(); reseeding it would change
+      // the caller's random state, so this option is not deterministic per seed (README).
       pcl::PointCloud<PointT> aligned;
       sac.align(aligned);
       out.ok = sac.hasConverged();
@@ -401,7 +442,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   result_.converged = converged_;
   result_.path = solution.path;
   result_.transformation = T;
-  result_.message = solution.message;
+  result_.message = weighting_note + solution.message;
   if (!converged_) {
     std::ostringstream why;
     if (result_.confidence_features.constraint < P.confidence_model.degenerate_constraint)

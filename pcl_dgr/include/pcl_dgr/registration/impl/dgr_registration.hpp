@@ -13,10 +13,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <cstdlib>
 #include <exception>
 #include <mutex>
+#include <sstream>
 #include <type_traits>
 
 #ifdef _OPENMP
@@ -209,10 +209,13 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       for (const auto& p : cloud->points)
         if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
           extent = std::max({extent, std::abs(double(p.x)), std::abs(double(p.y)), std::abs(double(p.z))});
-    if (extent / voxel > pcl_dgr::frontend::kMaxVoxelIndex)
-      return fail("coordinates up to " + std::to_string(extent) + " m at a voxel size of " + std::to_string(voxel) +
-                  " m exceed the voxel grid (at most " + std::to_string(pcl_dgr::frontend::kMaxVoxelIndex) +
-                  " voxels from the origin): move the clouds nearer the origin or use a larger voxel size");
+    if (extent / voxel > pcl_dgr::frontend::kMaxVoxelIndex) {
+      std::ostringstream reason;
+      reason << "coordinates up to " << extent << " m at a voxel size of " << voxel
+             << " m exceed the voxel grid (at most " << pcl_dgr::frontend::kMaxVoxelIndex
+             << " voxels from the origin): move the clouds nearer the origin or use a larger voxel size";
+      return fail(reason.str());
+    }
   }
 
   // 1. Voxel downsampling (first point per voxel, as the reference).

@@ -154,6 +154,29 @@ TEST_CASE("DGRRegistration reports bad input clearly and never crashes", "[api][
     dgr.setVoxelSize(-1.0);
     expectCleanFailure(dgr, *good, "voxel_size");
   }
+  SECTION("coordinates beyond the voxel grid")
+  {
+    auto far = pcl::make_shared<Cloud>(*good);
+    for (auto& p : far->points)
+      p.x += 1e8f;
+    dgr.setInputSource(far);
+    dgr.setInputTarget(good);
+    expectCleanFailure(dgr, *far, "exceed the voxel grid");
+  }
+  SECTION("a voxel size too small for the grid")
+  {
+    dgr.setInputSource(good);
+    dgr.setInputTarget(good);
+    dgr.setVoxelSize(1e-12);
+    expectCleanFailure(dgr, *good, "exceed the voxel grid");
+  }
+  SECTION("a voxel size larger than the clouds")
+  {
+    dgr.setInputSource(good);
+    dgr.setInputTarget(good);
+    dgr.setVoxelSize(10.0);
+    expectCleanFailure(dgr, *good, "too large for the clouds");
+  }
   SECTION("degenerate geometry: all points on a line")
   {
     auto line = pcl::make_shared<Cloud>();

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <type_traits>
@@ -205,15 +206,31 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   // Coordinates must fit the integer voxel grid (and the network's 6D grid) at this voxel size.
   {
     double extent = 0.0;
-    for (const auto* cloud : {&*input_, &*target_})
+    double side[2] = {0.0, 0.0}; // largest side of each cloud's bounding box
+    int c = 0;
+    for (const auto* cloud : {&*input_, &*target_}) {
+      Eigen::Array3d lo = Eigen::Array3d::Constant(std::numeric_limits<double>::max()), hi = -lo;
       for (const auto& p : cloud->points)
-        if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
-          extent = std::max({extent, std::abs(double(p.x)), std::abs(double(p.y)), std::abs(double(p.z))});
+        if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
+          const Eigen::Array3d q(p.x, p.y, p.z);
+          lo = lo.min(q);
+          hi = hi.max(q);
+          extent = std::max(extent, q.abs().maxCoeff());
+        }
+      side[c++] = (hi >= lo).all() ? (hi - lo).maxCoeff() : 0.0;
+    }
     if (extent / voxel > pcl_dgr::frontend::kMaxVoxelIndex) {
       std::ostringstream reason;
       reason << "coordinates up to " << extent << " m at a voxel size of " << voxel
              << " m exceed the voxel grid (at most " << pcl_dgr::frontend::kMaxVoxelIndex
              << " voxels from the origin): move the clouds nearer the origin or use a larger voxel size";
+      return fail(reason.str());
+    }
+    // A cloud without two distinct finite points is reported after voxelisation, with the counts.
+    if (std::min(side[0], side[1]) > 0.0 && std::min(side[0], side[1]) < 2.0 * voxel) {
+      std::ostringstream reason;
+      reason << "the voxel size " << voxel << " m is too large for the clouds (source " << side[0] << " m, target "
+             << side[1] << " m across): each needs several voxels across; use a smaller voxel size";
       return fail(reason.str());
     }
   }

@@ -212,10 +212,23 @@ int main(int argc, char** argv)
              << " thread(s), one problem at a time. Times are wall times of the whole pipeline from the two files "
                 "(reading, voxels, features, registration; dgr_cli: the pcl_dgr_register process, start-up included).\n\n";
       std::ostringstream md;
-      writeMarkdown(md, summarise(rows, method_names, std::vector<std::string>(method_names.size())), criteria, header.str());
+      std::vector<std::string> from_files_settings;
+      for (const auto& m : method_names)
+        from_files_settings.push_back(fromFilesMethodSettings(m));
+      writeMarkdown(md, summarise(rows, method_names, from_files_settings), criteria, header.str());
       std::ofstream(fs::path(out_dir) / "results.md") << md.str();
-      std::ofstream csv(fs::path(out_dir) / "results.csv");
-      writeCsv(csv, rows);
+      {
+        std::ofstream csv(fs::path(out_dir) / "results.csv");
+        writeCsv(csv, rows);
+      }
+      if (!args.has("no-plots")) {
+        const fs::path script = fs::path(PCL_DGR_SOURCE_DIR) / "scripts" / "plot_benchmark.py";
+        const std::string cmd = std::string("'") + PCL_DGR_PYTHON + "' '" + script.string() + "' '" + (fs::path(out_dir) / "results.csv").string() +
+                                "' --out '" + out_dir + "'";
+        if (std::system(cmd.c_str()) != 0)
+          std::cerr << "pcl_dgr_benchmark: plotting failed (is python3-matplotlib installed?); the CSV is in " << out_dir
+                    << "\n";
+      }
       std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
       return kOk;
     }

@@ -62,6 +62,21 @@ std::vector<std::string> fromFilesMethodNames()
   return names;
 }
 
+std::string fromFilesMethodSettings(const std::string& method)
+{
+  if (method == "dgr_cli")
+    return "the pcl_dgr_register process on the two files (start-up, reading, model set-up, registration, output)";
+  if (method == "dgr")
+    return "in this process: pcl_dgr::io::loadPointCloud of both files, then pcl::DGRRegistration with its defaults";
+  if (method == "o3d_ransac_100k")
+    return "Open3D: ReadPointCloud, VoxelDownSample, EstimateNormals, ComputeFPFHFeature, then "
+           "RegistrationRANSACBasedOnFeatureMatching with the tutorial settings (100000 iterations)";
+  if (method == "o3d_fgr")
+    return "Open3D: ReadPointCloud, VoxelDownSample, EstimateNormals, ComputeFPFHFeature, then "
+           "FastGlobalRegistrationBasedOnFeatureMatching with the tutorial settings";
+  return "";
+}
+
 std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const std::vector<std::string>& methods,
                                     const FromFilesOptions& options, const std::function<void(const std::string&)>& progress)
 {

@@ -15,6 +15,9 @@ namespace pcl_dgr_bench {
 /// "o3d_*" need Open3D).
 std::vector<std::string> fromFilesMethodNames();
 
+/// What each from-files method runs, for the report's settings list.
+std::string fromFilesMethodSettings(const std::string& method);
+
 struct FromFilesOptions {
   std::string register_tool;  ///< path of pcl_dgr_register
   std::string scratch_dir;    ///< where moved sources are written (not timed)

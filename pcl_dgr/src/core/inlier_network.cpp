@@ -51,10 +51,11 @@ InlierNetwork::Ptr InlierNetwork::load(const std::string& path)
   return std::make_shared<const InlierNetwork>(sparse::ModelFile::load(path, o));
 }
 
-InlierNetwork::Ptr InlierNetwork::fromMemory(const void* data, std::size_t size)
+InlierNetwork::Ptr InlierNetwork::fromMemory(const void* data, std::size_t size, bool static_buffer)
 {
   sparse::LoadOptions o;
   o.expected_dimension = 6;
+  o.buffer_outlives_network = static_buffer;
   return std::make_shared<const InlierNetwork>(sparse::ModelFile::loadFromMemory(data, size, o));
 }
 

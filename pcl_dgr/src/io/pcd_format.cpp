@@ -1,5 +1,6 @@
 // PCD v0.7 (and the older headers without VERSION): ascii, binary and binary_compressed (LZF) data.
 #include "cloud_file_format.h"
+#include "fresh_memory.h"
 
 #include <algorithm>
 #include <charconv>
@@ -231,7 +232,7 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
     blob.row_step = blob.point_step * blob.width;
     blob.is_bigendian = false;
     blob.is_dense = false;
-    blob.data.resize(static_cast<std::size_t>(n) * out_step);
+    resizeFresh(blob.data, static_cast<std::size_t>(n) * out_step);
   };
   auto store = [&](std::size_t k, std::uint64_t i, std::uint32_t c, const char* src) {
     const Field& f = fields[k];

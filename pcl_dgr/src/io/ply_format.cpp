@@ -1,5 +1,6 @@
 // PLY (ascii, binary little- and big-endian): the vertex element, scalar properties.
 #include "cloud_file_format.h"
+#include "fresh_memory.h"
 
 #include <algorithm>
 #include <charconv>
@@ -162,7 +163,7 @@ void makeBlob(const Layout& l, std::uint64_t n, pcl::PCLPointCloud2& blob)
   blob.row_step = blob.point_step * blob.width;
   blob.is_bigendian = false;
   blob.is_dense = false;
-  blob.data.resize(static_cast<std::size_t>(n) * blob.point_step);
+  resizeFresh(blob.data, static_cast<std::size_t>(n) * blob.point_step);
 }
 
 void storeVertex(const Layout& l, const double* values, std::uint8_t* dst)

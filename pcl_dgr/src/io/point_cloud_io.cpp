@@ -1,6 +1,7 @@
 #include <pcl_dgr/io/point_cloud_io.h>
 
 #include "cloud_file_format.h"
+#include "fresh_memory.h"
 
 #include <pcl/common/io.h>
 #include <pcl/conversions.h>
@@ -24,7 +25,8 @@ std::vector<char> readAll(const std::string& path)
   const std::streamoff size = in.tellg();
   if (size < 0)
     throw IoError("cannot read '" + path + "'");
-  std::vector<char> bytes(static_cast<std::size_t>(size));
+  std::vector<char> bytes;
+  detail::resizeFresh(bytes, static_cast<std::size_t>(size));
   in.seekg(0);
   if (size > 0 && !in.read(bytes.data(), size))
     throw IoError("cannot read '" + path + "'");
@@ -130,6 +132,7 @@ void loadPointCloud(const std::string& path, pcl::PointCloud<PointT>& cloud, con
     cloud.width = 0;
     cloud.height = 1;
   } else {
+    detail::resizeFresh(cloud.points, static_cast<std::size_t>(blob.width) * blob.height);
     pcl::fromPCLPointCloud2(blob, cloud);
   }
   if (cloud.size() != static_cast<std::size_t>(blob.width) * blob.height)

@@ -27,7 +27,7 @@ core::InlierNetwork::Ptr defaultInlierNetwork()
   static core::InlierNetwork::Ptr network;
   std::call_once(once, [] {
     const std::size_t size = static_cast<std::size_t>(pcl_dgr_embedded_model_end - pcl_dgr_embedded_model_begin);
-    network = core::InlierNetwork::fromMemory(pcl_dgr_embedded_model_begin, size);
+    network = core::InlierNetwork::fromMemory(pcl_dgr_embedded_model_begin, size, /*static_buffer=*/true);
   });
   return network;
 #else

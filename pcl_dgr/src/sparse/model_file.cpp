@@ -451,7 +451,10 @@ ModelFile ModelFile::loadFromMemory(const void* data, size_t size, const LoadOpt
   checkExpectations(layout.meta, options);
   ModelFile mf;
   mf.metadata_ = layout.meta;
-  mf.network_ = buildNetwork(layout, base, size, nullptr, options);
+  std::shared_ptr<void> in_place;
+  if (options.buffer_outlives_network && reinterpret_cast<std::uintptr_t>(base) % alignof(float) == 0)
+    in_place = std::shared_ptr<void>(const_cast<uint8_t*>(base), [](void*) {});
+  mf.network_ = buildNetwork(layout, base, size, in_place, options);
   return mf;
 }
 

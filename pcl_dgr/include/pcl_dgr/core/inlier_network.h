@@ -46,8 +46,9 @@ public:
   explicit InlierNetwork(sparse::ModelFile model);
   /// @brief Loads a model file. @throws sparse::ModelFileError with a message naming the problem.
   static Ptr load(const std::string& path);
-  /// @brief Loads a model held in memory (e.g. embedded in the library).
-  static Ptr fromMemory(const void* data, std::size_t size);
+  /// @brief Loads a model held in memory (e.g. embedded in the library). With @p static_buffer the
+  /// buffer must outlive the network and stay unchanged: its weights are then used in place.
+  static Ptr fromMemory(const void* data, std::size_t size, bool static_buffer = false);
 
   /// @brief Inlier logit of each correspondence (column i of source <-> column i of target).
   std::vector<float> logits(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, double voxel_size) const;

@@ -53,6 +53,10 @@ struct LoadOptions
   bool use_mmap = true;                            ///< map the file (weights stay file-backed) or read it
   std::optional<ResUNetConfig> expected_architecture; ///< if set, a different architecture is an error
   int expected_dimension = 0;                      ///< if > 0, a different D is an error
+  /// loadFromMemory only: the buffer stays valid and unchanged for as long as any network loaded
+  /// from it (static data such as the model embedded in the library), so the weights are used in
+  /// place instead of being copied (14 MB of fresh memory less for the default model).
+  bool buffer_outlives_network = false;
 };
 
 /// @brief A loaded model: metadata and network (whose weights may live in the mapped file).

@@ -193,6 +193,18 @@ TEST_CASE("hostile headers end in a clear error before anything is allocated", "
   expectFast(write("million_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1000000\nproperty float x\n"
                                         "property float y\nproperty float z\nend_header\n1 2 3\n"),
              "exceeds what the file holds");
+  // List lengths: a float length type (found by fuzz_cloud_file: a length of 2.4e28 was cast to an
+  // integer), and a length larger than the file.
+  expectFast(write("float_list.ply", "ply\nformat binary_big_endian 1.0\nelement face 2\n"
+                                     "property list float int vertex_indices\nelement vertex 0\nproperty float x\n"
+                                     "property float y\nproperty float z\nend_header\n" +
+                                         std::string("\x6e\x9c\xa9\x00\x00\x00\x00\x00", 8)),
+             "must have an integer type");
+  expectFast(write("long_list.ply", "ply\nformat binary_little_endian 1.0\nelement face 1\n"
+                                    "property list uint int vertex_indices\nelement vertex 0\nproperty float x\n"
+                                    "property float y\nproperty float z\nend_header\n" +
+                                        std::string("\xff\xff\xff\xff\x00\x00\x00\x00", 8)),
+             "malformed list length");
   // Two billion points in a PCD, and a COUNT whose record size would overflow 32 bits.
   expectFast(write("billion.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2000000000\n"
                                   "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2000000000\nDATA binary\n"),

@@ -65,7 +65,7 @@ TEST_CASE("DGRRegistration works through a pcl::Registration reference", "[api]"
   const pcl_dgr::DGRResult& r = dgr->getResult();
   CHECK(r.path == RegistrationPath::Safeguard);
   CHECK(r.safeguard_method == "correspondence_ransac");
-  CHECK(r.timings.get("features") > 0.0);
+  CHECK(r.timings.get("features_source") > 0.0);
   CHECK(r.timings.get("total") >= r.timings.get("safeguard"));
   CHECK(r.correspondences.size() == r.num_source_points);
   CHECK_FALSE(dgr->getInliers().empty());

@@ -250,6 +250,8 @@ void readPly(const std::string& path, const std::vector<char>& bytes, const Read
         p.list = true;
         if (!parseScalar(count_type, p.count_type) || !parseScalar(item_type, p.type) || p.name.empty())
           throw IoError("'" + path + "': malformed line '" + lines[i] + "'");
+        if (p.count_type == Scalar::Float32 || p.count_type == Scalar::Float64)
+          throw IoError("'" + path + "': the length of list '" + p.name + "' must have an integer type");
       } else {
         ss >> p.name;
         if (!parseScalar(type, p.type) || p.name.empty())
@@ -349,7 +351,8 @@ void readPly(const std::string& path, const std::vector<char>& bytes, const Read
             throw IoError("'" + path + "' is truncated");
           const double n = decode(bytes.data() + offset, prop.count_type, swap);
           offset += sizeOf(prop.count_type);
-          if (!(n >= 0.0))
+          // A list cannot hold more items than there are bytes left (and the cast must be defined).
+          if (!(n >= 0.0 && n <= static_cast<double>(bytes.size())))
             throw IoError("'" + path + "': malformed list length");
           offset += checkedProduct(static_cast<std::uint64_t>(n), sizeOf(prop.type), bytes.size() - offset, path,
                                    "a list of element '" + el.name + "'");

@@ -18,8 +18,6 @@
 #include <limits>
 #include <mutex>
 #include <sstream>
-#include <system_error>
-#include <thread>
 #include <type_traits>
 
 #ifdef _OPENMP
@@ -275,46 +273,18 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
     }
   } else if constexpr (std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
     const fe::FpfhOptions fo = P.frontEndOptions().fpfh();
-    // The two clouds' front ends are independent; with two or more threads each gets half of them
-    // and both run at once, which keeps the cores busy through the serial parts of each (grid
-    // building, compaction). Descriptors do not depend on the thread count.
-#ifdef _OPENMP
-    const int threads = omp_get_max_threads(); // num_threads, applied for this align()
-#else
-    const int threads = 1;
-#endif
-    std::string src_error, tgt_error;
-    const auto describe = [&](bool source, unsigned share) {
-      fe::FpfhOptions o = fo;
-      o.threads = share;
-      try {
-        if (source)
-          src_features = fe::computeFpfh<PointT>(src_voxels, o, &src_valid, &src_desc);
-        else
-          tgt_features = fe::computeFpfh<PointT>(tgt_voxels, o, &tgt_valid, &tgt_desc, &tgt_normals);
-      } catch (const std::exception& e) {
-        (source ? src_error : tgt_error) = e.what();
+    try {
+      {
+        ScopedStageTimer t(result_.timings, "features_source");
+        src_features = fe::computeFpfh<PointT>(src_voxels, fo, &src_valid, &src_desc);
       }
-    };
-    {
-      ScopedStageTimer t(result_.timings, "features");
-      std::thread source_side;
-      const unsigned half = static_cast<unsigned>(std::max(1, threads / 2));
-      if (threads >= 2) {
-        try {
-          source_side = std::thread(describe, true, static_cast<unsigned>(threads) - half);
-        } catch (const std::system_error&) {
-          // no thread to be had: describe the source here, after the target
-        }
+      {
+        ScopedStageTimer t(result_.timings, "features_target");
+        tgt_features = fe::computeFpfh<PointT>(tgt_voxels, fo, &tgt_valid, &tgt_desc, &tgt_normals);
       }
-      describe(false, source_side.joinable() ? half : static_cast<unsigned>(std::max(1, threads)));
-      if (source_side.joinable())
-        source_side.join();
-      else
-        describe(true, static_cast<unsigned>(std::max(1, threads)));
+    } catch (const std::exception& e) {
+      return fail(std::string("FPFH failed: ") + e.what());
     }
-    if (!src_error.empty() || !tgt_error.empty())
-      return fail("FPFH failed: " + (src_error.empty() ? tgt_error : src_error));
   }
 
   if (!source_features_) {

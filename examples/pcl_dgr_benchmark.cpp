@@ -109,6 +109,19 @@ void saveAligned(const std::string& dir, const ResultRow& row, const Cloud& sour
   pcl_dgr::io::savePointCloud((fs::path(dir) / (name + ".ply")).string(), out);
 }
 
+// scripts/plot_benchmark.py on OUT/results.csv; a missing matplotlib costs the plots, not the run.
+void plotResults(const std::string& out_dir, const SuccessCriteria& criteria)
+{
+  const fs::path script = fs::path(PCL_DGR_SOURCE_DIR) / "scripts" / "plot_benchmark.py";
+  const std::string cmd = std::string("'") + PCL_DGR_PYTHON + "' '" + script.string() + "' '" +
+                          (fs::path(out_dir) / "results.csv").string() + "' --out '" + out_dir + "' --re-threshold " +
+                          std::to_string(criteria.max_rotation_deg) + " --te-threshold " +
+                          std::to_string(criteria.max_translation_m);
+  if (std::system(cmd.c_str()) != 0)
+    std::cerr << "pcl_dgr_benchmark: plotting failed (is python3-matplotlib installed?); the CSV is in " << out_dir
+              << "\n";
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -221,14 +234,8 @@ int main(int argc, char** argv)
         std::ofstream csv(fs::path(out_dir) / "results.csv");
         writeCsv(csv, rows);
       }
-      if (!args.has("no-plots")) {
-        const fs::path script = fs::path(PCL_DGR_SOURCE_DIR) / "scripts" / "plot_benchmark.py";
-        const std::string cmd = std::string("'") + PCL_DGR_PYTHON + "' '" + script.string() + "' '" + (fs::path(out_dir) / "results.csv").string() +
-                                "' --out '" + out_dir + "'";
-        if (std::system(cmd.c_str()) != 0)
-          std::cerr << "pcl_dgr_benchmark: plotting failed (is python3-matplotlib installed?); the CSV is in " << out_dir
-                    << "\n";
-      }
+      if (!args.has("no-plots"))
+        plotResults(out_dir, criteria);
       std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
       return kOk;
     }
@@ -402,15 +409,8 @@ int main(int argc, char** argv)
       if (!f)
         throw std::runtime_error("cannot write '" + args.get("fit-confidence") + "'");
     }
-    if (!args.has("no-plots")) {
-      const fs::path script = fs::path(PCL_DGR_SOURCE_DIR) / "scripts" / "plot_benchmark.py";
-      const std::string cmd = std::string("'") + PCL_DGR_PYTHON + "' '" + script.string() + "' '" + (fs::path(out_dir) / "results.csv").string() +
-                              "' --out '" + out_dir + "' --re-threshold " + std::to_string(criteria.max_rotation_deg) +
-                              " --te-threshold " + std::to_string(criteria.max_translation_m);
-      if (std::system(cmd.c_str()) != 0)
-        std::cerr << "pcl_dgr_benchmark: plotting failed (is python3-matplotlib installed?); the CSV is in " << out_dir
-                  << "\n";
-    }
+    if (!args.has("no-plots"))
+      plotResults(out_dir, criteria);
 
     if (args.has("json")) {
       std::ostringstream arr;

@@ -21,6 +21,8 @@ set(PCL_DGR_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 
 find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features filters registration io sample_consensus)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# The pose graph of multi-way registration (Debian: libceres-dev).
+find_package(Ceres 2.0 REQUIRED)
 if(PCL_DGR_USE_OPENMP)
   find_package(OpenMP REQUIRED)
 endif()

@@ -16,6 +16,7 @@
   <depend>eigen</depend>
   <depend>flann</depend>
   <depend>boost</depend>
+  <depend>libceres-dev</depend>
   <test_depend>catch2</test_depend>
 
   <export>

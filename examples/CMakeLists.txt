@@ -52,3 +52,20 @@ target_compile_definitions(pcl_dgr_bench_sparse PRIVATE PCL_DGR_DATA_DIR="${PCL_
 pcl_dgr_add_tool(pcl_dgr_synth_tool pcl_dgr_synth.cpp)
 set_target_properties(pcl_dgr_synth_tool PROPERTIES OUTPUT_NAME pcl_dgr_synth)
 target_link_libraries(pcl_dgr_synth_tool PRIVATE pcl_dgr_training)
+
+# Multi-way registration (multiway component: pose graph with Ceres).
+# The target is pcl_dgr_multiway_tool because pcl_dgr_multiway names the library; the executable is not.
+pcl_dgr_add_tool(pcl_dgr_multiway_tool pcl_dgr_multiway.cpp)
+set_target_properties(pcl_dgr_multiway_tool PROPERTIES OUTPUT_NAME pcl_dgr_multiway)
+target_link_libraries(pcl_dgr_multiway_tool PRIVATE pcl_dgr_multiway)
+# Its benchmark: pcl_dgr multi-way, the same graph by plain least squares, and Open3D's recipe.
+pcl_dgr_add_tool(pcl_dgr_multiway_benchmark pcl_dgr_multiway_benchmark.cpp benchmark/multiway_open3d.cpp)
+target_link_libraries(pcl_dgr_multiway_benchmark PRIVATE pcl_dgr_multiway)
+target_compile_definitions(pcl_dgr_multiway_benchmark PRIVATE PCL_DGR_DATA_DIR="${PCL_DGR_DATA_DIR}")
+if(PCL_DGR_WITH_OPEN3D AND Open3D_FOUND)
+  target_link_libraries(pcl_dgr_multiway_benchmark PRIVATE Open3D::Open3D)
+  target_compile_definitions(pcl_dgr_multiway_benchmark PRIVATE PCL_DGR_HAVE_OPEN3D)
+endif()
+# Example: a scene rebuilt from its fragments, drawn from above (PNG).
+pcl_dgr_add_tool(multiway_reconstruction multiway_reconstruction.cpp)
+target_link_libraries(multiway_reconstruction PRIVATE pcl_dgr_multiway)

@@ -37,6 +37,7 @@ include(src/frontend/sources.cmake) # sets PCL_DGR_FRONTEND_SOURCES
 include(src/io/sources.cmake)       # sets PCL_DGR_IO_SOURCES
 include(src/registration/sources.cmake) # sets PCL_DGR_REGISTRATION_SOURCES
 include(src/train/sources.cmake)    # sets PCL_DGR_TRAIN_SOURCES
+include(src/multiway/sources.cmake) # sets PCL_DGR_MULTIWAY_SOURCES
 
 add_library(pcl_dgr SHARED
   src/version.cpp
@@ -82,7 +83,16 @@ set_target_properties(pcl_dgr_training PROPERTIES VERSION ${PROJECT_VERSION} SOV
   INSTALL_RPATH "$ORIGIN")
 target_link_libraries(pcl_dgr_training PUBLIC pcl_dgr)
 
-install(TARGETS pcl_dgr pcl_dgr_training EXPORT pcl_dgrTargets
+# The multiway component: many fragments, pairwise DGR and a robust pose graph solved with Ceres.
+# A library of its own so that pairwise users neither link nor load Ceres (start-up time).
+add_library(pcl_dgr_multiway SHARED ${PCL_DGR_MULTIWAY_SOURCES})
+add_library(pcl_dgr::multiway ALIAS pcl_dgr_multiway)
+pcl_dgr_room_defaults(pcl_dgr_multiway)
+set_target_properties(pcl_dgr_multiway PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME multiway INSTALL_RPATH "$ORIGIN")
+target_link_libraries(pcl_dgr_multiway PUBLIC pcl_dgr PRIVATE Ceres::ceres)
+
+install(TARGETS pcl_dgr pcl_dgr_training pcl_dgr_multiway EXPORT pcl_dgrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git
-  libpcl-dev libeigen3-dev libflann-dev libboost-dev
+  libpcl-dev libeigen3-dev libflann-dev libboost-dev libceres-dev
   catch2
   python3 python3-matplotlib
   clang libclang-rt-14-dev

@@ -43,6 +43,10 @@ PCL_DGR_DATA_DIR="$data_dir" build-ci/consumer/pcl_dgr_consumer "$data_dir/stanf
 cmake -S test/consumer_training -B build-ci/consumer_training -G Ninja -DCMAKE_PREFIX_PATH="$root/build-ci/install"
 cmake --build build-ci/consumer_training
 build-ci/consumer_training/pcl_dgr_training_consumer
+cmake -S test/consumer_multiway -B build-ci/consumer_multiway -G Ninja -DCMAKE_PREFIX_PATH="$root/build-ci/install"
+cmake --build build-ci/consumer_multiway
+build-ci/consumer_multiway/pcl_dgr_multiway_consumer "$data_dir/3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply" \
+  "$data_dir/3dmatch/fragments/7-scenes-redkitchen/cloud_bin_1.ply" "$data_dir/3dmatch/fragments/7-scenes-redkitchen/cloud_bin_4.ply"
 
 if [ "$sanitizers" -eq 1 ]; then
   section "AddressSanitizer + UBSan build"

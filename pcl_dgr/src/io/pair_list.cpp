@@ -115,6 +115,21 @@ std::vector<GtLogEntry> readGtLog(const std::string& path)
   return entries;
 }
 
+void writeGtLog(const std::string& path, const std::vector<GtLogEntry>& entries)
+{
+  std::ofstream out(path);
+  if (!out)
+    throw IoError("cannot write '" + path + "'");
+  out << std::setprecision(17);
+  for (const GtLogEntry& e : entries) {
+    out << e.i << "\t" << e.j << "\t" << e.n << "\n";
+    for (int r = 0; r < 4; ++r)
+      out << e.transform(r, 0) << " " << e.transform(r, 1) << " " << e.transform(r, 2) << " " << e.transform(r, 3) << "\n";
+  }
+  if (!out)
+    throw IoError("write failed: '" + path + "'");
+}
+
 std::vector<RegistrationPair> read3DMatchBenchmark(const std::string& fragment_dir, const std::string& gt_log_path,
                                                    bool skip_missing)
 {

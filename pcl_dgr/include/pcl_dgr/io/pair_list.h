@@ -41,6 +41,11 @@ struct GtLogEntry {
 /// @brief Reads a gt.log file (5 lines per entry: `i j n`, then the 4x4 matrix).
 std::vector<GtLogEntry> readGtLog(const std::string& path);
 
+/// @brief Writes entries in the same format (also Open3D's trajectory .log: one `k k n` entry per
+/// pose). Matrices are written with 17 significant digits so that a round trip is exact.
+/// @throws IoError when the file cannot be written.
+void writeGtLog(const std::string& path, const std::vector<GtLogEntry>& entries);
+
 /// @brief Pairs of a 3DMatch-style benchmark: fragments `cloud_bin_K.ply` in `fragment_dir` and a
 /// gt.log. Entry (i, j) becomes source cloud_bin_j, target cloud_bin_i, T = T_ij (p_i = T_ij p_j).
 /// Entries whose fragments are missing are skipped when `skip_missing`, else an IoError is thrown.

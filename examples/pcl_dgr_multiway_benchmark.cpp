@@ -1,0 +1,325 @@
+// pcl_dgr_multiway_benchmark: multi-way registration against ground truth, for pcl_dgr (robust
+// pose graph), the same graph solved by plain least squares, and Open3D's reconstruction recipe.
+#include "benchmark/multiway_open3d.h"
+#include "common/cli.h"
+#include "common/multiway_support.h"
+
+#include <pcl_dgr/io/pair_list.h>
+#include <pcl_dgr/io/point_cloud_io.h>
+#include <pcl_dgr/multiway/dgr_multiway_registration.h>
+#include <pcl_dgr/multiway/trajectory_error.h>
+
+#include <pcl/console/print.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+using namespace pcl_dgr_cli;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage = R"(Usage: pcl_dgr_multiway_benchmark (--scene DIR)... [--redkitchen] [options]
+
+Runs multi-way registration on scenes with ground truth and reports, per scene and method, the
+absolute trajectory error (ATE, RMSE of the fragment positions after a rigid alignment), the
+relative pose error of every ground-truth pair (success: RE < 15 deg and TE < 0.3 m), the edges
+and the time (reading included).
+
+Scenes:
+  --scene DIR         DIR/fragments.txt (fragment files in order), DIR/trajectory.log (true poses,
+                      p_0 = T_k p_k) and optionally DIR/gt.log (pairs, T maps j into i), as
+                      written by pcl_dgr_synth --sequence; repeatable
+  --redkitchen        the five real redkitchen fragments of the data folder, with the 3DMatch and
+                      3DLoMatch gt.log pairs (the truth trajectory is their (0, k) entries)
+  --data DIR          the data folder (default: the build's PCL_DGR_DATA_DIR)
+
+Options:
+  --methods LIST      comma-separated: dgr_multiway, dgr_least_squares, o3d_multiway (default: all
+                      available)
+  --voxel METRES      voxel size (default 0.05)
+  --o3d-iterations N  RANSAC iterations of the Open3D peer (default 100000)
+  --seed N            seed (default 0)
+  --threads N         OpenMP threads (default: all)
+  --out DIR           write results.csv, summary.md and the estimated trajectories there
+  --json              print the results as one JSON object
+  --quiet             no progress output
+  -h, --help          this help
+
+Exit status: 0 done, 1 runtime error, 2 usage error.
+)";
+
+struct Scene {
+  std::string name;
+  std::vector<std::string> files;
+  std::vector<Eigen::Matrix4d> truth;
+  std::vector<pcl_dgr::io::GtLogEntry> gt_pairs;
+};
+
+Scene readScene(const std::string& dir)
+{
+  Scene s;
+  s.name = fs::path(dir).filename().string();
+  if (s.name.empty())
+    s.name = fs::path(dir).parent_path().filename().string();
+  s.files = readFragmentList((fs::path(dir) / "fragments.txt").string());
+  for (const auto& e : pcl_dgr::io::readGtLog((fs::path(dir) / "trajectory.log").string()))
+    s.truth.push_back(e.transform);
+  if (s.truth.size() != s.files.size())
+    throw std::runtime_error(dir + ": " + std::to_string(s.truth.size()) + " true poses for " +
+                             std::to_string(s.files.size()) + " fragments");
+  if (fs::exists(fs::path(dir) / "gt.log"))
+    s.gt_pairs = pcl_dgr::io::readGtLog((fs::path(dir) / "gt.log").string());
+  return s;
+}
+
+Scene redkitchen(const std::string& data)
+{
+  Scene s;
+  s.name = "redkitchen_real";
+  const fs::path d = fs::path(data) / "3dmatch";
+  for (const char* f : {"fragments/7-scenes-redkitchen/cloud_bin_0.ply", "fragments/7-scenes-redkitchen/cloud_bin_1.ply",
+                        "fragments/7-scenes-redkitchen/cloud_bin_4.ply",
+                        "fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_5.ply",
+                        "fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_6.ply"})
+    s.files.push_back((d / f).string());
+  const std::vector<int> ids = gtLogIds(s.files);
+  for (const char* log : {"benchmarks/3DMatch/7-scenes-redkitchen/gt.log", "benchmarks/3DLoMatch/7-scenes-redkitchen/gt.log"})
+    for (const auto& e : pcl_dgr::io::readGtLog((d / log).string()))
+      if (std::count(ids.begin(), ids.end(), e.i) && std::count(ids.begin(), ids.end(), e.j))
+        s.gt_pairs.push_back(e);
+  s.truth.assign(s.files.size(), Eigen::Matrix4d::Identity());
+  std::vector<char> have(s.files.size(), 0);
+  have[0] = 1;
+  for (const auto& e : s.gt_pairs)
+    if (e.i == ids[0])
+      for (std::size_t k = 1; k < ids.size(); ++k)
+        if (ids[k] == e.j) {
+          s.truth[k] = e.transform;
+          have[k] = 1;
+        }
+  if (std::count(have.begin(), have.end(), 1) != static_cast<long>(have.size()))
+    throw std::runtime_error("redkitchen: the gt.log files do not give every fragment's pose relative to cloud_bin_0");
+  return s;
+}
+
+struct Row {
+  std::string scene, method;
+  int fragments = 0, placed = 0;
+  double ate_rmse = NAN, ate_max = NAN;
+  int gt_pairs = 0, gt_success = 0;
+  double median_re = NAN, median_te = NAN;
+  int pairs_registered = 0, edges = 0, pruned = 0;
+  double seconds = 0;
+};
+
+double median(std::vector<double> v)
+{
+  if (v.empty())
+    return NAN;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+void score(Row& row, const Scene& scene, const std::vector<Eigen::Matrix4d>& poses, const std::vector<char>& placed)
+{
+  row.fragments = static_cast<int>(scene.files.size());
+  row.placed = static_cast<int>(std::count(placed.begin(), placed.end(), 1));
+  if (row.placed > 0) {
+    const auto ate = pcl_dgr::multiway::absoluteTrajectoryError(poses, scene.truth, placed);
+    row.ate_rmse = ate.rmse;
+    row.ate_max = ate.max;
+  }
+  std::vector<double> re, te;
+  for (const PairError& p : relativeErrors(scene.files, poses, placed, scene.gt_pairs)) {
+    ++row.gt_pairs;
+    row.gt_success += p.success() ? 1 : 0;
+    re.push_back(p.placed ? p.rotation_error_deg : 180.0);
+    te.push_back(p.placed ? p.translation_error_m : 1e3);
+  }
+  row.median_re = median(re);
+  row.median_te = median(te);
+}
+
+std::vector<std::string> split(const std::string& s)
+{
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty())
+      out.push_back(item);
+  return out;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  try {
+    const Args args(argc, argv, {"help", "redkitchen", "json", "quiet"},
+                    {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out"});
+    if (args.has("help")) {
+      std::cout << kUsage;
+      return kOk;
+    }
+    if (!args.positional().empty())
+      throw UsageError("unexpected argument '" + args.positional()[0] + "'");
+    const std::vector<std::string> scene_dirs = allValues(argc, argv, "scene");
+    if (scene_dirs.empty() && !args.has("redkitchen"))
+      throw UsageError("give at least one --scene DIR or --redkitchen");
+    const std::string default_methods =
+        std::string("dgr_multiway,dgr_least_squares") + (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
+    const std::vector<std::string> methods = split(args.get("methods", default_methods));
+    for (const std::string& m : methods) {
+      if (m != "dgr_multiway" && m != "dgr_least_squares" && m != "o3d_multiway")
+        throw UsageError("unknown method '" + m + "'");
+      if (m == "o3d_multiway" && !pcl_dgr_bench::open3dMultiwayAvailable())
+        throw UsageError("o3d_multiway needs a build with Open3D (apt-get install libopen3d-dev)");
+    }
+    const double voxel = args.getDouble("voxel", 0.05);
+    const int o3d_iterations = static_cast<int>(args.getInt("o3d-iterations", 100000));
+    const std::uint64_t seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
+    const int threads = static_cast<int>(args.getInt("threads", 0));
+    if (!(voxel > 0) || o3d_iterations < 1 || threads < 0)
+      throw UsageError("--voxel and --o3d-iterations must be positive, --threads >= 0");
+    const bool quiet = args.has("quiet") || args.has("json");
+    pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+
+    std::vector<Scene> scenes;
+    for (const std::string& d : scene_dirs)
+      scenes.push_back(readScene(d));
+    if (args.has("redkitchen"))
+      scenes.push_back(redkitchen(args.get("data", PCL_DGR_DATA_DIR)));
+    const std::string out_dir = args.get("out", "");
+    if (!out_dir.empty())
+      fs::create_directories(out_dir);
+
+    std::vector<Row> rows;
+    for (const Scene& scene : scenes) {
+      const bool want_dgr = std::count(methods.begin(), methods.end(), "dgr_multiway") ||
+                            std::count(methods.begin(), methods.end(), "dgr_least_squares");
+      if (want_dgr) {
+        const auto start = std::chrono::steady_clock::now();
+        pcl::registration::DGRMultiwayRegistration<pcl::PointXYZ> multiway;
+        pcl::registration::DGRMultiwayParameters params;
+        params.pairwise = pcl_dgr::DGRParameters::forVoxelSize(voxel);
+        params.seed = seed;
+        params.threads = threads;
+        multiway.setParameters(params);
+        for (const std::string& f : scene.files)
+          multiway.addPointCloud(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(f));
+        std::unique_ptr<ProgressBar> bar;
+        multiway.setProgressCallback([&](std::size_t done, std::size_t total) {
+          if (!bar)
+            bar = std::make_unique<ProgressBar>(total, scene.name + " dgr pairs", !quiet);
+          bar->update(done);
+        });
+        multiway.compute();
+        if (bar)
+          bar->finish();
+        const double robust_optimisation = multiway.getResult().graph.seconds;
+        const double seconds_robust = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (multiway.getPoses().empty())
+          throw std::runtime_error(scene.name + ": " + multiway.getResult().message);
+        for (const std::string& method : {std::string("dgr_multiway"), std::string("dgr_least_squares")}) {
+          if (!std::count(methods.begin(), methods.end(), method))
+            continue;
+          Row row;
+          row.scene = scene.name;
+          row.method = method;
+          double seconds = seconds_robust;
+          if (method == "dgr_least_squares") {
+            // The same registrations and graph; only the optimisation differs.
+            pcl_dgr::multiway::PoseGraphOptions plain = params.graph;
+            plain.robust = false;
+            multiway.reoptimize(plain);
+            seconds = seconds_robust - robust_optimisation + multiway.getResult().graph.seconds;
+          }
+          const auto& r = multiway.getResult();
+          score(row, scene, multiway.getPoses(), r.placed);
+          row.pairs_registered = r.pairs_registered;
+          row.edges = r.edges_in_graph;
+          row.pruned = r.edges_pruned;
+          row.seconds = seconds;
+          rows.push_back(row);
+          if (!out_dir.empty())
+            writeTrajectory((fs::path(out_dir) / (scene.name + "_" + method + ".log")).string(), multiway.getPoses(), r.placed);
+        }
+      }
+      if (std::count(methods.begin(), methods.end(), "o3d_multiway")) {
+        if (!quiet)
+          std::cerr << scene.name << ": Open3D multi-way (" << scene.files.size() * (scene.files.size() - 1) / 2
+                    << " RANSAC pairs) ...\n";
+        const pcl_dgr_bench::Open3dMultiwayResult o = pcl_dgr_bench::runOpen3dMultiway(scene.files, voxel, seed, o3d_iterations);
+        Row row;
+        row.scene = scene.name;
+        row.method = "o3d_multiway";
+        score(row, scene, o.poses, o.placed);
+        row.pairs_registered = static_cast<int>(scene.files.size() * (scene.files.size() - 1) / 2);
+        row.edges = o.edges;
+        row.pruned = o.pruned;
+        row.seconds = o.seconds;
+        rows.push_back(row);
+        if (!out_dir.empty())
+          writeTrajectory((fs::path(out_dir) / (scene.name + "_o3d_multiway.log")).string(), o.poses, o.placed);
+      }
+    }
+
+    std::ostringstream table;
+    table << "| scene | method | placed | ATE RMSE (m) | ATE max (m) | gt pairs within 15 deg / 0.3 m | median RE (deg) | "
+             "median TE (m) | pairs registered | edges in graph | pruned | time (s) |\n"
+             "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    table << std::fixed;
+    for (const Row& r : rows)
+      table << "| " << r.scene << " | " << r.method << " | " << r.placed << "/" << r.fragments << " | "
+            << std::setprecision(3) << r.ate_rmse << " | " << r.ate_max << " | " << r.gt_success << "/" << r.gt_pairs
+            << " | " << std::setprecision(2) << r.median_re << " | " << std::setprecision(3) << r.median_te << " | "
+            << r.pairs_registered << " | " << r.edges << " | " << r.pruned << " | " << std::setprecision(1) << r.seconds
+            << " |\n";
+    if (!out_dir.empty()) {
+      std::ofstream csv(fs::path(out_dir) / "results.csv");
+      csv << "scene,method,fragments,placed,ate_rmse_m,ate_max_m,gt_pairs,gt_success,median_re_deg,median_te_m,"
+             "pairs_registered,edges_in_graph,edges_pruned,seconds\n"
+          << std::setprecision(6);
+      for (const Row& r : rows)
+        csv << r.scene << "," << r.method << "," << r.fragments << "," << r.placed << "," << r.ate_rmse << "," << r.ate_max
+            << "," << r.gt_pairs << "," << r.gt_success << "," << r.median_re << "," << r.median_te << ","
+            << r.pairs_registered << "," << r.edges << "," << r.pruned << "," << r.seconds << "\n";
+      std::ofstream md(fs::path(out_dir) / "summary.md");
+      std::string command = "pcl_dgr_multiway_benchmark";
+      for (int i = 1; i < argc; ++i)
+        command += std::string(" ") + argv[i];
+      md << "# Multi-way registration benchmark\n\nCommand: `" << command << "`\n\n" << table.str();
+      if (!csv || !md)
+        throw std::runtime_error("cannot write the results in '" + out_dir + "'");
+    }
+    if (args.has("json")) {
+      std::ostringstream list;
+      for (std::size_t k = 0; k < rows.size(); ++k) {
+        const Row& r = rows[k];
+        JsonObject o;
+        o.str("scene", r.scene).str("method", r.method).num("fragments", r.fragments).num("placed", r.placed);
+        o.num("ate_rmse_m", r.ate_rmse).num("ate_max_m", r.ate_max).num("gt_pairs", r.gt_pairs);
+        o.num("gt_success", r.gt_success).num("median_re_deg", r.median_re).num("median_te_m", r.median_te);
+        o.num("pairs_registered", r.pairs_registered).num("edges_in_graph", r.edges).num("edges_pruned", r.pruned);
+        o.num("seconds", r.seconds);
+        list << (k ? ", " : "") << o.dump();
+      }
+      std::cout << "{\"results\": [" << list.str() << "]}\n";
+    } else {
+      std::cout << table.str();
+    }
+    return kOk;
+  } catch (const UsageError& e) {
+    std::cerr << "pcl_dgr_multiway_benchmark: " << e.what() << "\nTry 'pcl_dgr_multiway_benchmark --help'.\n";
+    return kUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << "pcl_dgr_multiway_benchmark: " << e.what() << "\n";
+    return kRuntimeError;
+  }
+}

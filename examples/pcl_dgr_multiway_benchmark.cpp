@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kUsage = R"(Usage: pcl_dgr_multiway_benchmark (--scene DIR)... [--redkitchen] [options]
+const char* kUsage = R"(Usage: pcl_dgr_multiway_benchmark (--scene DIR)... [--redkitchen] [--7scenes] [options]
 
 Runs multi-way registration on scenes with ground truth and reports, per scene and method, the
 absolute trajectory error (ATE, RMSE of the fragment positions after a rigid alignment), the
@@ -36,6 +36,8 @@ Scenes:
                       written by pcl_dgr_synth --sequence; repeatable
   --redkitchen        the five real redkitchen fragments of the data folder, with the 3DMatch and
                       3DLoMatch gt.log pairs (the truth trajectory is their (0, k) entries)
+  --7scenes           five real Kinect frames of 7-Scenes redkitchen (2-25 cm apart) with their
+                      poses (pairs.txt)
   --data DIR          the data folder (default: the build's PCL_DGR_DATA_DIR)
 
 Options:
@@ -107,6 +109,32 @@ Scene redkitchen(const std::string& data)
   return s;
 }
 
+// Five real Kinect frames of 7-Scenes redkitchen (single depth images, 2-25 cm apart), with the
+// poses of their pairs.txt.
+Scene sevenScenes(const std::string& data)
+{
+  Scene s;
+  s.name = "7scenes_frames_real";
+  const fs::path d = fs::path(data) / "7scenes_redkitchen_rgbd";
+  const std::vector<pcl_dgr::io::RegistrationPair> pairs = pcl_dgr::io::readPairList((d / "pairs.txt").string());
+  for (const char* f : {"frame-000008", "frame-000020", "frame-000032", "frame-000044", "frame-000057"})
+    s.files.push_back((d / "clouds" / (std::string(f) + ".ply")).string());
+  auto index = [&](const std::string& path) {
+    for (std::size_t k = 0; k < s.files.size(); ++k)
+      if (fs::equivalent(path, s.files[k]))
+        return static_cast<int>(k);
+    throw std::runtime_error("7-Scenes pairs.txt names an unknown cloud '" + path + "'");
+  };
+  s.truth.assign(s.files.size(), Eigen::Matrix4d::Identity());
+  for (const auto& p : pairs) {
+    const int src = index(p.source_path), tgt = index(p.target_path);
+    s.gt_pairs.push_back({tgt, src, 0, p.ground_truth}); // T maps src into tgt
+    if (tgt == 0)
+      s.truth[static_cast<std::size_t>(src)] = p.ground_truth;
+  }
+  return s;
+}
+
 struct Row {
   std::string scene, method;
   int fragments = 0, placed = 0;
@@ -161,7 +189,7 @@ std::vector<std::string> split(const std::string& s)
 int main(int argc, char** argv)
 {
   try {
-    const Args args(argc, argv, {"help", "redkitchen", "json", "quiet"},
+    const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet"},
                     {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out"});
     if (args.has("help")) {
       std::cout << kUsage;
@@ -170,8 +198,8 @@ int main(int argc, char** argv)
     if (!args.positional().empty())
       throw UsageError("unexpected argument '" + args.positional()[0] + "'");
     const std::vector<std::string> scene_dirs = allValues(argc, argv, "scene");
-    if (scene_dirs.empty() && !args.has("redkitchen"))
-      throw UsageError("give at least one --scene DIR or --redkitchen");
+    if (scene_dirs.empty() && !args.has("redkitchen") && !args.has("7scenes"))
+      throw UsageError("give at least one --scene DIR, --redkitchen or --7scenes");
     const std::string default_methods =
         std::string("dgr_multiway,dgr_least_squares") + (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
     const std::vector<std::string> methods = split(args.get("methods", default_methods));
@@ -195,6 +223,8 @@ int main(int argc, char** argv)
       scenes.push_back(readScene(d));
     if (args.has("redkitchen"))
       scenes.push_back(redkitchen(args.get("data", PCL_DGR_DATA_DIR)));
+    if (args.has("7scenes"))
+      scenes.push_back(sevenScenes(args.get("data", PCL_DGR_DATA_DIR)));
     const std::string out_dir = args.get("out", "");
     if (!out_dir.empty())
       fs::create_directories(out_dir);

@@ -44,6 +44,9 @@ Options:
   --methods LIST      comma-separated: dgr_multiway, dgr_least_squares, o3d_multiway (default: all
                       available)
   --voxel METRES      voxel size (default 0.05)
+  --all-pairs-up-to N, --window N, --loop-candidates N
+                      pcl_dgr's pair policy (defaults 40, 3, 6: all pairs up to 40 fragments);
+                      the Open3D peer always registers every pair, as its recipe does
   --o3d-iterations N  RANSAC iterations of the Open3D peer (default 100000)
   --seed N            seed (default 0)
   --threads N         OpenMP threads (default: all)
@@ -190,7 +193,8 @@ int main(int argc, char** argv)
 {
   try {
     const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet"},
-                    {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out"});
+                    {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out", "all-pairs-up-to", "window",
+                     "loop-candidates"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -240,6 +244,9 @@ int main(int argc, char** argv)
         params.pairwise = pcl_dgr::DGRParameters::forVoxelSize(voxel);
         params.seed = seed;
         params.threads = threads;
+        params.pairs.all_pairs_up_to = static_cast<int>(args.getInt("all-pairs-up-to", params.pairs.all_pairs_up_to));
+        params.pairs.sequence_window = static_cast<int>(args.getInt("window", params.pairs.sequence_window));
+        params.pairs.loop_candidates = static_cast<int>(args.getInt("loop-candidates", params.pairs.loop_candidates));
         multiway.setParameters(params);
         for (const std::string& f : scene.files)
           multiway.addPointCloud(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(f));

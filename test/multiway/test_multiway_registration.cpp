@@ -151,3 +151,21 @@ TEST_CASE("multi-way registration: the candidate pairs follow the policy", "[mul
   multiway.addOdometryEdge(0, 1, Eigen::Matrix4d::Identity());
   CHECK(multiway.candidatePairs().size() == 16); // a pair with odometry is not registered
 }
+
+TEST_CASE("multi-way registration: the thread count does not change the poses", "[multiway][real]")
+{
+  std::vector<Eigen::Matrix4d> poses[2];
+  for (int run = 0; run < 2; ++run) {
+    Multiway multiway;
+    auto p = multiway.getParameters();
+    p.threads = run + 1;
+    p.seed = 11;
+    multiway.setParameters(p);
+    for (int id : {0, 1, 4})
+      multiway.addPointCloud(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile(kFragments.at(id))));
+    REQUIRE(multiway.compute());
+    poses[run] = multiway.getPoses();
+  }
+  for (std::size_t k = 0; k < poses[0].size(); ++k)
+    CHECK((poses[0][k] - poses[1][k]).cwiseAbs().maxCoeff() < 1e-6);
+}

@@ -1,10 +1,12 @@
 // pcl_dgr_synth: writes a synthetic indoor registration dataset (fragments + ground-truth pairs
-// with controlled overlap) to a folder, in the layout and formats of the real data in shared/data.
+// with controlled overlap) to a folder, in the layout and formats of the real data in shared/data;
+// with --sequence, scan sequences for multi-way registration in the 3DMatch/Redwood layout.
 //
 // Exit codes: 0 success, 1 runtime failure (generation or I/O), 2 usage error.
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/synth/synth.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -31,6 +33,7 @@ struct UsageError : std::runtime_error {
 };
 
 const char* kUsage = R"(Usage: pcl_dgr_synth --out DIR [options]
+       pcl_dgr_synth --sequence --out DIR [sequence options]
 
 Generates synthetic indoor scenes, scans them with a virtual Kinect-like RGB-D camera, fuses
 fragments (TSDF, 3DMatch style) and selects fragment pairs with exact ground truth whose overlap
@@ -66,6 +69,30 @@ Options:
   --json                     print a JSON summary on stdout
   --quiet                    no progress bar
   --help                     this text
+
+Sequence mode (--sequence): per room ONE continuous hand-held trajectory that walks a loop
+through the room more than once (so late fragments revisit early ones: loop closures), cut into
+consecutive fragments, as Augmented ICL-NUIM. For multi-way registration benchmarks.
+
+Output:
+  DIR/scene_XXX/cloud_bin_K.ply     fragment K = 0..M-1 in trajectory order (binary float x,y,z,
+                                    fragment frame = camera frame of its first depth frame)
+  DIR/scene_XXX/gt.log              3DMatch/Redwood format: 'i j M' + 4x4 T_ij with p_i = T_ij p_j,
+                                    for every pair i < j whose overlap is >= --pair-overlap
+  DIR/scene_XXX/gt_overlap.log      'i,j,overlap' for the same pairs (share of the points of j
+                                    within --overlap-threshold of fragment i after T_ij)
+  DIR/scene_XXX/trajectory.log      Open3D .log trajectory: 'k k M' + 4x4 P_k with p_0 = P_k p_k
+  DIR/scene_XXX/fragments.txt       the PLY files in order, relative to DIR/scene_XXX
+  DIR/PROVENANCE.md                 generator version, seed, command, parameters, per-room statistics
+
+Sequence options (with --out, --seed, --scenes [rooms 0..N-1 of the seed], --frames-per-fragment,
+--overlap-threshold, --voxel, --fusion, --width/--height, --max-points, --threads, --no-noise,
+--json, --quiet; the pair options --pairs, --unrelated, --min-overlap, --max-overlap,
+--bin-width and --fragments-per-scene do not apply):
+  --sequence                 write scan sequences instead of a pair dataset
+  --fragments-per-sequence M fragments per room (default 30)
+  --loops F                  times the loop is walked (default 1.5)
+  --pair-overlap F           minimum overlap of the gt.log pairs (default 0.3, as 3DMatch)
 )";
 
 double parseDouble(const std::string& opt, const std::string& v)
@@ -113,7 +140,9 @@ struct Options {
   std::uint64_t seed = 0;
   int unrelated = 0;
   bool json = false, quiet = false;
+  bool sequence = false;
   synth::DatasetParams params;
+  synth::SequenceParams sequence_params; ///< with --sequence; its base is `params`
 };
 
 Options parse(int argc, char** argv, bool& help)
@@ -122,8 +151,13 @@ Options parse(int argc, char** argv, bool& help)
   help = false;
   int width = 320, height = 240;
   bool size_given = false;
+  std::vector<std::string> pair_options, sequence_options; // given options that only one mode knows
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--pairs" || a == "--unrelated" || a == "--min-overlap" || a == "--max-overlap" || a == "--bin-width" ||
+        a == "--fragments-per-scene")
+      pair_options.push_back(a);
+    if (a == "--fragments-per-sequence" || a == "--loops" || a == "--pair-overlap") sequence_options.push_back(a);
     auto value = [&]() -> std::string {
       if (i + 1 >= argc) throw UsageError(a + " needs a value");
       return argv[++i];
@@ -151,12 +185,25 @@ Options parse(int argc, char** argv, bool& help)
     else if (a == "--max-points") o.params.max_points = static_cast<std::size_t>(parseInt(a, value(), 0, 1000000000));
     else if (a == "--threads") o.params.threads = static_cast<int>(parseInt(a, value(), 0, 1024));
     else if (a == "--no-noise") { o.params.sensor.enable_noise = false; o.params.sensor.enable_dropout = false; }
+    else if (a == "--sequence") o.sequence = true;
+    else if (a == "--fragments-per-sequence") o.sequence_params.fragments = static_cast<int>(parseInt(a, value(), 2, 100000));
+    else if (a == "--loops") o.sequence_params.loops = parseDouble(a, value());
+    else if (a == "--pair-overlap") o.sequence_params.pair_min_overlap = parseDouble(a, value());
     else if (a == "--json") o.json = true;
     else if (a == "--quiet") o.quiet = true;
     else throw UsageError("unknown option '" + a + "'");
   }
   if (o.out.empty()) throw UsageError("--out DIR is required");
   if (size_given) o.params.camera = synth::CameraIntrinsics::kinect(width, height);
+  if (o.sequence) {
+    if (!pair_options.empty()) throw UsageError(pair_options.front() + " does not apply to --sequence");
+    o.sequence_params.frames_per_fragment = o.params.frames_per_fragment;
+    o.sequence_params.base = o.params;
+    const std::string problem = synth::validate(o.sequence_params);
+    if (!problem.empty()) throw UsageError(problem);
+    return o;
+  }
+  if (!sequence_options.empty()) throw UsageError(sequence_options.front() + " needs --sequence");
   const std::string problem = synth::validate(o.params);
   if (!problem.empty()) throw UsageError(problem);
   return o;
@@ -363,6 +410,201 @@ void printJson(const Options& o, const synth::Dataset& d, double seconds)
   std::cout << j.str() << std::endl;
 }
 
+void writeText(const fs::path& file, const std::string& text)
+{
+  std::ofstream f(file);
+  f << text;
+  if (!f) throw std::runtime_error("cannot write '" + file.string() + "'");
+}
+
+/// What PROVENANCE.md and the JSON summary report of one room (its fragments are not kept).
+struct RoomSummary {
+  int scene = 0;
+  std::string room_type;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  int fragments = 0;
+  std::size_t points_min = 0, points_mean = 0, points_max = 0;
+  double consecutive_min = 0, consecutive_median = 0, consecutive_max = 0;
+  std::size_t pairs = 0;
+  int loop_closures = 0, loop_closure_gap = 0;
+  synth::SequenceViewStats views;
+  double seconds = 0;
+};
+
+RoomSummary writeSequence(const fs::path& root, const synth::Sequence& seq, double seconds)
+{
+  char name[32];
+  std::snprintf(name, sizeof(name), "scene_%03d", seq.scene.index);
+  const fs::path dir = root / name;
+  fs::create_directories(dir);
+  std::string list;
+  RoomSummary r;
+  r.points_min = seq.fragments.empty() ? 0 : seq.fragments.front().points.size();
+  std::size_t points = 0;
+  for (const synth::Fragment& f : seq.fragments) {
+    const std::string ply = "cloud_bin_" + std::to_string(f.index) + ".ply";
+    writePly(dir / ply, f.points);
+    list += ply + "\n";
+    points += f.points.size();
+    r.points_min = std::min(r.points_min, f.points.size());
+    r.points_max = std::max(r.points_max, f.points.size());
+  }
+  writeText(dir / "fragments.txt", list);
+  writeText(dir / "gt.log", synth::gtLogText(seq));
+  writeText(dir / "gt_overlap.log", synth::overlapLogText(seq));
+  writeText(dir / "trajectory.log", synth::trajectoryLogText(seq));
+
+  r.scene = seq.scene.index;
+  r.room_type = synth::roomTypeName(seq.scene.room_type);
+  r.size = seq.scene.room_size;
+  r.fragments = static_cast<int>(seq.fragments.size());
+  r.points_mean = seq.fragments.empty() ? 0 : points / seq.fragments.size();
+  std::vector<double> c = seq.consecutive_overlaps;
+  std::sort(c.begin(), c.end());
+  if (!c.empty()) {
+    r.consecutive_min = c.front();
+    r.consecutive_median = c[c.size() / 2];
+    r.consecutive_max = c.back();
+  }
+  r.pairs = seq.pairs.size();
+  r.loop_closures = synth::countLoopClosures(seq);
+  r.loop_closure_gap = seq.loop_closure_gap;
+  r.views = seq.view_stats;
+  r.seconds = seconds;
+  return r;
+}
+
+void writeSequenceProvenance(const Options& o, const std::vector<RoomSummary>& rooms, const std::vector<std::string>& warnings,
+                             const std::string& command, double seconds)
+{
+  const synth::SequenceParams& q = o.sequence_params;
+  const synth::DatasetParams& p = q.base;
+  const double dt = p.trajectory.clip_duration / std::max(1, q.frames_per_fragment - 1);
+  std::ofstream md(fs::path(o.out) / "PROVENANCE.md");
+  md << "# Synthetic scan sequences (pcl_dgr_synth --sequence)\n\n"
+     << "**What this is.** Synthetic rooms (walls with doors/windows/niches, furniture and clutter built from "
+        "boxes, cylinders and ellipsoids), each scanned by a virtual Kinect-v1-like depth camera along ONE continuous "
+        "hand-held trajectory that walks a loop through the room " << q.loops << " times, so that late fragments "
+        "revisit the places of early ones (loop closures); the trajectory is cut into consecutive fragments fused with "
+        "a 3DMatch-style TSDF, as Augmented ICL-NUIM. Nothing here is real sensor data. See docs/synthetic_data.md.\n\n"
+     << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << " (sequence mode)\n"
+     << "* command: `" << command << "`\n"
+     << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads); "
+        "rooms 0.." << rooms.size() - 1 << " of that seed (the rooms of `pcl_dgr_synth --seed " << o.seed << "`)\n"
+     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s\n\n" << std::defaultfloat
+     << "## Parameters\n\n"
+     << "| parameter | value |\n|---|---|\n"
+     << "| fragments per sequence | " << q.fragments << " |\n"
+     << "| frames per fragment | " << q.frames_per_fragment << " (one every " << std::setprecision(3) << dt
+     << " s) |\n" << std::setprecision(6)
+     << "| loops walked | " << q.loops << " |\n"
+     << "| depth image | " << p.camera.width << "x" << p.camera.height << ", fx=" << p.camera.fx << " fy=" << p.camera.fy
+     << " cx=" << p.camera.cx << " cy=" << p.camera.cy << " |\n"
+     << "| depth range | " << p.sensor.min_range << " - " << p.sensor.max_range << " m |\n"
+     << "| noise / dropout | " << (p.sensor.enable_noise ? "on" : "off") << " / " << (p.sensor.enable_dropout ? "on" : "off") << " |\n"
+     << "| fusion | " << (p.fusion.method == synth::FusionMethod::Tsdf ? "TSDF" : "voxel average") << ", voxel "
+     << p.fusion.voxel_size << " m |\n"
+     << "| tracking drift | " << p.drift_translation << " m, " << p.drift_rotation_deg << " deg per frame (random walk, from zero at each fragment's first frame) |\n"
+     << "| overlap | share of the points of j within " << p.overlap_threshold << " m of fragment i after T_ij |\n"
+     << "| gt.log pairs | every i < j with overlap >= " << q.pair_min_overlap << " |\n"
+     << "| max points per fragment | " << p.max_points << " (0 = no cap) |\n\n"
+     << "## Rooms\n\n"
+     << "Loop closures: gt.log pairs with j - i >= the gap (half a loop: the camera has turned away and come back). "
+        "Frames: how many pass the full view checks of a clip start / only the relaxed ones / neither.\n\n"
+     << "| room | type | size (m) | fragments | points per fragment: mean [min, max] | consecutive overlap: min / median / max "
+        "| gt.log pairs | loop closures (gap) | frames: full / relaxed / neither | time (s) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const RoomSummary& r : rooms) {
+    char line[512];
+    std::snprintf(line, sizeof(line),
+                  "| scene_%03d | %s | %.1f x %.1f x %.1f | %d | %zu [%zu, %zu] | %.2f / %.2f / %.2f | %zu | %d (%d) | %zu / %zu / %zu | %.1f |\n",
+                  r.scene, r.room_type.c_str(), r.size.x(), r.size.y(), r.size.z(), r.fragments, r.points_mean, r.points_min,
+                  r.points_max, r.consecutive_min, r.consecutive_median, r.consecutive_max, r.pairs, r.loop_closures,
+                  r.loop_closure_gap, r.views.full, r.views.relaxed, r.views.failing, r.seconds);
+    md << line;
+  }
+  md << "\n## Conventions\n\n"
+     << "* Units: metres. Each fragment is in the camera frame (x right, y down, z forward) of its first depth frame; "
+        "points lie on the voxel grid of that frame. Fragment K holds frames K*" << q.frames_per_fragment << " .. K*"
+     << q.frames_per_fragment << "+" << q.frames_per_fragment - 1 << " of the trajectory.\n"
+     << "* `gt.log` (3DMatch/Redwood): entry `i j M` (M = fragments of the room) then the 4x4 `T_ij` with "
+        "`p_i = T_ij * p_j`, i.e. `T_ij = inv(P_i) * P_j` from the exact fragment-to-world poses `P`; as in "
+        "shared/data/3dmatch, entry (i, j) is the pair source cloud_bin_j, target cloud_bin_i.\n"
+     << "* `gt_overlap.log`: `i,j,overlap` for the gt.log pairs.\n"
+     << "* `trajectory.log` (Open3D .log): entry `k k M` then `inv(P_0) * P_k`, so `p_0 = P_k * p_k` (the first entry is "
+        "the identity).\n"
+     << "* Fragments are fused with slightly wrong poses (simulated tracking drift), so, like real fused data, they "
+        "are not perfectly rigid copies of the scene; the poses of the reference frames are exact.\n";
+  if (!warnings.empty()) {
+    md << "\n## Warnings\n\n";
+    for (const std::string& w : warnings) md << "* " << w << "\n";
+  }
+  if (!md) throw std::runtime_error("cannot write PROVENANCE.md in '" + o.out + "'");
+}
+
+void printSequenceJson(const Options& o, const std::vector<RoomSummary>& rooms, const std::vector<std::string>& warnings,
+                       double seconds)
+{
+  const synth::SequenceParams& q = o.sequence_params;
+  std::ostringstream j;
+  j << std::setprecision(6);
+  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion << "\",\"mode\":\"sequence\",\"out\":\""
+    << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"scenes\":" << rooms.size() << ",\"fragments_per_sequence\":" << q.fragments
+    << ",\"frames_per_fragment\":" << q.frames_per_fragment << ",\"loops\":" << q.loops
+    << ",\"pair_min_overlap\":" << q.pair_min_overlap << ",\"voxel\":" << q.base.fusion.voxel_size << ",\"rooms\":[";
+  for (std::size_t i = 0; i < rooms.size(); ++i) {
+    const RoomSummary& r = rooms[i];
+    j << (i ? "," : "") << "{\"scene\":" << r.scene << ",\"room_type\":\"" << r.room_type << "\",\"size\":[" << r.size.x() << ","
+      << r.size.y() << "," << r.size.z() << "],\"fragments\":" << r.fragments << ",\"points_mean\":" << r.points_mean
+      << ",\"points_min\":" << r.points_min << ",\"points_max\":" << r.points_max << ",\"consecutive_overlap\":{\"min\":"
+      << r.consecutive_min << ",\"median\":" << r.consecutive_median << ",\"max\":" << r.consecutive_max << "},\"pairs\":" << r.pairs
+      << ",\"loop_closures\":" << r.loop_closures << ",\"loop_closure_gap\":" << r.loop_closure_gap << ",\"frames\":{\"full\":"
+      << r.views.full << ",\"relaxed\":" << r.views.relaxed << ",\"failing\":" << r.views.failing << "},\"seconds\":" << r.seconds
+      << "}";
+  }
+  j << "],\"seconds\":{\"total\":" << seconds << "},\"warnings\":[";
+  for (std::size_t w = 0; w < warnings.size(); ++w) j << (w ? "," : "") << "\"" << jsonEscape(warnings[w]) << "\"";
+  j << "]}";
+  std::cout << j.str() << std::endl;
+}
+
+/// The --sequence mode: one room after the other, each written as soon as it is made, so that
+/// only one room's fragments are in memory.
+void runSequences(const Options& o, const std::string& command)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  Progress progress(!o.quiet);
+  std::vector<RoomSummary> rooms;
+  std::vector<std::string> warnings;
+  const int n = o.params.num_scenes;
+  for (int s = 0; s < n; ++s) {
+    const auto t_room = std::chrono::steady_clock::now();
+    const std::string room = "scene " + std::to_string(s + 1) + "/" + std::to_string(n) + " ";
+    const synth::Sequence seq = synth::generateSequence(
+        o.sequence_params, o.seed, s,
+        [&](const std::string& stage, std::size_t done, std::size_t total) { progress(room + stage, done, total); });
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_room).count();
+    rooms.push_back(writeSequence(o.out, seq, seconds));
+    warnings.insert(warnings.end(), seq.warnings.begin(), seq.warnings.end());
+  }
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writeSequenceProvenance(o, rooms, warnings, command, seconds);
+  for (const std::string& w : warnings) std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
+  if (o.json) printSequenceJson(o, rooms, warnings, seconds);
+  else {
+    std::size_t pairs = 0;
+    int closures = 0;
+    for (const RoomSummary& r : rooms) {
+      pairs += r.pairs;
+      closures += r.loop_closures;
+    }
+    std::cerr << "pcl_dgr_synth: " << rooms.size() << " sequences of " << o.sequence_params.fragments << " fragments, " << pairs
+              << " gt.log pairs (" << closures << " loop closures) in " << std::fixed << std::setprecision(1) << seconds
+              << " s -> " << o.out << "\n";
+  }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -383,6 +625,10 @@ int main(int argc, char** argv)
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   try {
     fs::create_directories(o.out);
+    if (o.sequence) {
+      runSequences(o, command);
+      return 0;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     Progress progress(!o.quiet);
     const synth::Dataset d = synth::generateDataset(o.params, o.seed, std::ref(progress));

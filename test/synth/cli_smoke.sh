@@ -1,5 +1,5 @@
 #!/bin/sh
-# Smoke test of pcl_dgr_synth: exit codes and output layout of a tiny dataset.
+# Smoke test of pcl_dgr_synth: exit codes and output layout of a tiny dataset and a tiny sequence.
 # usage: cli_smoke.sh PATH_TO_pcl_dgr_synth OUT_DIR
 set -u
 tool="$1"
@@ -31,4 +31,36 @@ awk 'NF != 3 || $3 < 0.1 || $3 > 0.9 { exit 1 }' "$out/overlaps.txt" || fail "ov
 while read -r src tgt rest; do
   [ -f "$out/$src" ] && [ -f "$out/$tgt" ] || fail "missing file for pair $src $tgt"
 done < "$out/pairs.txt"
+# Sequence mode: usage errors, then a tiny sequence and its 3DMatch/Redwood layout.
+"$tool" --sequence --out "$out" --pairs 3 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--pairs with --sequence should exit 2"
+"$tool" --out "$out" --loops 2 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--loops without --sequence should exit 2"
+"$tool" --sequence --out "$out" --fragments-per-sequence 1 > /dev/null 2>&1; [ $? -eq 2 ] || fail "1 fragment should exit 2"
+"$tool" --sequence --out "$out" --loops 0 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--loops 0 should exit 2"
+"$tool" --sequence --out /proc/no_such_dir/x --scenes 1 --fragments-per-sequence 2 --frames-per-fragment 2 \
+  --width 80 --height 60 --voxel 0.02 --quiet > /dev/null 2>&1; [ $? -eq 1 ] || fail "unwritable sequence output should exit 1"
+seq="$out/sequence"
+rm -rf "$seq"
+"$tool" --sequence --out "$seq" --seed 3 --scenes 1 --fragments-per-sequence 5 --frames-per-fragment 4 \
+  --width 80 --height 60 --voxel 0.02 --threads 2 --json > "$out.seq.json" || fail "tiny sequence run failed"
+grep -q '"mode":"sequence"' "$out.seq.json" || fail "no sequence JSON summary"
+grep -q '"loop_closures":' "$out.seq.json" || fail "no loop closure count in the JSON summary"
+[ -f "$seq/PROVENANCE.md" ] || fail "no sequence PROVENANCE.md"
+room="$seq/scene_000"
+for k in 0 1 2 3 4; do
+  [ -f "$room/cloud_bin_$k.ply" ] || fail "no cloud_bin_$k.ply"
+done
+head -c 200 "$room/cloud_bin_0.ply" | grep -q "format binary_little_endian 1.0" || fail "sequence PLY header"
+for f in gt.log gt_overlap.log trajectory.log fragments.txt; do
+  [ -f "$room/$f" ] || fail "no $f"
+done
+[ "$(wc -l < "$room/fragments.txt")" -eq 5 ] || fail "fragments.txt should list 5 files"
+while read -r ply; do [ -f "$room/$ply" ] || fail "fragments.txt lists a missing $ply"; done < "$room/fragments.txt"
+# trajectory.log: 5 lines per fragment, headers 'k k 5'; gt.log: 5 lines per pair, headers 'i j 5' with i < j.
+[ "$(wc -l < "$room/trajectory.log")" -eq 25 ] || fail "trajectory.log should have 5 entries"
+awk 'NR % 5 == 1 && ($1 != $2 || $3 != 5) { exit 1 } NR % 5 != 1 && NF != 4 { exit 1 }' "$room/trajectory.log" \
+  || fail "trajectory.log format"
+[ $(( $(wc -l < "$room/gt.log") % 5 )) -eq 0 ] || fail "gt.log entries have 5 lines"
+awk 'NR % 5 == 1 && ($1 >= $2 || $3 != 5) { exit 1 } NR % 5 != 1 && NF != 4 { exit 1 }' "$room/gt.log" || fail "gt.log format"
+[ "$(wc -l < "$room/gt_overlap.log")" -eq $(( $(wc -l < "$room/gt.log") / 5 )) ] || fail "gt_overlap.log and gt.log differ"
+awk -F, 'NF != 3 || $3 < 0.3 || $3 > 1 { exit 1 }' "$room/gt_overlap.log" || fail "gt_overlap.log format/range"
 echo "cli smoke test passed"

@@ -112,12 +112,7 @@ std::vector<std::vector<Eigen::Matrix4d>> planClips(const Scene& scene, const Da
   std::vector<std::vector<Eigen::Matrix4d>> clips;
   std::vector<Eigen::Matrix4d> starts;
   if (kinds) kinds->clear();
-  TrajectoryParams relaxed = p.trajectory;
-  relaxed.clearance = std::min(relaxed.clearance, 0.3);
-  relaxed.min_view_valid = std::min(relaxed.min_view_valid, 0.4);
-  relaxed.min_view_objects = std::min(relaxed.min_view_objects, 0.1);
-  relaxed.min_view_depth = std::min(relaxed.min_view_depth, 0.7);
-  relaxed.max_view_depth = std::max(relaxed.max_view_depth, 3.4);
+  const TrajectoryParams relaxed = relaxedViewChecks(p.trajectory);
   for (int k = 0; k < m; ++k) {
     Eigen::Matrix4d start = Eigen::Matrix4d::Identity();
     std::string kind;

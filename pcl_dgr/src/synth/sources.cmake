@@ -15,4 +15,5 @@ set(PCL_DGR_SYNTH_SOURCES
   src/synth/fusion.cpp
   src/synth/overlap.cpp
   src/synth/dataset.cpp
+  src/synth/sequence.cpp
 )

@@ -72,14 +72,33 @@ ViewScore probeView(const Scene& scene, const Eigen::Matrix4d& pose)
   return score;
 }
 
-bool acceptableView(const Scene& scene, const Eigen::Matrix4d& pose, const TrajectoryParams& p)
+bool acceptableEye(const Scene& scene, const Eigen::Vector3d& eye, const TrajectoryParams& p)
 {
-  const Eigen::Vector3d eye = pose.topRightCorner<3, 1>();
   if (eye.z() < p.min_height - 1e-9 || eye.z() > p.max_height + 1e-9) return false;
-  if (!scene.isFree(eye, p.clearance)) return false;
-  const ViewScore s = probeView(scene, pose);
+  return scene.isFree(eye, p.clearance);
+}
+
+bool acceptableScore(const ViewScore& s, const TrajectoryParams& p)
+{
   return s.valid_fraction >= p.min_view_valid && s.object_fraction >= p.min_view_objects &&
          s.median_depth >= p.min_view_depth && s.median_depth <= p.max_view_depth;
+}
+
+bool acceptableView(const Scene& scene, const Eigen::Matrix4d& pose, const TrajectoryParams& p)
+{
+  // The position test is cheap; the probe casts 192 rays.
+  return acceptableEye(scene, pose.topRightCorner<3, 1>(), p) && acceptableScore(probeView(scene, pose), p);
+}
+
+TrajectoryParams relaxedViewChecks(const TrajectoryParams& p)
+{
+  TrajectoryParams relaxed = p;
+  relaxed.clearance = std::min(relaxed.clearance, 0.3);
+  relaxed.min_view_valid = std::min(relaxed.min_view_valid, 0.4);
+  relaxed.min_view_objects = std::min(relaxed.min_view_objects, 0.1);
+  relaxed.min_view_depth = std::min(relaxed.min_view_depth, 0.7);
+  relaxed.max_view_depth = std::max(relaxed.max_view_depth, 3.4);
+  return relaxed;
 }
 
 bool sampleViewpoint(const Scene& scene, const TrajectoryParams& p, Rng& rng, Eigen::Matrix4d& pose, int max_tries)

@@ -8,4 +8,5 @@
 #include <pcl_dgr/synth/scene.h>
 #include <pcl_dgr/synth/scene_generator.h>
 #include <pcl_dgr/synth/sensor.h>
+#include <pcl_dgr/synth/sequence.h>
 #include <pcl_dgr/synth/trajectory.h>

@@ -47,8 +47,21 @@ struct ViewScore {
 /// @brief Scores a viewpoint (camera-to-world pose).
 ViewScore probeView(const Scene& scene, const Eigen::Matrix4d& pose);
 
-/// @brief Whether a viewpoint is acceptable: free, within the height range and seeing enough.
+/// @brief Whether a viewpoint is acceptable: free, within the height range and seeing enough
+/// (acceptableEye and acceptableScore of its probeView).
 bool acceptableView(const Scene& scene, const Eigen::Matrix4d& pose, const TrajectoryParams& params);
+
+/// @brief The position part of acceptableView: within the height range and `clearance` from
+/// walls and furniture bounding boxes.
+bool acceptableEye(const Scene& scene, const Eigen::Vector3d& eye, const TrajectoryParams& params);
+
+/// @brief The view part of acceptableView: enough valid and object rays, median depth in range.
+bool acceptableScore(const ViewScore& score, const TrajectoryParams& params);
+
+/// @brief The looser checks for views that continue a camera path (planClips' continued clips,
+/// frames of a sequence where the smooth path itself fails the normal checks): clearance 0.3 m,
+/// 40 % valid and 10 % object rays, median depth 0.7-3.4 m (each only where looser than `params`).
+TrajectoryParams relaxedViewChecks(const TrajectoryParams& params);
 
 /// @brief A random free viewpoint that sees enough of the scene at a moderate distance.
 /// @return false when none was found in `max_tries` attempts (pose is then left unchanged).

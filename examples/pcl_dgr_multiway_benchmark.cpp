@@ -41,8 +41,10 @@ Scenes:
   --data DIR          the data folder (default: the build's PCL_DGR_DATA_DIR)
 
 Options:
-  --methods LIST      comma-separated: dgr_multiway, dgr_least_squares, o3d_multiway (default: all
-                      available)
+  --methods LIST      comma-separated: dgr_multiway, dgr_multiway_gnc (graduated non-convexity),
+                      dgr_multiway_sequence (neighbours in input order as certain edges),
+                      dgr_least_squares (no robust kernel), o3d_multiway (default: all but
+                      dgr_multiway_sequence; the dgr_* methods share one set of registrations)
   --voxel METRES      voxel size (default 0.05)
   --all-pairs-up-to N, --window N, --loop-candidates N
                       pcl_dgr's pair policy (defaults 40, 3, 6: all pairs up to 40 fragments);
@@ -138,6 +140,11 @@ Scene sevenScenes(const std::string& data)
   return s;
 }
 
+// dgr_multiway: the defaults; _gnc: graduated non-convexity; _sequence: neighbours in input order
+// as certain edges; dgr_least_squares: no robust kernel. All share one set of registrations.
+const std::vector<std::string> kDgrMethods = {"dgr_multiway", "dgr_multiway_gnc", "dgr_multiway_sequence",
+                                              "dgr_least_squares"};
+
 struct Row {
   std::string scene, method;
   int fragments = 0, placed = 0;
@@ -205,10 +212,10 @@ int main(int argc, char** argv)
     if (scene_dirs.empty() && !args.has("redkitchen") && !args.has("7scenes"))
       throw UsageError("give at least one --scene DIR, --redkitchen or --7scenes");
     const std::string default_methods =
-        std::string("dgr_multiway,dgr_least_squares") + (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
+        std::string("dgr_multiway,dgr_multiway_gnc,dgr_least_squares") + (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
     const std::vector<std::string> methods = split(args.get("methods", default_methods));
     for (const std::string& m : methods) {
-      if (m != "dgr_multiway" && m != "dgr_least_squares" && m != "o3d_multiway")
+      if (!std::count(kDgrMethods.begin(), kDgrMethods.end(), m) && m != "o3d_multiway")
         throw UsageError("unknown method '" + m + "'");
       if (m == "o3d_multiway" && !pcl_dgr_bench::open3dMultiwayAvailable())
         throw UsageError("o3d_multiway needs a build with Open3D (apt-get install libopen3d-dev)");
@@ -235,8 +242,9 @@ int main(int argc, char** argv)
 
     std::vector<Row> rows;
     for (const Scene& scene : scenes) {
-      const bool want_dgr = std::count(methods.begin(), methods.end(), "dgr_multiway") ||
-                            std::count(methods.begin(), methods.end(), "dgr_least_squares");
+      bool want_dgr = false;
+      for (const std::string& m : kDgrMethods)
+        want_dgr = want_dgr || std::count(methods.begin(), methods.end(), m);
       if (want_dgr) {
         const auto start = std::chrono::steady_clock::now();
         pcl::registration::DGRMultiwayRegistration<pcl::PointXYZ> multiway;
@@ -263,18 +271,21 @@ int main(int argc, char** argv)
         const double seconds_robust = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         if (multiway.getPoses().empty())
           throw std::runtime_error(scene.name + ": " + multiway.getResult().message);
-        for (const std::string& method : {std::string("dgr_multiway"), std::string("dgr_least_squares")}) {
+        for (const std::string& method : kDgrMethods) {
           if (!std::count(methods.begin(), methods.end(), method))
             continue;
           Row row;
           row.scene = scene.name;
           row.method = method;
           double seconds = seconds_robust;
-          if (method == "dgr_least_squares") {
+          if (method != "dgr_multiway") {
             // The same registrations and graph; only the optimisation differs.
-            pcl_dgr::multiway::PoseGraphOptions plain = params.graph;
-            plain.robust = false;
-            multiway.reoptimize(plain);
+            pcl::registration::DGRMultiwayParameters variant = params;
+            variant.graph.robust = method != "dgr_least_squares";
+            variant.graph.graduated_non_convexity = method == "dgr_multiway_gnc";
+            variant.certain_sequence_neighbours = method.find("sequence") != std::string::npos;
+            multiway.setParameters(variant);
+            multiway.reoptimize(variant.graph);
             seconds = seconds_robust - robust_optimisation + multiway.getResult().graph.seconds;
           }
           const auto& r = multiway.getResult();

@@ -127,6 +127,15 @@ TEST_CASE("pose graph: wrong loop closures are pruned and the trajectory stays r
   const double ate_robust = mw::absoluteTrajectoryError(robust.nodes, g.truth).rmse;
   CHECK(ate_robust < 0.03);
 
+  // Graduated non-convexity (from a nearly least-squares kernel) prunes them as well here.
+  mw::PoseGraph graduated = g.graph;
+  mw::PoseGraphOptions gnc;
+  gnc.graduated_non_convexity = true;
+  REQUIRE(mw::optimizePoseGraph(graduated, gnc).success);
+  for (int w : g.wrong_edges)
+    CHECK_FALSE(graduated.edges[static_cast<std::size_t>(w)].kept);
+  CHECK(mw::absoluteTrajectoryError(graduated.nodes, g.truth).rmse < 0.03);
+
   // The same graph without line processes is pulled apart by the wrong edges: the test above
   // could fail.
   mw::PoseGraph plain = g.graph;

@@ -45,6 +45,10 @@ struct DGRMultiwayParameters {
   /// A converged pair enters the graph only with at least this many such correspondences.
   int min_edge_correspondences = 30;
   pcl_dgr::multiway::PoseGraphOptions graph; ///< max_correspondence_distance is overwritten from the factor
+  /// The clouds were added in acquisition order: the registrations of neighbours (k, k + 1) are
+  /// certain edges (never pruned), as odometry in Open3D's reconstruction system. Off by default:
+  /// then every registration may be pruned.
+  bool certain_sequence_neighbours = false;
   int threads = 0;          ///< 0: the OpenMP default; pairs are registered in parallel
   std::uint64_t seed = 0;   ///< each pair's RANSAC seed is derived from it and the pair
 };

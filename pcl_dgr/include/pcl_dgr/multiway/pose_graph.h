@@ -60,9 +60,12 @@ struct PoseGraphOptions {
   /// again without them (Open3D's default: 0.25).
   double edge_prune_threshold = 0.25;
   /// Graduated non-convexity: the robust kernel starts wide (nearly least squares) and narrows
-  /// by `gnc_factor` per step until it reaches mu, so that a bad initial guess cannot lock in a
-  /// wrong edge. Off: the kernel is at mu from the start (Open3D's way).
-  bool graduated_non_convexity = true;
+  /// by `gnc_factor` per step until it reaches mu. Off (default): the kernel is at mu from the
+  /// start, from the initial poses (Open3D's way). Measured on 4 synthetic sequences (README):
+  /// from the spanning tree of the best registrations the direct kernel is better, because the
+  /// wide start first averages in the wrong edges and leaves the good guess (ATE 0.039 vs 1.21 m
+  /// and 0.045 vs 0.38 m on the two rooms where they differ).
+  bool graduated_non_convexity = false;
   double gnc_factor = 1.4;
   int reference_node = 0;     ///< held fixed; the other poses are expressed in its frame
   int max_iterations = 100;   ///< Ceres iterations per solve

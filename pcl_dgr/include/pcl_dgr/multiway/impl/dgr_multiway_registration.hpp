@@ -346,6 +346,10 @@ bool DGRMultiwayRegistration<PointT>::optimizeGraph(const pcl_dgr::multiway::Pos
   const auto stage = std::chrono::steady_clock::now();
   const int n = static_cast<int>(clouds_.size());
   mw::PoseGraph graph = initial_graph_;
+  for (std::size_t e = 0; e < edges_.size(); ++e)
+    if (graph_edge_of_[e] >= 0)
+      graph.edges[static_cast<std::size_t>(graph_edge_of_[e])].uncertain =
+          !edges_[e].odometry && !(parameters_.certain_sequence_neighbours && std::abs(edges_[e].i - edges_[e].j) == 1);
   mw::PoseGraphOptions options = graph_options;
   options.max_correspondence_distance = parameters_.information_distance_factor * parameters_.pairwise.voxel_size;
   options.reference_node = 0;

@@ -91,6 +91,9 @@ pcl_dgr_room_defaults(pcl_dgr_multiway)
 set_target_properties(pcl_dgr_multiway PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME multiway INSTALL_RPATH "$ORIGIN")
 target_link_libraries(pcl_dgr_multiway PUBLIC pcl_dgr PRIVATE Ceres::ceres)
+# Debian's Ceres is a static archive: keep the template instances it brings (std::thread over its
+# thread pool) out of our exported symbols.
+target_link_options(pcl_dgr_multiway PRIVATE "LINKER:--exclude-libs,ALL")
 
 install(TARGETS pcl_dgr pcl_dgr_training pcl_dgr_multiway EXPORT pcl_dgrTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -4,7 +4,9 @@
 # 300 pairs at 10-90 % overlap and 60 pairs of fragments of two different rooms, runs the default
 # pipeline on them (each source under one seeded motion, applied before voxels and features, and
 # unmoved) and fits the logistic model to right/wrong poses. Paste the printed initialiser into
-# ConfidenceModel::defaultModel() (pcl_dgr/src/core/registration_confidence.cpp).
+# ConfidenceModel::defaultModel() (pcl_dgr/src/core/registration_confidence.cpp), and the threshold
+# that scripts/choose_min_confidence.py prints (cross-validated on the same problems) into
+# DGRParameters::min_confidence.
 #
 # Usage: scripts/calibrate_confidence.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
@@ -20,3 +22,4 @@ fi
   --overlaps "$data/overlaps.txt" --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
   --set min_confidence=0 --fit-confidence "$out/confidence_model.txt" --out "$out/benchmark" --no-plots
 cat "$out/confidence_model.txt"
+scripts/choose_min_confidence.py "$out/benchmark/results.csv"

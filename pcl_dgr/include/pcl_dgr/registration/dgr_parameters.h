@@ -97,7 +97,10 @@ struct DGRParameters {
 
   // Confidence: hasConverged() only when confidence_model says the pose is likely right.
   core::ConfidenceModel confidence_model = core::ConfidenceModel::defaultModel();
-  double min_confidence = 0.5;
+  /// 0.70: the lowest threshold at which the calibration set's converged poses at 10-50 % overlap
+  /// are at least 97 % right (cross-validated; README "Guided safeguard and confidence"). A wrong
+  /// pose reported as converged corrupts a map silently; a right one not trusted costs a retry.
+  double min_confidence = 0.70;
 
   /// Seed of every random choice (RANSAC samples, prerejective's rand()).
   std::uint64_t seed = 0;

@@ -256,3 +256,41 @@ TEST_CASE("Across synthetic rooms and overlaps, the front end's correspondences 
   }
   CHECK(scenes_seen >= 3);
 }
+
+TEST_CASE("The theta bin without atan2 is atan2's bin except within rounding of a bin edge", "[frontend]")
+{
+  std::mt19937 gen(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const double width = 2.0 * M_PI / 11.0;
+  int differ = 0, compared = 0;
+  auto check = [&](float y, float x) {
+    const float theta = std::atan2(y, x);
+    const int expected = std::clamp(static_cast<int>(std::floor((theta + static_cast<float>(M_PI)) * static_cast<float>(11.0 / (2.0 * M_PI)))), 0, 10);
+    const int got = fpfhThetaBin(y, x);
+    ++compared;
+    if (got != expected) {
+      ++differ;
+      // Only where atan2 itself lies within float rounding of an edge.
+      const double position = (static_cast<double>(theta) + M_PI) / width;
+      INFO("y " << y << " x " << x << " bin " << got << " vs " << expected);
+      CHECK(std::abs(position - std::round(position)) < 1e-5);
+      CHECK(std::abs(got - expected) == 1);
+    }
+  };
+  for (int i = 0; i < 200000; ++i)
+    check(u(gen), u(gen));
+  // The edges themselves, the axes and both signs of zero.
+  for (int b = 0; b <= 11; ++b) {
+    const double angle = -M_PI + b * width;
+    for (double eps : {-1e-4, 0.0, 1e-4})
+      check(static_cast<float>(std::sin(angle + eps)), static_cast<float>(std::cos(angle + eps)));
+  }
+  check(0.0f, -1.0f);
+  check(-0.0f, -1.0f);
+  check(0.0f, 1.0f);
+  check(1.0f, 0.0f);
+  check(-1.0f, 0.0f);
+  CHECK(fpfhThetaBin(0.0f, -1.0f) == 10); // atan2(+0, -1) = pi, clamped into the last bin
+  CHECK(fpfhThetaBin(-0.0f, -1.0f) == 0); // atan2(-0, -1) = -pi
+  CHECK(differ <= compared / 10000);
+}

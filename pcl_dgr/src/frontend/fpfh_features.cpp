@@ -23,15 +23,19 @@ const char* toString(NormalOrientation orientation)
   return "unknown";
 }
 
-void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2, Eigen::Vector3f n2,
-                      bool coplanar_rule, float& f1, float& f2, float& f3)
+namespace {
+
+// The pair in PCL's canonical order (source: the point whose normal makes the smaller angle with
+// the line), reduced to what the three features need: theta = atan2(theta_y, theta_x),
+// alpha and phi. Returns false for a degenerate pair (coincident points, a normal along the line).
+inline bool canonicalPair(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2,
+                          Eigen::Vector3f n2, bool coplanar_rule, float& theta_y, float& theta_x, float& alpha,
+                          float& phi)
 {
   Eigen::Vector3f d = p2 - p1;
   const float length = d.norm();
-  if (length == 0.0f) {
-    f1 = f2 = f3 = 0.0f;
-    return;
-  }
+  if (length == 0.0f)
+    return false;
   const float angle1 = n1.dot(d) / length;
   float angle2 = n2.dot(d) / length;
   // On a plane both tangent planes contain the line and n1 . n2 = +-1 decides theta (0 or pi);
@@ -41,25 +45,171 @@ void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen
     n2 = -n2;
     angle2 = -angle2;
   }
-  // PCL takes as source the point whose normal makes the smaller angle with the line, comparing
-  // acos(|a|); acos is decreasing, so comparing |a| is the same test without the acos.
+  // PCL compares acos(|a|); acos is decreasing, so comparing |a| is the same test without the acos.
   if (std::fabs(angle1) < std::fabs(angle2)) {
     std::swap(n1, n2);
     d = -d;
-    f3 = -angle2;
+    phi = -angle2;
   } else {
-    f3 = angle1;
+    phi = angle1;
   }
   Eigen::Vector3f v = d.cross(n1);
   const float v_norm = v.norm();
-  if (v_norm == 0.0f) {
+  if (v_norm == 0.0f)
+    return false;
+  v /= v_norm;
+  const Eigen::Vector3f w = n1.cross(v);
+  alpha = v.dot(n2);
+  theta_y = w.dot(n2);
+  theta_x = n1.dot(n2);
+  return true;
+}
+
+constexpr int kBins = 11;
+constexpr int kDims = 3 * kBins;
+
+// A strictly increasing function of atan2(y, x) on (-pi, pi] without trigonometry (the angle's
+// position on the unit diamond, in (-2, 2]); binning it against the images of the bin edges gives
+// atan2's bin up to the rounding of the edges themselves.
+inline float pseudoAngle(float y, float x)
+{
+  const float sum = std::fabs(x) + std::fabs(y);
+  const float p = sum > 0.0f ? 1.0f - x / sum : 0.0f;
+  return std::copysign(p, y);
+}
+
+struct ThetaEdges {
+  float edge[kBins - 1];
+  ThetaEdges()
+  {
+    for (int b = 1; b < kBins; ++b) {
+      const double angle = -M_PI + 2.0 * M_PI * b / kBins;
+      edge[b - 1] = pseudoAngle(static_cast<float>(std::sin(angle)), static_cast<float>(std::cos(angle)));
+    }
+  }
+  int bin(float theta_y, float theta_x) const
+  {
+    const float p = pseudoAngle(theta_y, theta_x);
+    int b = 0;
+    for (int e = 0; e < kBins - 1; ++e)
+      b += p >= edge[e] ? 1 : 0;
+    return b;
+  }
+};
+
+inline int binOf(float scaled)
+{
+  const int b = static_cast<int>(std::floor(scaled));
+  return b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
+}
+
+// The neighbours of one point, gathered: offsets d = p_j - p_i and normals n_j.
+struct NeighbourBatch {
+  std::vector<float> dx, dy, dz, nx, ny, nz;
+  std::vector<int> theta, alpha, phi;
+  void resize(std::size_t k)
+  {
+    for (auto* v : {&dx, &dy, &dz, &nx, &ny, &nz})
+      v->resize(k);
+    for (auto* v : {&theta, &alpha, &phi})
+      v->resize(k);
+  }
+};
+
+// canonicalPair() and the binning for every gathered neighbour, written without branches (the
+// pair's order, the coplanar flip and the degenerate case are selects) so that it runs in SIMD
+// lanes; it computes the same float operations in the same order as canonicalPair().
+inline __attribute__((always_inline)) void binPairs(const Eigen::Vector3f& n1, NeighbourBatch& b, int k,
+                                                     bool coplanar_rule, const ThetaEdges& edges)
+{
+  const float n1x = n1.x(), n1y = n1.y(), n1z = n1.z();
+  const float* __restrict dx = b.dx.data();
+  const float* __restrict dy = b.dy.data();
+  const float* __restrict dz = b.dz.data();
+  const float* __restrict nx = b.nx.data();
+  const float* __restrict ny = b.ny.data();
+  const float* __restrict nz = b.nz.data();
+  int* __restrict theta_bin = b.theta.data();
+  int* __restrict alpha_bin = b.alpha.data();
+  int* __restrict phi_bin = b.phi.data();
+  const float half_bins = 0.5f * kBins;
+#pragma omp simd
+  for (int m = 0; m < k; ++m) {
+    const float ex = dx[m], ey = dy[m], ez = dz[m];
+    const float length = std::sqrt(ex * ex + ey * ey + ez * ez);
+    const bool coincident = length == 0.0f;
+    const float safe_length = coincident ? 1.0f : length;
+    const float angle1 = (n1x * ex + n1y * ey + n1z * ez) / safe_length;
+    float n2x = nx[m], n2y = ny[m], n2z = nz[m];
+    float angle2 = (n2x * ex + n2y * ey + n2z * ez) / safe_length;
+    const bool flip = coplanar_rule & (std::fabs(angle1) < kCoplanarCosine) & (std::fabs(angle2) < kCoplanarCosine) &
+                      ((n1x * n2x + n1y * n2y + n1z * n2z) < 0.0f);
+    n2x = flip ? -n2x : n2x;
+    n2y = flip ? -n2y : n2y;
+    n2z = flip ? -n2z : n2z;
+    angle2 = flip ? -angle2 : angle2;
+    const bool swap = std::fabs(angle1) < std::fabs(angle2);
+    const float ux = swap ? n2x : n1x, uy = swap ? n2y : n1y, uz = swap ? n2z : n1z;
+    const float tx = swap ? n1x : n2x, ty = swap ? n1y : n2y, tz = swap ? n1z : n2z;
+    const float lx = swap ? -ex : ex, ly = swap ? -ey : ey, lz = swap ? -ez : ez;
+    const float phi = swap ? -angle2 : angle1;
+    float vx = ly * uz - lz * uy, vy = lz * ux - lx * uz, vz = lx * uy - ly * ux;
+    const float v_norm = std::sqrt(vx * vx + vy * vy + vz * vz);
+    const bool degenerate = coincident | (v_norm == 0.0f);
+    const float safe_norm = v_norm == 0.0f ? 1.0f : v_norm;
+    vx /= safe_norm;
+    vy /= safe_norm;
+    vz /= safe_norm;
+    const float wx = uy * vz - uz * vy, wy = uz * vx - ux * vz, wz = ux * vy - uy * vx;
+    const float alpha = vx * tx + vy * ty + vz * tz;
+    const float theta_y = wx * tx + wy * ty + wz * tz;
+    const float theta_x = ux * tx + uy * ty + uz * tz;
+    const float sum = std::fabs(theta_x) + std::fabs(theta_y);
+    const float ratio = theta_x / (sum > 0.0f ? sum : 1.0f);
+    const float pseudo = std::copysign(sum > 0.0f ? 1.0f - ratio : 0.0f, theta_y);
+    int bin = 0;
+    for (int e = 0; e < kBins - 1; ++e)
+      bin += pseudo >= edges.edge[e] ? 1 : 0;
+    // Truncation instead of floor: they differ only below 0, which the clamp maps to bin 0 either way.
+    const int a = static_cast<int>((alpha + 1.0f) * half_bins);
+    const int f = static_cast<int>((phi + 1.0f) * half_bins);
+    // PCL bins a degenerate pair as (0, 0, 0): the middle bin of each feature.
+    theta_bin[m] = degenerate ? kBins / 2 : bin;
+    alpha_bin[m] = degenerate ? kBins / 2 : (a < 0 ? 0 : (a >= kBins ? kBins - 1 : a));
+    phi_bin[m] = degenerate ? kBins / 2 : (f < 0 ? 0 : (f >= kBins ? kBins - 1 : f));
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2,fma"))) void binPairsAvx2(const Eigen::Vector3f& n1, NeighbourBatch& b, int k,
+                                                        bool coplanar_rule, const ThetaEdges& edges)
+{
+  binPairs(n1, b, k, coplanar_rule, edges);
+}
+#endif
+
+void binPairsGeneric(const Eigen::Vector3f& n1, NeighbourBatch& b, int k, bool coplanar_rule, const ThetaEdges& edges)
+{
+  binPairs(n1, b, k, coplanar_rule, edges);
+}
+
+} // namespace
+
+void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2, Eigen::Vector3f n2,
+                      bool coplanar_rule, float& f1, float& f2, float& f3)
+{
+  float theta_y, theta_x;
+  if (!canonicalPair(p1, n1, p2, n2, coplanar_rule, theta_y, theta_x, f2, f3)) {
     f1 = f2 = f3 = 0.0f;
     return;
   }
-  v /= v_norm;
-  const Eigen::Vector3f w = n1.cross(v);
-  f2 = v.dot(n2);
-  f1 = std::atan2(w.dot(n2), n1.dot(n2));
+  f1 = std::atan2(theta_y, theta_x);
+}
+
+int fpfhThetaBin(float theta_y, float theta_x)
+{
+  static const ThetaEdges edges;
+  return edges.bin(theta_y, theta_x);
 }
 
 void orientTowardNeighbourhood(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::Vector3f>& normals,
@@ -111,15 +261,6 @@ void orientTowardNeighbourhood(const std::vector<Eigen::Vector3f>& points, std::
 
 namespace {
 
-constexpr int kBins = 11;
-constexpr int kDims = 3 * kBins;
-
-inline int binOf(float scaled)
-{
-  const int b = static_cast<int>(std::floor(scaled));
-  return b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
-}
-
 class ThreadCount {
 public:
   explicit ThreadCount(unsigned threads)
@@ -147,71 +288,127 @@ private:
 
 } // namespace
 
+namespace {
+
+// SPFH rows padded from 33 to 40 floats, so that the weighted sums run in whole SIMD registers.
+constexpr int kStride = 40;
+
+// h[0..kStride) = sum over the neighbours j of spfh_j / d_ij^2 (PCL's FPFH weights); the point's
+// own SPFH is not added (d = 0).
+inline __attribute__((always_inline)) void weightedSpfhSum(const float* spfh, const int* nb, const float* d2, int k,
+                                                            float* h)
+{
+  for (int b = 0; b < kStride; ++b)
+    h[b] = 0.0f;
+  for (int m = 0; m < k; ++m) {
+    if (d2[m] == 0.0f)
+      continue;
+    const float weight = 1.0f / d2[m];
+    const float* row = spfh + static_cast<std::size_t>(nb[m]) * kStride;
+    for (int b = 0; b < kStride; ++b)
+      h[b] += row[b] * weight;
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2,fma"))) void weightedSpfhSumAvx2(const float* spfh, const int* nb, const float* d2, int k,
+                                                               float* h)
+{
+  weightedSpfhSum(spfh, nb, d2, k, h);
+}
+bool haveAvx2()
+{
+  static const bool ok = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return ok;
+}
+#else
+bool haveAvx2() { return false; }
+#endif
+
+void weightedSpfhSumGeneric(const float* spfh, const int* nb, const float* d2, int k, float* h)
+{
+  weightedSpfhSum(spfh, nb, d2, k, h);
+}
+
+} // namespace
+
 FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
                               const RadiusNeighbourhoods& neighbourhoods, bool coplanar_rule, std::vector<char>* valid)
 {
   const std::size_t n = points.size();
   if (normals.size() != n || neighbourhoods.numPoints() != n)
     throw std::invalid_argument("fpfhDescriptors: points, normals and neighbourhoods differ in size");
-  const float theta_scale = static_cast<float>(kBins / (2.0 * M_PI));
-  const float pi = static_cast<float>(M_PI);
-
+  const ThetaEdges edges;
   // SPFH of every point with a normal (a point without one contributes nothing).
-  FeatureMatrix spfh = FeatureMatrix::Zero(static_cast<Eigen::Index>(n), kDims);
-#pragma omp parallel for schedule(dynamic, 64)
-  for (std::int64_t s = 0; s < static_cast<std::int64_t>(n); ++s) {
-    const std::size_t i = static_cast<std::size_t>(s);
-    const int k = neighbourhoods.size(i);
-    if (k < 2 || !normals[i].allFinite())
-      continue;
-    const float increment = 100.0f / static_cast<float>(k - 1);
-    const int* nb = neighbourhoods.indices(i);
-    float* row = spfh.row(s).data();
-    for (int m = 0; m < k; ++m) {
-      const std::size_t j = static_cast<std::size_t>(nb[m]);
-      if (j == i || !normals[j].allFinite())
+  std::vector<float> spfh(n * kStride, 0.0f);
+#if defined(__x86_64__) && defined(__GNUC__)
+  const auto bin_pairs = haveAvx2() ? binPairsAvx2 : binPairsGeneric;
+#else
+  const auto bin_pairs = binPairsGeneric;
+#endif
+#pragma omp parallel
+  {
+    NeighbourBatch batch;
+#pragma omp for schedule(dynamic, 64)
+    for (std::int64_t s = 0; s < static_cast<std::int64_t>(n); ++s) {
+      const std::size_t i = static_cast<std::size_t>(s);
+      const int k = neighbourhoods.size(i);
+      if (k < 2 || !normals[i].allFinite())
         continue;
-      float f1, f2, f3;
-      fpfhPairFeatures(points[i], normals[i], points[j], normals[j], coplanar_rule, f1, f2, f3);
-      row[binOf((f1 + pi) * theta_scale)] += increment;
-      row[kBins + binOf((f2 + 1.0f) * (0.5f * kBins))] += increment;
-      row[2 * kBins + binOf((f3 + 1.0f) * (0.5f * kBins))] += increment;
+      const int* nb = neighbourhoods.indices(i);
+      batch.resize(static_cast<std::size_t>(k));
+      int used = 0;
+      for (int m = 0; m < k; ++m) {
+        const std::size_t j = static_cast<std::size_t>(nb[m]);
+        if (j == i || !normals[j].allFinite())
+          continue;
+        const Eigen::Vector3f d = points[j] - points[i];
+        batch.dx[used] = d.x();
+        batch.dy[used] = d.y();
+        batch.dz[used] = d.z();
+        batch.nx[used] = normals[j].x();
+        batch.ny[used] = normals[j].y();
+        batch.nz[used] = normals[j].z();
+        ++used;
+      }
+      bin_pairs(normals[i], batch, used, coplanar_rule, edges);
+      const float increment = 100.0f / static_cast<float>(k - 1);
+      float* row = spfh.data() + i * kStride;
+      for (int m = 0; m < used; ++m) {
+        row[batch.theta[m]] += increment;
+        row[kBins + batch.alpha[m]] += increment;
+        row[2 * kBins + batch.phi[m]] += increment;
+      }
     }
   }
 
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const auto weighted_sum = haveAvx2() ? weightedSpfhSumAvx2 : weightedSpfhSumGeneric;
   FeatureMatrix out(static_cast<Eigen::Index>(n), kDims);
   if (valid)
     valid->assign(n, 0);
 #pragma omp parallel for schedule(dynamic, 64)
   for (std::int64_t s = 0; s < static_cast<std::int64_t>(n); ++s) {
     const std::size_t i = static_cast<std::size_t>(s);
-    float* h = out.row(s).data();
-    std::fill(h, h + kDims, 0.0f);
-    double sum[3] = {0.0, 0.0, 0.0};
-    if (normals[i].allFinite()) {
-      const int k = neighbourhoods.size(i);
-      const int* nb = neighbourhoods.indices(i);
-      const float* d2 = neighbourhoods.squaredDistances(i);
-      for (int m = 0; m < k; ++m) {
-        if (d2[m] == 0.0f)
-          continue;
-        const float weight = 1.0f / d2[m];
-        const float* row = spfh.row(nb[m]).data();
-        for (int b = 0; b < kDims; ++b) {
-          const float value = row[b] * weight;
-          sum[b / kBins] += value;
-          h[b] += value;
-        }
-      }
-    }
-    const bool usable = sum[0] > 0.0 && sum[1] > 0.0 && sum[2] > 0.0;
-    if (!usable) {
-      std::fill(h, h + kDims, nan);
+    alignas(32) float h[kStride];
+    if (normals[i].allFinite())
+      weighted_sum(spfh.data(), neighbourhoods.indices(i), neighbourhoods.squaredDistances(i), neighbourhoods.size(i), h);
+    else
+      std::fill(h, h + kStride, 0.0f);
+    float sum[3] = {0.0f, 0.0f, 0.0f};
+    for (int third = 0; third < 3; ++third)
+      for (int b = 0; b < kBins; ++b)
+        sum[third] += h[third * kBins + b];
+    float* row = out.row(s).data();
+    if (!(sum[0] > 0.0f && sum[1] > 0.0f && sum[2] > 0.0f)) {
+      std::fill(row, row + kDims, nan);
       continue;
     }
-    for (int b = 0; b < kDims; ++b)
-      h[b] = static_cast<float>(h[b] * (100.0 / sum[b / kBins]));
+    for (int third = 0; third < 3; ++third) {
+      const float scale = 100.0f / sum[third];
+      for (int b = 0; b < kBins; ++b)
+        row[third * kBins + b] = h[third * kBins + b] * scale;
+    }
     if (valid)
       (*valid)[i] = 1;
   }

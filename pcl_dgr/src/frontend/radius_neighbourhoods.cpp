@@ -65,8 +65,6 @@ private:
   std::uint64_t mask_ = 0;
 };
 
-constexpr std::size_t kChunk = 256;
-
 } // namespace
 
 RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& points, float radius, float inner_radius)
@@ -117,50 +115,83 @@ RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& p
   for (std::size_t k = 0; k < order.size(); ++k)
     sorted[k] = points[order[k]];
 
+  // Queries go cell by cell: the points of one cell share the 27 cells around it, so those are
+  // gathered once into flat arrays and every query scans them in SIMD lanes, with branch-free
+  // compaction (the scan order is the same as one hash lookup per query and cell would give).
+  std::vector<std::uint32_t> cell_first;
+  cell_first.reserve(cells + 1);
+  for (std::size_t k = 0; k < order.size(); ++k)
+    if (k == 0 || !(cell[order[k]] == cell[order[k - 1]]))
+      cell_first.push_back(static_cast<std::uint32_t>(k));
+  cell_first.push_back(static_cast<std::uint32_t>(order.size()));
+
   const float r2 = radius * radius, inner2 = inner_radius * inner_radius;
-  const std::size_t chunks = (n + kChunk - 1) / kChunk;
-  std::vector<std::vector<int>> chunk_index(chunks);
-  std::vector<std::vector<float>> chunk_distance(chunks);
+  std::vector<std::vector<int>> cell_index(cells);
+  std::vector<std::vector<float>> cell_distance(cells);
+  std::vector<std::uint32_t> local_begin(order.size(), 0); // where a query's list starts in its cell's output
   std::vector<std::uint64_t> count(n, 0);
 #pragma omp parallel
   {
-    std::vector<int> outer_index;
-    std::vector<float> outer_distance;
-#pragma omp for schedule(dynamic, 1)
-    for (std::int64_t c = 0; c < static_cast<std::int64_t>(chunks); ++c) {
-      auto& out_index = chunk_index[static_cast<std::size_t>(c)];
-      auto& out_distance = chunk_distance[static_cast<std::size_t>(c)];
-      const std::size_t first = static_cast<std::size_t>(c) * kChunk, last = std::min(n, first + kChunk);
-      for (std::size_t i = first; i < last; ++i) {
-        if (!finite[i])
-          continue;
-        const Eigen::Vector3f p = points[i];
-        const std::size_t start = out_index.size();
-        outer_index.clear();
-        outer_distance.clear();
-        for (std::int64_t dx = -1; dx <= 1; ++dx)
-          for (std::int64_t dy = -1; dy <= 1; ++dy)
-            for (std::int64_t dz = -1; dz <= 1; ++dz) {
-              const CellTable::Slot* s = table.find({cell[i].x + dx, cell[i].y + dy, cell[i].z + dz});
-              if (!s)
-                continue;
-              for (std::uint32_t k = s->begin; k < s->end; ++k) {
-                const float d2 = (sorted[k] - p).squaredNorm();
-                if (d2 > r2)
-                  continue;
-                if (d2 <= inner2) {
-                  out_index.push_back(static_cast<int>(order[k]));
-                  out_distance.push_back(d2);
-                } else {
-                  outer_index.push_back(static_cast<int>(order[k]));
-                  outer_distance.push_back(d2);
-                }
-              }
+    std::vector<float> cx, cy, cz, d2, sd;
+    std::vector<int> ci, si;
+#pragma omp for schedule(dynamic, 4)
+    for (std::int64_t c = 0; c < static_cast<std::int64_t>(cells); ++c) {
+      const std::uint32_t q_begin = cell_first[static_cast<std::size_t>(c)];
+      const std::uint32_t q_end = cell_first[static_cast<std::size_t>(c) + 1];
+      const Cell home = cell[order[q_begin]];
+      cx.clear();
+      cy.clear();
+      cz.clear();
+      ci.clear();
+      for (std::int64_t dx = -1; dx <= 1; ++dx)
+        for (std::int64_t dy = -1; dy <= 1; ++dy)
+          for (std::int64_t dz = -1; dz <= 1; ++dz) {
+            const CellTable::Slot* s = table.find({home.x + dx, home.y + dy, home.z + dz});
+            if (!s)
+              continue;
+            for (std::uint32_t k = s->begin; k < s->end; ++k) {
+              cx.push_back(sorted[k].x());
+              cy.push_back(sorted[k].y());
+              cz.push_back(sorted[k].z());
+              ci.push_back(static_cast<int>(order[k]));
             }
-        inner_[i] = static_cast<int>(out_index.size() - start);
-        out_index.insert(out_index.end(), outer_index.begin(), outer_index.end());
-        out_distance.insert(out_distance.end(), outer_distance.begin(), outer_distance.end());
-        count[i] = out_index.size() - start;
+          }
+      const std::size_t m_count = ci.size();
+      d2.resize(m_count);
+      auto& out_index = cell_index[static_cast<std::size_t>(c)];
+      auto& out_distance = cell_distance[static_cast<std::size_t>(c)];
+      for (std::uint32_t q = q_begin; q < q_end; ++q) {
+        const float px = sorted[q].x(), py = sorted[q].y(), pz = sorted[q].z();
+        const float* __restrict x = cx.data();
+        const float* __restrict y = cy.data();
+        const float* __restrict z = cz.data();
+        float* __restrict d = d2.data();
+        for (std::size_t m = 0; m < m_count; ++m) {
+          const float ex = x[m] - px, ey = y[m] - py, ez = z[m] - pz;
+          d[m] = ex * ex + ey * ey + ez * ez;
+        }
+        // Branch-free compaction writes one slot past the last kept entry, hence the scratch room.
+        si.resize(2 * m_count + 1);
+        sd.resize(2 * m_count + 1);
+        std::size_t kept = 0;
+        for (std::size_t m = 0; m < m_count; ++m) {
+          si[kept] = ci[m];
+          sd[kept] = d[m];
+          kept += d[m] <= inner2 ? 1 : 0;
+        }
+        const std::size_t inner = kept;
+        for (std::size_t m = 0; m < m_count; ++m) {
+          si[kept] = ci[m];
+          sd[kept] = d[m];
+          kept += (d[m] > inner2) & (d[m] <= r2) ? 1 : 0;
+        }
+        const std::size_t start = out_index.size();
+        out_index.insert(out_index.end(), si.begin(), si.begin() + static_cast<std::ptrdiff_t>(kept));
+        out_distance.insert(out_distance.end(), sd.begin(), sd.begin() + static_cast<std::ptrdiff_t>(kept));
+        const std::size_t i = order[q];
+        inner_[i] = static_cast<int>(inner);
+        count[i] = kept;
+        local_begin[q] = static_cast<std::uint32_t>(start);
       }
     }
   }
@@ -168,14 +199,16 @@ RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& p
     begin_[i + 1] = begin_[i] + count[i];
   index_.resize(begin_[n]);
   squared_distance_.resize(begin_[n]);
-#pragma omp parallel for schedule(static)
-  for (std::int64_t c = 0; c < static_cast<std::int64_t>(chunks); ++c) {
-    const std::size_t first = static_cast<std::size_t>(c) * kChunk;
-    const auto& src_index = chunk_index[static_cast<std::size_t>(c)];
-    const auto& src_distance = chunk_distance[static_cast<std::size_t>(c)];
-    std::copy(src_index.begin(), src_index.end(), index_.begin() + static_cast<std::ptrdiff_t>(begin_[first]));
-    std::copy(src_distance.begin(), src_distance.end(),
-              squared_distance_.begin() + static_cast<std::ptrdiff_t>(begin_[first]));
+#pragma omp parallel for schedule(dynamic, 4)
+  for (std::int64_t c = 0; c < static_cast<std::int64_t>(cells); ++c) {
+    const auto& src_index = cell_index[static_cast<std::size_t>(c)];
+    const auto& src_distance = cell_distance[static_cast<std::size_t>(c)];
+    for (std::uint32_t q = cell_first[static_cast<std::size_t>(c)]; q < cell_first[static_cast<std::size_t>(c) + 1]; ++q) {
+      const std::size_t i = order[q];
+      std::copy_n(src_index.begin() + local_begin[q], count[i], index_.begin() + static_cast<std::ptrdiff_t>(begin_[i]));
+      std::copy_n(src_distance.begin() + local_begin[q], count[i],
+                  squared_distance_.begin() + static_cast<std::ptrdiff_t>(begin_[i]));
+    }
   }
 }
 

@@ -6,3 +6,6 @@ set(PCL_DGR_FRONTEND_SOURCES
   src/frontend/radius_neighbourhoods.cpp
   src/frontend/surface_normals.cpp
 )
+# The SPFH kernel computes in SIMD lanes with selects for its branches; errno on sqrt and
+# trapping comparisons would forbid both (nothing here reads errno or floating-point traps).
+set_source_files_properties(src/frontend/fpfh_features.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

@@ -64,6 +64,10 @@ struct FpfhOptions {
 void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2, Eigen::Vector3f n2,
                       bool coplanar_rule, float& f1, float& f2, float& f3);
 
+/// @brief The bin (0-10) of theta = atan2(theta_y, theta_x) among FPFH's 11 equal bins of
+/// [-pi, pi], found without atan2 (a monotone pseudo-angle against the bin edges); it differs from
+/// floor((theta + pi) 11 / 2 pi) only within float rounding of an edge.
+int fpfhThetaBin(float theta_y, float theta_x);
 /// @brief |n . d| below which a pair counts as coplanar for the coplanar rule (about 6 degrees).
 constexpr float kCoplanarCosine = 0.1f;
 

@@ -68,6 +68,23 @@ TEST_CASE("feature matching returns the exact nearest neighbour, optionally mutu
   tree.search = MatchSearch::KdTree;
   const FeatureMatches mt = matchFeatures(a, b, &valid_a, nullptr, tree);
   CHECK(mt.target == m.target);
+  // The approximate tree keeps FLANN's bound: squared distance within (1 + eps) of the nearest,
+  // and with eps 0 it is the exact search.
+  MatchOptions approximate;
+  approximate.search = MatchSearch::ApproximateKdTree;
+  approximate.approximate_eps = 0.0f;
+  CHECK(matchFeatures(a, b, &valid_a, nullptr, approximate).target == m.target);
+  approximate.approximate_eps = 2.0f;
+  const FeatureMatches ma = matchFeatures(a, b, &valid_a, nullptr, approximate);
+  REQUIRE(ma.size() == m.size());
+  int differ = 0;
+  for (std::size_t k = 0; k < ma.size(); ++k) {
+    CHECK(ma.source[k] == m.source[k]);
+    CHECK(ma.squared_distance[k] <= 3.0f * m.squared_distance[k] * (1.0f + 1e-5f));
+    differ += ma.target[k] != m.target[k] ? 1 : 0;
+  }
+  INFO("approximate matches that are not the nearest: " << differ);
+  CHECK(matchFeatures(a, b, &valid_a, nullptr, approximate).target == ma.target); // deterministic
   // The portable kernel agrees with the SIMD one.
   std::vector<int> simd(300), portable(300);
   nearestDescriptorRows(a.data(), 300, b.data(), 400, 33, simd.data(), true);

@@ -36,8 +36,9 @@ std::vector<int> nearest(const FeatureMatrix& a, const FeatureMatrix& b)
   return best;
 }
 
-// Exact nearest neighbours with FLANN's single k-d tree (its leaf size 15 is PCL's choice too).
-std::vector<int> nearestKdTree(const FeatureMatrix& a, const FeatureMatrix& b)
+// Nearest neighbours with FLANN's single k-d tree (its leaf size 15 is PCL's choice too); eps 0
+// is exact, eps > 0 returns a neighbour within (1 + eps) of the nearest distance.
+std::vector<int> nearestKdTree(const FeatureMatrix& a, const FeatureMatrix& b, float eps)
 {
   const Eigen::Index na = a.rows(), nb = b.rows();
   std::vector<int> best(static_cast<size_t>(na), -1);
@@ -46,7 +47,7 @@ std::vector<int> nearestKdTree(const FeatureMatrix& a, const FeatureMatrix& b)
   flann::Matrix<float> data(const_cast<float*>(b.data()), static_cast<size_t>(nb), static_cast<size_t>(b.cols()));
   flann::Index<flann::L2_Simple<float>> index(data, flann::KDTreeSingleIndexParams(15));
   index.buildIndex();
-  flann::SearchParams params(-1, 0.0f);
+  flann::SearchParams params(-1, eps);
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < na; ++i) {
     int idx = -1;
@@ -62,10 +63,14 @@ std::vector<int> nearestKdTree(const FeatureMatrix& a, const FeatureMatrix& b)
 
 std::vector<int> nearestAny(const FeatureMatrix& a, const FeatureMatrix& b, const MatchOptions& options)
 {
-  const bool tree = options.search == MatchSearch::KdTree ||
-                    (options.search == MatchSearch::Auto &&
-                     static_cast<double>(a.rows()) * static_cast<double>(b.rows()) > options.brute_force_limit);
-  return tree ? nearestKdTree(a, b) : nearest(a, b);
+  switch (options.search) {
+  case MatchSearch::BruteForce: return nearest(a, b);
+  case MatchSearch::KdTree: return nearestKdTree(a, b, 0.0f);
+  case MatchSearch::ApproximateKdTree: return nearestKdTree(a, b, options.approximate_eps);
+  case MatchSearch::Auto: break;
+  }
+  const bool large = static_cast<double>(a.rows()) * static_cast<double>(b.rows()) > options.brute_force_limit;
+  return large ? nearestKdTree(a, b, options.approximate_eps) : nearest(a, b);
 }
 
 } // namespace

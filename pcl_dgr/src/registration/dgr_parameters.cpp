@@ -55,6 +55,8 @@ frontend::FrontEndOptions DGRParameters::frontEndOptions() const
   o.orientation = normal_orientation;
   o.use_input_normals = use_input_normals;
   o.mutual = mutual_filter;
+  o.match_search = match_search;
+  o.match_approximate_eps = static_cast<float>(match_approximate_eps);
   o.threads = num_threads > 0 ? static_cast<unsigned>(num_threads) : 0u;
   return o;
 }
@@ -135,6 +137,14 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   }
   else if (name == "use_input_normals") use_input_normals = flag();
   else if (name == "mutual_filter") mutual_filter = flag();
+  else if (name == "match_search") {
+    if (v == "auto") match_search = frontend::MatchSearch::Auto;
+    else if (v == "brute_force") match_search = frontend::MatchSearch::BruteForce;
+    else if (v == "kdtree") match_search = frontend::MatchSearch::KdTree;
+    else if (v == "approximate_kdtree") match_search = frontend::MatchSearch::ApproximateKdTree;
+    else throw std::invalid_argument("match_search must be 'auto', 'brute_force', 'kdtree' or 'approximate_kdtree'");
+  }
+  else if (name == "match_approximate_eps") match_approximate_eps = num();
   else if (name == "max_voxel_ratio") max_voxel_ratio = num();
   else if (name == "policy.weight_threshold") policy.weight_threshold = num();
   else if (name == "policy.min_weight_sum") policy.min_weight_sum = num();
@@ -186,6 +196,8 @@ std::string DGRParameters::validate() const
     return "max_voxel_ratio must be at least 1";
   if (!positive(normal_radius_factor) || !positive(feature_radius_factor))
     return "normal and feature radius factors must be positive";
+  if (!(std::isfinite(match_approximate_eps) && match_approximate_eps >= 0.0))
+    return "match_approximate_eps must be a number >= 0";
   if (!positive(ransac_threshold_factor) || !positive(refinement_quantization_factor) || !positive(icp_distance_factor) ||
       !positive(prerejective_distance_factor))
     return "distance factors must be positive";

@@ -20,14 +20,18 @@ namespace frontend {
 /// @brief Descriptors as a dense row-major matrix, one row per point.
 using FeatureMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-/// @brief How nearest neighbours are searched. Both are exact.
+/// @brief How nearest neighbours are searched.
 enum class MatchSearch {
-  /// Brute force for small problems (a matrix product, fastest up to ~30k x 30k descriptors),
-  /// a k-d tree above that.
+  /// Exact brute force for small problems (a matrix product, fastest up to ~30k x 30k
+  /// descriptors), the approximate k-d tree above that.
   Auto,
   BruteForce,
-  /// FLANN's single exact k-d tree: sub-quadratic, for large clouds.
-  KdTree
+  /// FLANN's single k-d tree, exact: sub-quadratic, but in 33 dimensions it still visits much
+  /// of the tree.
+  KdTree,
+  /// The same tree searched with FLANN's error bound `approximate_eps`: the squared distance of the
+  /// match returned is within (1 + eps) of the nearest descriptor's. Deterministic.
+  ApproximateKdTree
 };
 
 /// @brief Options of the matcher.
@@ -36,8 +40,11 @@ struct MatchOptions {
   /// every source point gets a match), which is the default.
   bool mutual = false;
   MatchSearch search = MatchSearch::Auto;
-  /// Auto switches to the k-d tree when source x target rows exceed this.
+  /// Auto switches to the approximate k-d tree when source x target rows exceed this.
   double brute_force_limit = 9e8;
+  /// Error bound of MatchSearch::ApproximateKdTree (README "Cost as a function of N" measures
+  /// what it keeps).
+  float approximate_eps = 2.0f;
 };
 
 /// @brief Putative correspondences: source[k] <-> target[k], with squared feature distance.

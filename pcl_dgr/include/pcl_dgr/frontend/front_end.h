@@ -27,6 +27,8 @@ struct FrontEndOptions {
   NormalOrientation orientation = NormalOrientation::Neighbourhood;
   bool use_input_normals = false;
   bool mutual = false;
+  MatchSearch match_search = MatchSearch::Auto;
+  float match_approximate_eps = 2.0f;
   unsigned int threads = 0;
 
   FpfhOptions fpfh() const
@@ -47,12 +49,17 @@ struct FrontEndOptions {
     s << "voxel=" << voxel_size << " normal_radius=" << normal_radius_factor << " feature_radius="
       << feature_radius_factor << " downsample=" << downsample << " orientation=" << toString(orientation)
       << " input_normals=" << use_input_normals << " mutual=" << mutual;
+    // Only when changed, so that caches stamped before these settings existed stay valid.
+    if (match_search != MatchSearch::Auto || match_approximate_eps != 2.0f)
+      s << " match_search=" << static_cast<int>(match_search) << " match_eps=" << match_approximate_eps;
     return s.str();
   }
   MatchOptions matching() const
   {
     MatchOptions o;
     o.mutual = mutual;
+    o.search = match_search;
+    o.approximate_eps = match_approximate_eps;
     return o;
   }
 };

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <vector>
 #include <pcl_dgr/export.h>
 
 PCL_DGR_API_BEGIN
@@ -40,6 +41,59 @@ struct VoxelKeyHash {
   }
 };
 
+/// @brief The set of occupied voxels, by open addressing on a power-of-two table (kept under half
+/// full): the downsampling loop asks it once per input point, where std::unordered_set paid a
+/// modulo and a node allocation.
+class VoxelSet {
+public:
+  explicit VoxelSet(std::size_t expected = 16)
+  {
+    std::size_t capacity = 32;
+    while (capacity < 2 * expected)
+      capacity *= 2;
+    slots_.resize(capacity);
+  }
+  /// @brief Adds the key; true if it was not there yet.
+  bool insert(const VoxelKey& key)
+  {
+    if (2 * (size_ + 1) > slots_.size())
+      grow();
+    return place(key);
+  }
+  std::size_t size() const { return size_; }
+
+private:
+  struct Slot {
+    VoxelKey key;
+    bool used = false;
+  };
+  bool place(const VoxelKey& key)
+  {
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t s = VoxelKeyHash()(key) & mask;; s = (s + 1) & mask) {
+      Slot& slot = slots_[s];
+      if (!slot.used) {
+        slot.key = key;
+        slot.used = true;
+        ++size_;
+        return true;
+      }
+      if (slot.key == key)
+        return false;
+    }
+  }
+  void grow()
+  {
+    std::vector<Slot> old(slots_.size() * 2);
+    old.swap(slots_);
+    size_ = 0;
+    for (const Slot& slot : old)
+      if (slot.used)
+        place(slot.key);
+  }
+  std::vector<Slot> slots_;
+  std::size_t size_ = 0;
+};
 } // namespace frontend
 } // namespace pcl_dgr
 

@@ -46,6 +46,11 @@ struct DGRParameters {
   /// Use the normals of point types that have them (as given) instead of estimating them.
   bool use_input_normals = false;
   bool mutual_filter = false;          ///< reference: one-directional nearest neighbour
+  /// Exact brute force up to 9e8 source x target descriptors, FLANN's k-d tree with an error
+  /// bound above (Auto); or one of them always ("brute_force", "kdtree" exact, "approximate_kdtree").
+  frontend::MatchSearch match_search = frontend::MatchSearch::Auto;
+  /// The approximate search's bound: squared distance within (1 + eps) of the nearest.
+  double match_approximate_eps = 2.0;
 
   // Weights and the safeguard decision
   /// A learned weighting is used only within this factor of the voxel size it was trained at

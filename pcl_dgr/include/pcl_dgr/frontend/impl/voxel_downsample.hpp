@@ -5,7 +5,6 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <unordered_set>
 
 namespace pcl_dgr {
 namespace frontend {
@@ -16,8 +15,7 @@ pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double
   if (!(voxel_size > 0.0) || !std::isfinite(voxel_size))
     throw std::invalid_argument("voxel size must be a positive number");
   pcl::Indices kept;
-  std::unordered_set<VoxelKey, VoxelKeyHash> seen;
-  seen.reserve(cloud.size() / 4 + 16);
+  VoxelSet seen(cloud.size() / 16 + 16);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const auto& p = cloud[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
@@ -27,7 +25,7 @@ pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double
       throw std::invalid_argument("point " + std::to_string(i) + " lies beyond the voxel grid at this voxel size (" +
                                   std::to_string(voxel_size) + " m)");
     const VoxelKey key = VoxelKey::of(sx, sy, sz);
-    if (seen.insert(key).second)
+    if (seen.insert(key))
       kept.push_back(static_cast<pcl::index_t>(i));
   }
   return kept;

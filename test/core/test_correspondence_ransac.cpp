@@ -76,6 +76,42 @@ TEST_CASE("correspondence RANSAC is deterministic per seed and independent of th
   CHECK(other.transform.matrix() != one.transform.matrix()); // a different seed samples differently
 }
 
+TEST_CASE("correspondence RANSAC pre-tests hypotheses on large sets: same pose, less scoring, thread-free", "[ransac][determinism]")
+{
+  CounterRng rng(53, 0);
+  const RigidTransform truth = pcl_dgr_test::randomTransform(rng, M_PI, 2.0);
+  const auto p = pcl_dgr_test::makeProblem(60000, truth, 0.01, 0.8, 14, 3.0);
+  RansacOptions options;
+  options.inlier_threshold = 0.05;
+  options.max_hypotheses = 6000;
+  options.seed = 5;
+  options.pretest_min_correspondences = 0; // every hypothesis scored in full
+  const RansacResult full = correspondenceRansac(p.source, p.target, options);
+  options.pretest_min_correspondences = 50000;
+#ifdef _OPENMP
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+#endif
+  const RansacResult one = correspondenceRansac(p.source, p.target, options);
+#ifdef _OPENMP
+  omp_set_num_threads(2);
+#endif
+  const RansacResult two = correspondenceRansac(p.source, p.target, options);
+#ifdef _OPENMP
+  omp_set_num_threads(saved);
+#endif
+  REQUIRE(full.ok);
+  REQUIRE(one.ok);
+  CHECK(full.hypotheses_scored == full.hypotheses_generated);
+  CHECK(one.hypotheses_scored < full.hypotheses_scored / 4);
+  CHECK(one.transform.matrix() == two.transform.matrix());
+  CHECK(one.hypotheses_scored == two.hypotheses_scored);
+  CHECK(rotationErrorDeg(one.transform.rotation, truth.rotation) < 2.0);
+  CHECK(translationError(one.transform.translation, truth.translation) < 0.05);
+  CHECK(one.num_inliers >= 0.98 * full.num_inliers);
+  INFO("scored " << one.hypotheses_scored << " of " << one.hypotheses_generated << " (full: " << full.hypotheses_scored << ")");
+}
+
 TEST_CASE("correspondence RANSAC reports failure on unusable input", "[ransac][bad-input]")
 {
   Eigen::Matrix3Xd a = Eigen::Matrix3Xd::Random(3, 2);

@@ -4,6 +4,8 @@
 #include <pcl_dgr/core/weighted_procrustes.h>
 
 #include <algorithm>
+#include <memory>
+#include <numeric>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -194,6 +196,28 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   };
 
   const PointsSoA src(source), tgt(target);
+  // The pre-test subsets: prefixes of one fixed, well-spread order of the correspondences (a
+  // multiplicative stride), so the test is deterministic and any prefix samples the whole set.
+  const bool pretest = options.pretest_min_correspondences > 0 && n >= options.pretest_min_correspondences &&
+                       options.pretest_size > 0 && options.pretest_size < n / 4;
+  auto pretestSubset = [&](int m, Eigen::Matrix3Xd& s_out, Eigen::Matrix3Xd& t_out) {
+    // A stride near n / golden ratio, coprime with n, visits every correspondence once per n steps.
+    long long stride = std::max(1LL, static_cast<long long>(0.6180339887 * n));
+    while (std::gcd(stride, static_cast<long long>(n)) != 1)
+      ++stride;
+    s_out.resize(3, m);
+    t_out.resize(3, m);
+    long long i = 0;
+    for (int j = 0; j < m; ++j, i = (i + stride) % n) {
+      s_out.col(j) = source.col(static_cast<Eigen::Index>(i));
+      t_out.col(j) = target.col(static_cast<Eigen::Index>(i));
+    }
+  };
+  int pretest_m = 0;
+  Eigen::Matrix3Xd pretest_source, pretest_target;
+  std::unique_ptr<PointsSoA> pre_src, pre_tgt;
+  std::vector<double> pre_remaining;
+  const std::atomic<double> pre_no_bound{-1.0};
   const float thr2 = static_cast<float>(options.inlier_threshold * options.inlier_threshold);
   const double thr2d = options.inlier_threshold * options.inlier_threshold;
   const Eigen::VectorXd unit = Eigen::VectorXd::Ones(k);
@@ -208,6 +232,27 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   while (generated < total) {
     const long long begin = generated, end = std::min(total, generated + block);
     Score block_best;
+    // What a hypothesis must count on the pre-test subset to go on, from the best pose of the
+    // blocks before this one (never from this block's, whose order depends on the threads): to
+    // beat score S it needs at least S / (1 + weight_score) inliers among the n.
+    // The subset is large enough that 60 inliers are expected of such a hypothesis (at least
+    // pretest_size), and the test is skipped when that would be a quarter of all correspondences.
+    double pretest_needed = -1.0;
+    if (pretest && best.inliers > 0) {
+      const double q = std::min(1.0, best.score / ((1.0 + weight_score) * n));
+      const double wanted = std::max(static_cast<double>(options.pretest_size), std::ceil(60.0 / q));
+      if (wanted <= n / 4) {
+        const int m = static_cast<int>(wanted);
+        if (m != pretest_m) {
+          pretestSubset(m, pretest_source, pretest_target);
+          pre_src = std::make_unique<PointsSoA>(pretest_source);
+          pre_tgt = std::make_unique<PointsSoA>(pretest_target);
+          pre_remaining.assign(static_cast<std::size_t>((m + kChunk - 1) / kChunk) + 1, 0.0);
+          pretest_m = m;
+        }
+        pretest_needed = m * q - 3.0 * std::sqrt(m * q * (1.0 - q)) - 1.0;
+      }
+    }
 #pragma omp parallel
     {
       Score local;
@@ -233,6 +278,13 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
           for (int j = 0; j < k && all_in; ++j)
             all_in = (fit.transform.apply(xs.col(j)) - ys.col(j)).squaredNorm() < thr2d;
           if (!all_in)
+            continue;
+        }
+        if (pretest_needed > 0.0) {
+          Score pre;
+          scoreHypothesis(*pre_src, *pre_tgt, fit.transform.rotation, fit.transform.translation, thr2, nullptr, 0.0f,
+                          pre_remaining, pre_no_bound, pre);
+          if (pre.inliers < pretest_needed)
             continue;
         }
         ++local_scored;

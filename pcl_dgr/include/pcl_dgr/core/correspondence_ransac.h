@@ -38,6 +38,13 @@ struct RansacOptions {
   double weight_score = 1.0;
   /// The confidence stop is not checked before this many hypotheses.
   int min_hypotheses = 0;
+  /// With at least this many correspondences, a hypothesis is first counted on `pretest_size`
+  /// evenly spaced ones and scored in full only if that count is within 3 binomial standard
+  /// deviations of what would beat the best pose of the earlier blocks of hypotheses (a
+  /// preemptive test: the cost per hypothesis stops growing with N). Below it, every hypothesis
+  /// is scored in full, as before (0: never pre-test).
+  int pretest_min_correspondences = 50000;
+  int pretest_size = 2000;
   std::uint64_t seed = 0;
 };
 

@@ -11,6 +11,7 @@
 #include <pcl/console/print.h>
 
 #include <filesystem>
+#include <future>
 #include <iostream>
 
 using namespace pcl_dgr_cli;
@@ -132,8 +133,17 @@ int main(int argc, char** argv)
     } else if (weighting != "default")
       throw UsageError("unknown weighting '" + weighting + "'");
 
-    const auto src = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(src_path);
-    const auto tgt = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(tgt_path);
+    // The two files are read at once: reading is mostly decoding and first touches of fresh
+    // memory, which the second core does as well as the first.
+    auto tgt_read = std::async(std::launch::async, [&] { return pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(tgt_path); });
+    pcl::PointCloud<pcl::PointXYZ>::Ptr src;
+    try {
+      src = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(src_path);
+    } catch (...) {
+      tgt_read.wait();
+      throw;
+    }
+    const auto tgt = tgt_read.get();
     if (src->empty())
       throw std::runtime_error("'" + src_path + "' contains no points");
     if (tgt->empty())
@@ -169,6 +179,7 @@ int main(int argc, char** argv)
       out.num("num_correspondences", static_cast<double>(r.correspondences.size()));
       out.num("weight_sum", r.weight_sum).num("num_valid_weights", r.num_valid_weights);
       out.num("inlier_ratio", r.inlier_ratio).num("fitness", r.fitness).num("confidence", r.confidence);
+      out.num("icp_iterations", r.icp_iterations);
       JsonObject features;
       const auto values = r.confidence_features.values();
       const auto names = pcl_dgr::core::ConfidenceFeatures::names();

@@ -11,6 +11,8 @@
 
 #include <limits>
 #include <random>
+#include <set>
+#include <tuple>
 
 using namespace pcl_dgr::frontend;
 
@@ -32,6 +34,39 @@ TEST_CASE("voxel downsampling keeps the first point of each voxel, in input orde
   // Idempotent: downsampling a downsampled cloud keeps everything.
   pcl::PointCloud<pcl::PointXYZ> once(c, keep);
   CHECK(voxelDownsampleIndices(once, 0.1).size() == once.size());
+}
+
+TEST_CASE("voxel downsampling in blocks equals the serial first-point rule on a large cloud", "[frontend]")
+{
+  // 300k points (several blocks), voxels repeating across block boundaries, NaNs sprinkled in.
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  pcl::PointCloud<pcl::PointXYZ> c;
+  for (int i = 0; i < 300000; ++i)
+    c.push_back(i % 97 == 0 ? pcl::PointXYZ(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f)
+                            : pcl::PointXYZ(u(gen), u(gen), u(gen)));
+  const double v = 0.05;
+  pcl::Indices expected;
+  std::set<std::tuple<int, int, int>> seen;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const auto& p = c[i];
+    if (!std::isfinite(p.x))
+      continue;
+    const auto key = std::make_tuple(static_cast<int>(std::floor(double(p.x) / v)), static_cast<int>(std::floor(double(p.y) / v)),
+                                     static_cast<int>(std::floor(double(p.z) / v)));
+    if (seen.insert(key).second)
+      expected.push_back(static_cast<pcl::index_t>(i));
+  }
+  CHECK(voxelDownsampleIndices(c, v) == expected);
+  // The first point beyond the grid is the one reported, whichever block finds it.
+  c[250000].x = 1e30f;
+  c[70000].y = -1e30f;
+  try {
+    voxelDownsampleIndices(c, v);
+    FAIL("no exception");
+  } catch (const std::invalid_argument& e) {
+    CHECK(std::string(e.what()).find("point 70000 ") != std::string::npos);
+  }
 }
 
 TEST_CASE("feature matching returns the exact nearest neighbour, optionally mutual", "[frontend]")

@@ -13,6 +13,7 @@
 #include <pcl/common/transforms.h>
 #include <pcl/features/fpfh.h>
 #include <pcl/features/normal_3d.h>
+#include <pcl/features/pfh_tools.h>
 
 #include <Eigen/Geometry>
 
@@ -293,4 +294,31 @@ TEST_CASE("The theta bin without atan2 is atan2's bin except within rounding of 
   CHECK(fpfhThetaBin(0.0f, -1.0f) == 10); // atan2(+0, -1) = pi, clamped into the last bin
   CHECK(fpfhThetaBin(-0.0f, -1.0f) == 0); // atan2(-0, -1) = -pi
   CHECK(differ <= compared / 10000);
+}
+
+TEST_CASE("fpfhPairFeatures equals PCL's computePairFeatures", "[frontend]")
+{
+  std::mt19937 gen(13);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  int compared = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Eigen::Vector3f p1(u(gen), u(gen), u(gen)), p2(u(gen), u(gen), u(gen));
+    const Eigen::Vector3f n1 = Eigen::Vector3f(u(gen), u(gen), u(gen)).normalized();
+    const Eigen::Vector3f n2 = Eigen::Vector3f(u(gen), u(gen), u(gen)).normalized();
+    float f1, f2, f3, f4;
+    fpfhPairFeatures(p1, n1, p2, n2, false, f1, f2, f3);
+    float g1, g2, g3;
+    REQUIRE(pcl::computePairFeatures(Eigen::Vector4f(p1.x(), p1.y(), p1.z(), 0.0f), Eigen::Vector4f(n1.x(), n1.y(), n1.z(), 0.0f),
+                                     Eigen::Vector4f(p2.x(), p2.y(), p2.z(), 0.0f), Eigen::Vector4f(n2.x(), n2.y(), n2.z(), 0.0f),
+                                     g1, g2, g3, f4));
+    CHECK(f1 == Approx(g1).margin(1e-4));
+    CHECK(f2 == Approx(g2).margin(1e-4));
+    CHECK(f3 == Approx(g3).margin(1e-4));
+    ++compared;
+  }
+  CHECK(compared == 20000);
+  float f1, f2, f3;
+  fpfhPairFeatures(Eigen::Vector3f::Zero(), Eigen::Vector3f::UnitZ(), Eigen::Vector3f::Zero(), Eigen::Vector3f::UnitX(),
+                   false, f1, f2, f3);
+  CHECK((f1 == 0.0f && f2 == 0.0f && f3 == 0.0f)); // coincident points: PCL's zeros
 }

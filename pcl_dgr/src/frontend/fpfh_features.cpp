@@ -25,46 +25,6 @@ const char* toString(NormalOrientation orientation)
 
 namespace {
 
-// The pair in PCL's canonical order (source: the point whose normal makes the smaller angle with
-// the line), reduced to what the three features need: theta = atan2(theta_y, theta_x),
-// alpha and phi. Returns false for a degenerate pair (coincident points, a normal along the line).
-inline bool canonicalPair(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2,
-                          Eigen::Vector3f n2, bool coplanar_rule, float& theta_y, float& theta_x, float& alpha,
-                          float& phi)
-{
-  Eigen::Vector3f d = p2 - p1;
-  const float length = d.norm();
-  if (length == 0.0f)
-    return false;
-  const float angle1 = n1.dot(d) / length;
-  float angle2 = n2.dot(d) / length;
-  // On a plane both tangent planes contain the line and n1 . n2 = +-1 decides theta (0 or pi);
-  // a per-point sign vote is weakest there, so such a pair takes its relative sign from geometry.
-  if (coplanar_rule && std::fabs(angle1) < kCoplanarCosine && std::fabs(angle2) < kCoplanarCosine &&
-      n1.dot(n2) < 0.0f) {
-    n2 = -n2;
-    angle2 = -angle2;
-  }
-  // PCL compares acos(|a|); acos is decreasing, so comparing |a| is the same test without the acos.
-  if (std::fabs(angle1) < std::fabs(angle2)) {
-    std::swap(n1, n2);
-    d = -d;
-    phi = -angle2;
-  } else {
-    phi = angle1;
-  }
-  Eigen::Vector3f v = d.cross(n1);
-  const float v_norm = v.norm();
-  if (v_norm == 0.0f)
-    return false;
-  v /= v_norm;
-  const Eigen::Vector3f w = n1.cross(v);
-  alpha = v.dot(n2);
-  theta_y = w.dot(n2);
-  theta_x = n1.dot(n2);
-  return true;
-}
-
 constexpr int kBins = 11;
 constexpr int kDims = 3 * kBins;
 
@@ -103,22 +63,29 @@ inline int binOf(float scaled)
   return b < 0 ? 0 : (b >= kBins ? kBins - 1 : b);
 }
 
-// The neighbours of one point, gathered: offsets d = p_j - p_i and normals n_j.
+// The neighbours of one point, gathered: offsets d = p_j - p_i and normals n_j; then, per pair,
+// the features (theta = atan2(theta_y, theta_x), alpha, phi), whether the pair is degenerate, and
+// the three bins.
 struct NeighbourBatch {
   std::vector<float> dx, dy, dz, nx, ny, nz;
-  std::vector<int> theta, alpha, phi;
+  std::vector<float> theta_y, theta_x, alpha, phi;
+  std::vector<int> degenerate, theta_bin, alpha_bin, phi_bin; // 32-bit like the floats: one lane width
   void resize(std::size_t k)
   {
-    for (auto* v : {&dx, &dy, &dz, &nx, &ny, &nz})
+    for (auto* v : {&dx, &dy, &dz, &nx, &ny, &nz, &theta_y, &theta_x, &alpha, &phi})
       v->resize(k);
-    for (auto* v : {&theta, &alpha, &phi})
+    for (auto* v : {&degenerate, &theta_bin, &alpha_bin, &phi_bin})
       v->resize(k);
   }
 };
 
-// canonicalPair() and the binning for every gathered neighbour, written without branches (the
-// pair's order, the coplanar flip and the degenerate case are selects) so that it runs in SIMD
-// lanes; it computes the same float operations in the same order as canonicalPair().
+// PCL's pair features (computePairFeatures: the source of a pair is the point whose normal makes
+// the smaller angle with the line) and their bins for every gathered neighbour of a point with
+// normal n1. Written without branches (the pair's order, the coplanar flip and the degenerate
+// case are selects) so that it runs in SIMD lanes.
+// With `kFeatures` it also stores the features themselves (for fpfhPairFeatures; the extra stores
+// keep GCC from vectorising the loop, so the SPFH pass goes without).
+template <bool kFeatures>
 inline __attribute__((always_inline)) void binPairs(const Eigen::Vector3f& n1, NeighbourBatch& b, int k,
                                                      bool coplanar_rule, const ThetaEdges& edges)
 {
@@ -129,9 +96,14 @@ inline __attribute__((always_inline)) void binPairs(const Eigen::Vector3f& n1, N
   const float* __restrict nx = b.nx.data();
   const float* __restrict ny = b.ny.data();
   const float* __restrict nz = b.nz.data();
-  int* __restrict theta_bin = b.theta.data();
-  int* __restrict alpha_bin = b.alpha.data();
-  int* __restrict phi_bin = b.phi.data();
+  float* __restrict out_theta_y = b.theta_y.data();
+  float* __restrict out_theta_x = b.theta_x.data();
+  float* __restrict out_alpha = b.alpha.data();
+  float* __restrict out_phi = b.phi.data();
+  int* __restrict out_degenerate = b.degenerate.data();
+  int* __restrict theta_bin = b.theta_bin.data();
+  int* __restrict alpha_bin = b.alpha_bin.data();
+  int* __restrict phi_bin = b.phi_bin.data();
   const float half_bins = 0.5f * kBins;
 #pragma omp simd
   for (int m = 0; m < k; ++m) {
@@ -173,6 +145,13 @@ inline __attribute__((always_inline)) void binPairs(const Eigen::Vector3f& n1, N
     // Truncation instead of floor: they differ only below 0, which the clamp maps to bin 0 either way.
     const int a = static_cast<int>((alpha + 1.0f) * half_bins);
     const int f = static_cast<int>((phi + 1.0f) * half_bins);
+    if constexpr (kFeatures) {
+      out_theta_y[m] = theta_y;
+      out_theta_x[m] = theta_x;
+      out_alpha[m] = alpha;
+      out_phi[m] = phi;
+      out_degenerate[m] = degenerate ? 1 : 0;
+    }
     // PCL bins a degenerate pair as (0, 0, 0): the middle bin of each feature.
     theta_bin[m] = degenerate ? kBins / 2 : bin;
     alpha_bin[m] = degenerate ? kBins / 2 : (a < 0 ? 0 : (a >= kBins ? kBins - 1 : a));
@@ -184,13 +163,13 @@ inline __attribute__((always_inline)) void binPairs(const Eigen::Vector3f& n1, N
 __attribute__((target("avx2,fma"))) void binPairsAvx2(const Eigen::Vector3f& n1, NeighbourBatch& b, int k,
                                                         bool coplanar_rule, const ThetaEdges& edges)
 {
-  binPairs(n1, b, k, coplanar_rule, edges);
+  binPairs<false>(n1, b, k, coplanar_rule, edges);
 }
 #endif
 
 void binPairsGeneric(const Eigen::Vector3f& n1, NeighbourBatch& b, int k, bool coplanar_rule, const ThetaEdges& edges)
 {
-  binPairs(n1, b, k, coplanar_rule, edges);
+  binPairs<false>(n1, b, k, coplanar_rule, edges);
 }
 
 } // namespace
@@ -198,12 +177,24 @@ void binPairsGeneric(const Eigen::Vector3f& n1, NeighbourBatch& b, int k, bool c
 void fpfhPairFeatures(const Eigen::Vector3f& p1, Eigen::Vector3f n1, const Eigen::Vector3f& p2, Eigen::Vector3f n2,
                       bool coplanar_rule, float& f1, float& f2, float& f3)
 {
-  float theta_y, theta_x;
-  if (!canonicalPair(p1, n1, p2, n2, coplanar_rule, theta_y, theta_x, f2, f3)) {
+  static const ThetaEdges edges;
+  NeighbourBatch batch;
+  batch.resize(1);
+  const Eigen::Vector3f d = p2 - p1;
+  batch.dx[0] = d.x();
+  batch.dy[0] = d.y();
+  batch.dz[0] = d.z();
+  batch.nx[0] = n2.x();
+  batch.ny[0] = n2.y();
+  batch.nz[0] = n2.z();
+  binPairs<true>(n1, batch, 1, coplanar_rule, edges);
+  if (batch.degenerate[0]) {
     f1 = f2 = f3 = 0.0f;
     return;
   }
-  f1 = std::atan2(theta_y, theta_x);
+  f1 = std::atan2(batch.theta_y[0], batch.theta_x[0]);
+  f2 = batch.alpha[0];
+  f3 = batch.phi[0];
 }
 
 int fpfhThetaBin(float theta_y, float theta_x)
@@ -375,9 +366,9 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
       const float increment = 100.0f / static_cast<float>(k - 1);
       float* row = spfh.data() + i * kStride;
       for (int m = 0; m < used; ++m) {
-        row[batch.theta[m]] += increment;
-        row[kBins + batch.alpha[m]] += increment;
-        row[2 * kBins + batch.phi[m]] += increment;
+        row[batch.theta_bin[m]] += increment;
+        row[kBins + batch.alpha_bin[m]] += increment;
+        row[2 * kBins + batch.phi_bin[m]] += increment;
       }
     }
   }

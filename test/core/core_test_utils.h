@@ -7,7 +7,28 @@
 
 #include <cmath>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace pcl_dgr_test {
+
+/// f() run with `threads` OpenMP threads, the previous setting restored after.
+template <typename F>
+auto withThreads(int threads, F&& f)
+{
+#ifdef _OPENMP
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  struct Restore {
+    int saved;
+    ~Restore() { omp_set_num_threads(saved); }
+  } restore{saved};
+#else
+  (void)threads;
+#endif
+  return f();
+}
 
 inline Eigen::Vector3d randomUnitVector(pcl_dgr::core::CounterRng& rng)
 {

@@ -3,10 +3,6 @@
 
 #include <pcl_dgr/core/correspondence_ransac.h>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 using namespace pcl_dgr::core;
 
 TEST_CASE("correspondence RANSAC finds the pose among 90% outliers", "[ransac]")
@@ -55,18 +51,9 @@ TEST_CASE("correspondence RANSAC is deterministic per seed and independent of th
   options.inlier_threshold = 0.05;
   options.max_hypotheses = 20000;
   options.seed = 1234;
-#ifdef _OPENMP
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
-#endif
-  const RansacResult one = correspondenceRansac(p.source, p.target, options);
-#ifdef _OPENMP
-  omp_set_num_threads(2);
-#endif
-  const RansacResult two = correspondenceRansac(p.source, p.target, options);
-#ifdef _OPENMP
-  omp_set_num_threads(saved);
-#endif
+  const auto run = [&] { return correspondenceRansac(p.source, p.target, options); };
+  const RansacResult one = pcl_dgr_test::withThreads(1, run);
+  const RansacResult two = pcl_dgr_test::withThreads(2, run);
   REQUIRE(one.ok);
   CHECK(one.transform.matrix() == two.transform.matrix());
   CHECK(one.inliers == two.inliers);
@@ -88,18 +75,9 @@ TEST_CASE("correspondence RANSAC pre-tests hypotheses on large sets: same pose, 
   options.pretest_min_correspondences = 0; // every hypothesis scored in full
   const RansacResult full = correspondenceRansac(p.source, p.target, options);
   options.pretest_min_correspondences = 50000;
-#ifdef _OPENMP
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
-#endif
-  const RansacResult one = correspondenceRansac(p.source, p.target, options);
-#ifdef _OPENMP
-  omp_set_num_threads(2);
-#endif
-  const RansacResult two = correspondenceRansac(p.source, p.target, options);
-#ifdef _OPENMP
-  omp_set_num_threads(saved);
-#endif
+  const auto run = [&] { return correspondenceRansac(p.source, p.target, options); };
+  const RansacResult one = pcl_dgr_test::withThreads(1, run);
+  const RansacResult two = pcl_dgr_test::withThreads(2, run);
   REQUIRE(full.ok);
   REQUIRE(one.ok);
   CHECK(full.hypotheses_scored == full.hypotheses_generated);
@@ -198,18 +176,8 @@ TEST_CASE("guided RANSAC is deterministic per seed and independent of thread cou
   o.min_hypotheses = 1000;
   o.seed = 77;
   std::vector<RansacResult> runs;
-  for (int threads : {1, 2, 1}) {
-#ifdef _OPENMP
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(threads);
-#endif
-    runs.push_back(correspondenceRansac(p.source, p.target, o, &w));
-#ifdef _OPENMP
-    omp_set_num_threads(saved);
-#else
-    (void)threads;
-#endif
-  }
+  for (int threads : {1, 2, 1})
+    runs.push_back(pcl_dgr_test::withThreads(threads, [&] { return correspondenceRansac(p.source, p.target, o, &w); }));
   REQUIRE(runs[0].ok);
   for (const auto& r : runs) {
     CHECK(r.transform.matrix() == runs[0].transform.matrix());

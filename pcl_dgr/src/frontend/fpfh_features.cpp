@@ -2,6 +2,8 @@
 
 #include <pcl_dgr/frontend/surface_normals.h>
 
+#include "cpu_features.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -307,13 +309,6 @@ __attribute__((target("avx2,fma"))) void weightedSpfhSumAvx2(const float* spfh, 
 {
   weightedSpfhSum(spfh, nb, d2, k, h);
 }
-bool haveAvx2()
-{
-  static const bool ok = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return ok;
-}
-#else
-bool haveAvx2() { return false; }
 #endif
 
 void weightedSpfhSumGeneric(const float* spfh, const int* nb, const float* d2, int k, float* h)
@@ -333,7 +328,7 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
   // SPFH of every point with a normal (a point without one contributes nothing).
   std::vector<float> spfh(n * kStride, 0.0f);
 #if defined(__x86_64__) && defined(__GNUC__)
-  const auto bin_pairs = haveAvx2() ? binPairsAvx2 : binPairsGeneric;
+  const auto bin_pairs = detail::cpuHasAvx2Fma() ? binPairsAvx2 : binPairsGeneric;
 #else
   const auto bin_pairs = binPairsGeneric;
 #endif
@@ -374,7 +369,11 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
   }
 
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const auto weighted_sum = haveAvx2() ? weightedSpfhSumAvx2 : weightedSpfhSumGeneric;
+#if defined(__x86_64__) && defined(__GNUC__)
+  const auto weighted_sum = detail::cpuHasAvx2Fma() ? weightedSpfhSumAvx2 : weightedSpfhSumGeneric;
+#else
+  const auto weighted_sum = weightedSpfhSumGeneric;
+#endif
   FeatureMatrix out(static_cast<Eigen::Index>(n), kDims);
   if (valid)
     valid->assign(n, 0);

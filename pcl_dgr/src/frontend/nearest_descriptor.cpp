@@ -1,5 +1,7 @@
 #include <pcl_dgr/frontend/nearest_descriptor.h>
 
+#include "cpu_features.h"
+
 #include <algorithm>
 #include <cstring>
 #include <limits>
@@ -138,19 +140,11 @@ __attribute__((target("avx2,fma"))) void blockAvx2(const float* A, int rows, int
     out[r] = bj;
   }
 }
-
-bool haveAvx2()
-{
-  static const bool ok = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return ok;
-}
-#else
-bool haveAvx2() { return false; }
 #endif
 
 } // namespace
 
-const char* nearestDescriptorIsa() { return haveAvx2() ? "avx2+fma" : "generic"; }
+const char* nearestDescriptorIsa() { return detail::cpuHasAvx2Fma() ? "avx2+fma" : "generic"; }
 
 void nearestDescriptorRows(const float* A, std::int64_t na, const float* B, std::int64_t nb, int dims, int* nearest,
                            bool allow_simd)
@@ -162,7 +156,7 @@ void nearestDescriptorRows(const float* A, std::int64_t na, const float* B, std:
     return;
   }
   const Transposed t = transpose(B, nb, dims);
-  const bool avx2 = allow_simd && haveAvx2();
+  const bool avx2 = allow_simd && detail::cpuHasAvx2Fma();
   const std::int64_t blocks = (na + kRows - 1) / kRows;
 #pragma omp parallel for schedule(dynamic, 8)
   for (std::int64_t blk = 0; blk < blocks; ++blk) {

@@ -1,0 +1,21 @@
+#pragma once
+// Run-time choice of the SIMD kernels of the front end: the library is built for baseline x86-64
+// (as Debian's PCL), and its AVX2 paths run only where the CPU has them.
+
+namespace pcl_dgr {
+namespace frontend {
+namespace detail {
+
+inline bool cpuHasAvx2Fma()
+{
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+  static const bool ok = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return ok;
+#else
+  return false;
+#endif
+}
+
+} // namespace detail
+} // namespace frontend
+} // namespace pcl_dgr

@@ -38,6 +38,53 @@ TEST_CASE("radius grid finds the exact nearest neighbour within the radius", "[i
   CHECK_THROWS(RadiusGrid(pts, 0.0));
 }
 
+TEST_CASE("radius grid in blocks and through a cursor gives the brute-force answers", "[icp]")
+{
+  // A thin shell 4 m across with negative coordinates and a 1 cm radius: far more cells than a
+  // dense index may hold, so cells are found through blocks (cells / 4 rounded down, on both sides
+  // of 0). The queries go through one cursor in cell order and, as a control, one by one.
+  CounterRng rng(57, 0);
+  const int n = 20000;
+  Eigen::Matrix3Xd pts(3, n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d d(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+    pts.col(i) = 2.0 * d.normalized() + Eigen::Vector3d(-0.7, 0.3, -0.01);
+  }
+  for (int i = 100; i < 200; ++i)
+    pts.col(i) = pts.col(i - 100); // ties: the lower index
+  const double radius = 0.01;
+  const RadiusGrid grid(pts, radius);
+  Eigen::Matrix3Xd queries(3, 3000);
+  for (int q = 0; q < queries.cols(); ++q)
+    queries.col(q) = pts.col(q % n) + 0.01 * Eigen::Vector3d(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+  queries.col(7) << std::nan(""), 0.0, 0.0;
+  RadiusGrid::Cursor cursor;
+  const std::vector<int> order = grid.cellOrder(queries);
+  REQUIRE(order.size() == static_cast<std::size_t>(queries.cols()));
+  CHECK(order.back() == 7); // non-finite last
+  int found = 0;
+  for (const int q : order) {
+    const Eigen::Vector3d query = queries.col(q);
+    double d2 = -1.0, single_d2 = -1.0;
+    const int got = grid.nearest(query, cursor, &d2);
+    CHECK(grid.nearest(query, &single_d2) == got);
+    if (!query.allFinite()) {
+      CHECK(got == -1);
+      continue;
+    }
+    Eigen::Index best;
+    const double truth = (pts.colwise() - query).colwise().squaredNorm().minCoeff(&best);
+    if (truth < radius * radius) {
+      CHECK(got == best);
+      CHECK(d2 == Approx(truth));
+      ++found;
+    } else {
+      CHECK(got == -1);
+    }
+  }
+  CHECK(found > 1000);
+}
+
 TEST_CASE("point-to-point ICP closes a small misalignment", "[icp]")
 {
   // Points scattered through a 0.6 m cube (no sliding directions, no lattice aliasing).
@@ -59,6 +106,13 @@ TEST_CASE("point-to-point ICP closes a small misalignment", "[icp]")
   CHECK(rotationErrorDeg(r.transform.rotation, truth.rotation) < 0.05);
   CHECK(translationError(r.transform.translation, truth.translation) < 1e-3);
   CHECK(r.fitness > 0.95);
+  // A motion bound stops it sooner, near the same pose.
+  IcpOptions bounded = o;
+  bounded.min_point_motion = 1e-4;
+  const IcpResult b = pointToPointIcp(source, target, RigidTransform{}, bounded);
+  REQUIRE(b.ok);
+  CHECK(b.iterations < r.iterations);
+  CHECK(translationError(b.transform.translation, truth.translation) < 2e-3);
   // No target in reach: reported, transform untouched.
   const Eigen::Matrix3Xd far = source.array() + 10.0;
   const IcpResult none = pointToPointIcp(far, target, RigidTransform{}, o);

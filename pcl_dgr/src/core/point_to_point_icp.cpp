@@ -3,6 +3,7 @@
 #include <pcl_dgr/core/radius_grid.h>
 #include <pcl_dgr/core/weighted_procrustes.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -17,15 +18,23 @@ struct Matches {
   int count = 0;
 };
 
-Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const RigidTransform& T)
+// `order`: the source points in the cell order of the grid under the level's initial pose; the pose
+// moves little from one iteration to the next, so each thread's share stays cell-coherent.
+Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const RigidTransform& T, const std::vector<int>& order)
 {
   const Eigen::Index n = source.cols();
   Matches m;
   m.target.assign(static_cast<std::size_t>(n), -1);
   std::vector<double> d2(static_cast<std::size_t>(n), 0.0);
-#pragma omp parallel for schedule(static)
-  for (Eigen::Index i = 0; i < n; ++i)
-    m.target[static_cast<std::size_t>(i)] = grid.nearest(T.apply(source.col(i)), &d2[static_cast<std::size_t>(i)]);
+#pragma omp parallel
+  {
+    RadiusGrid::Cursor cursor;
+#pragma omp for schedule(static)
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(order[static_cast<std::size_t>(k)]);
+      m.target[i] = grid.nearest(T.apply(source.col(static_cast<Eigen::Index>(i))), cursor, &d2[i]);
+    }
+  }
   double sse = 0.0;
   for (Eigen::Index i = 0; i < n; ++i)
     if (m.target[static_cast<std::size_t>(i)] >= 0) {
@@ -47,7 +56,16 @@ IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd
   if (source.cols() == 0 || target.cols() == 0 || !(options.max_correspondence_distance > 0.0))
     return result;
   const RadiusGrid grid(target, options.max_correspondence_distance);
-  Matches m = match(source, grid, result.transform);
+  Eigen::Matrix3Xd moved(3, source.cols());
+  for (Eigen::Index i = 0; i < source.cols(); ++i)
+    moved.col(i) = initial.apply(source.col(i));
+  const std::vector<int> order = grid.cellOrder(moved);
+  Matches m = match(source, grid, result.transform, order);
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = lo;
+  if (source.allFinite()) {
+    lo = source.rowwise().minCoeff();
+    hi = source.rowwise().maxCoeff();
+  }
   result.fitness = m.fitness;
   result.inlier_rmse = m.rmse;
   result.ok = m.count >= 3;
@@ -65,15 +83,22 @@ IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd
     const ProcrustesResult fit = weightedProcrustes(xs, ys, Eigen::VectorXd::Ones(m.count));
     if (!fit.ok())
       break;
+    // A rigid map's largest displacement over a box is at one of its corners.
+    double motion = 0.0;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(), (corner & 4) ? hi.z() : lo.z());
+      motion = std::max(motion, (fit.transform.apply(p) - result.transform.apply(p)).norm());
+    }
     result.transform = fit.transform;
     result.iterations = it + 1;
-    const Matches next = match(source, grid, result.transform);
+
+    const Matches next = match(source, grid, result.transform, order);
     const bool converged = std::abs(next.fitness - m.fitness) < options.fitness_change &&
                            std::abs(next.rmse - m.rmse) < options.rmse_change;
     m = next;
     result.fitness = m.fitness;
     result.inlier_rmse = m.rmse;
-    if (converged)
+    if (converged || motion < options.min_point_motion)
       break;
   }
   return result;

@@ -33,28 +33,16 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
     throw std::invalid_argument("RadiusGrid: radius must be a positive number");
   struct Entry {
     Cell cell;
-    std::uint64_t hash;
     int index;
   };
-  std::vector<Entry> entries;
+  std::vector<Entry> entries; // in input order, which each cell keeps (the tie rule compares indices anyway)
   entries.reserve(static_cast<std::size_t>(points.cols()));
   for (Eigen::Index i = 0; i < points.cols(); ++i)
-    if (points.col(i).allFinite()) {
-      const Cell c{cellIndex(points(0, i), radius), cellIndex(points(1, i), radius), cellIndex(points(2, i), radius)};
-      entries.push_back({c, hash(c), static_cast<int>(i)});
-    }
-  // Group by cell, keeping input order inside each cell (the tie rule compares indices anyway).
-  std::stable_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
-    if (a.cell.x != b.cell.x)
-      return a.cell.x < b.cell.x;
-    if (a.cell.y != b.cell.y)
-      return a.cell.y < b.cell.y;
-    return a.cell.z < b.cell.z;
-  });
-  for (const Entry& e : entries) {
-    points_.push_back(points.col(e.index));
-    indices_.push_back(e.index);
-  }
+    if (points.col(i).allFinite())
+      entries.push_back({{cellIndex(points(0, i), radius), cellIndex(points(1, i), radius), cellIndex(points(2, i), radius)},
+                         static_cast<int>(i)});
+  points_.resize(entries.size());
+  indices_.resize(entries.size());
   if (entries.empty())
     return;
 
@@ -73,7 +61,6 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
     for (const Entry& e : entries)
       ++offsets_[static_cast<std::size_t>(((e.cell.z - lo_.z) * size_.y + (e.cell.y - lo_.y)) * size_.x + (e.cell.x - lo_.x)) + 1];
     std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
-    // The sort above is by (x, y, z); the dense layout wants z slowest, so store points again in its order.
     std::vector<std::uint32_t> fill(offsets_.begin(), offsets_.end() - 1);
     for (const Entry& e : entries) {
       const std::size_t k =
@@ -83,24 +70,47 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
     }
     return;
   }
-  std::size_t cells = 0;
+  // Blocks of 4 x 4 x 4 cells: points grouped by block, then by cell inside it, input order within a cell.
+  auto blockOf = [](const Cell& c) { return Cell{c.x >> 2, c.y >> 2, c.z >> 2}; };
+  auto local = [](const Cell& c) { return static_cast<std::uint32_t>(((c.z & 3) * 4 + (c.y & 3)) * 4 + (c.x & 3)); };
+  std::stable_sort(entries.begin(), entries.end(), [&](const Entry& a, const Entry& b) {
+    const Cell ba = blockOf(a.cell), bb = blockOf(b.cell);
+    if (ba.x != bb.x)
+      return ba.x < bb.x;
+    if (ba.y != bb.y)
+      return ba.y < bb.y;
+    if (ba.z != bb.z)
+      return ba.z < bb.z;
+    return local(a.cell) < local(b.cell);
+  });
+  for (std::size_t k = 0; k < entries.size(); ++k) {
+    points_[k] = points.col(entries[k].index);
+    indices_[k] = entries[k].index;
+  }
+  std::size_t num_blocks = 0;
   for (std::size_t k = 0; k < entries.size(); ++k)
-    cells += (k == 0 || !(entries[k].cell == entries[k - 1].cell)) ? 1 : 0;
+    num_blocks += (k == 0 || !(blockOf(entries[k].cell) == blockOf(entries[k - 1].cell))) ? 1 : 0;
   std::size_t capacity = 16;
-  while (capacity < 2 * cells)
+  while (capacity < 2 * num_blocks)
     capacity *= 2;
-  slots_.assign(capacity, Slot{});
+  blocks_.assign(capacity, BlockSlot{});
   mask_ = capacity - 1;
+  block_offsets_.reserve(num_blocks * 65);
   for (std::size_t k = 0; k < entries.size();) {
+    const Cell block = blockOf(entries[k].cell);
+    const std::size_t first = block_offsets_.size();
+    block_offsets_.resize(first + 65, 0);
     std::size_t e = k;
-    while (e < entries.size() && entries[e].cell == entries[k].cell)
-      ++e;
-    std::uint64_t s = entries[k].hash & mask_;
-    while (slots_[s].begin != slots_[s].end)
+    for (; e < entries.size() && blockOf(entries[e].cell) == block; ++e)
+      ++block_offsets_[first + local(entries[e].cell) + 1];
+    block_offsets_[first] = static_cast<std::uint32_t>(k);
+    for (std::size_t l = 1; l <= 64; ++l)
+      block_offsets_[first + l] += block_offsets_[first + l - 1];
+    std::uint64_t s = hash(block) & mask_;
+    while (blocks_[s].offsets != kNoBlock)
       s = (s + 1) & mask_;
-    slots_[s].cell = entries[k].cell;
-    slots_[s].begin = static_cast<std::uint32_t>(k);
-    slots_[s].end = static_cast<std::uint32_t>(e);
+    blocks_[s].block = block;
+    blocks_[s].offsets = static_cast<std::uint32_t>(first);
     k = e;
   }
 }
@@ -114,20 +124,41 @@ RadiusGrid::Range RadiusGrid::find(const Cell& c) const
     const std::size_t k = static_cast<std::size_t>((z * size_.y + y) * size_.x + x);
     return {offsets_[k], offsets_[k + 1]};
   }
-  for (std::uint64_t s = hash(c) & mask_;; s = (s + 1) & mask_) {
-    const Slot& slot = slots_[s];
-    if (slot.begin == slot.end)
+  const Cell block{c.x >> 2, c.y >> 2, c.z >> 2};
+  for (std::uint64_t s = hash(block) & mask_;; s = (s + 1) & mask_) {
+    const BlockSlot& slot = blocks_[s];
+    if (slot.offsets == kNoBlock)
       return {};
-    if (slot.cell == c)
-      return {slot.begin, slot.end};
+    if (slot.block == block) {
+      const std::size_t l = slot.offsets + static_cast<std::size_t>(((c.z & 3) * 4 + (c.y & 3)) * 4 + (c.x & 3));
+      return {block_offsets_[l], block_offsets_[l + 1]};
+    }
   }
 }
 
 int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) const
 {
+  Cursor cursor;
+  return nearest(query, cursor, squared_distance);
+}
+
+int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* squared_distance) const
+{
   if (!query.allFinite() || points_.empty())
     return -1;
   const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
+  auto range = [&](int dx, int dy, int dz) {
+    const Cell n{c.x + dx, c.y + dy, c.z + dz};
+    const std::uint64_t slot =
+        (static_cast<std::uint64_t>(n.x) * 7u + static_cast<std::uint64_t>(n.y) * 31u + static_cast<std::uint64_t>(n.z)) & 127u;
+    Cursor::Entry& e = cursor.entries_[slot];
+    if (!e.used || !(e.cell == n)) {
+      e.cell = n;
+      e.range = find(n);
+      e.used = true;
+    }
+    return e.range;
+  };
   // Squared distance from the query to the lower and upper face of its cell, per axis.
   double below[3], above[3];
   const std::int64_t cell[3] = {c.x, c.y, c.z};
@@ -138,8 +169,8 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
   }
   double best = radius_ * radius_;
   int best_index = -1;
-  auto scan = [&](Range range) {
-    for (std::uint32_t k = range.begin; k < range.end; ++k) {
+  auto scan = [&](Range r) {
+    for (std::uint32_t k = r.begin; k < r.end; ++k) {
       const double d2 = (points_[k] - query).squaredNorm();
       const int i = indices_[k];
       if (d2 < best || (d2 == best && best_index >= 0 && i < best_index)) {
@@ -148,7 +179,7 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
       }
     }
   };
-  scan(find(c));
+  scan(range(0, 0, 0));
   // Any point within the radius lies in one of the 27 cells around the query's cell; a neighbour
   // whose nearest face is farther than the best so far cannot improve it (equal may still tie).
   for (int dx = -1; dx <= 1; ++dx)
@@ -160,11 +191,43 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
                            (dz < 0 ? below[2] : dz > 0 ? above[2] : 0.0);
         if (gap > best * (1.0 + 1e-9)) // slack for the rounding of cell faces and cell assignment
           continue;
-        scan(find({c.x + dx, c.y + dy, c.z + dz}));
+        scan(range(dx, dy, dz));
       }
   if (best_index >= 0 && squared_distance)
     *squared_distance = best;
   return best_index;
+}
+
+std::vector<int> RadiusGrid::cellOrder(const Eigen::Matrix3Xd& queries) const
+{
+  struct Key {
+    Cell cell;
+    bool finite;
+    int index;
+  };
+  std::vector<Key> keys(static_cast<std::size_t>(queries.cols()));
+  for (Eigen::Index i = 0; i < queries.cols(); ++i) {
+    Key& k = keys[static_cast<std::size_t>(i)];
+    k.index = static_cast<int>(i);
+    k.finite = queries.col(i).allFinite();
+    if (k.finite)
+      k.cell = {cellIndex(queries(0, i), radius_), cellIndex(queries(1, i), radius_), cellIndex(queries(2, i), radius_)};
+  }
+  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    if (a.finite != b.finite)
+      return a.finite;
+    if (a.cell.x != b.cell.x)
+      return a.cell.x < b.cell.x;
+    if (a.cell.y != b.cell.y)
+      return a.cell.y < b.cell.y;
+    if (a.cell.z != b.cell.z)
+      return a.cell.z < b.cell.z;
+    return a.index < b.index;
+  });
+  std::vector<int> order(keys.size());
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    order[k] = keys[k].index;
+  return order;
 }
 
 } // namespace core

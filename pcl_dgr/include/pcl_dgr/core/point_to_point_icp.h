@@ -17,6 +17,9 @@ struct IcpOptions {
   int max_iterations = 30;
   double fitness_change = 1e-6;  ///< stop when |delta fitness| and |delta RMSE| both fall below these
   double rmse_change = 1e-6;
+  /// Also stop when an iteration moves no source point by more than this (metres; 0: off, the
+  /// reference). The bound is exact: the largest motion over the source's bounding box.
+  double min_point_motion = 0.0;
 };
 
 /// @brief Outcome of ICP.

@@ -176,6 +176,7 @@ int main(int argc, char** argv)
       out.str("weighting", r.weighting);
       out.num("num_source_points", static_cast<double>(r.num_source_points));
       out.num("num_target_points", static_cast<double>(r.num_target_points));
+      out.num("global_voxel_size", r.global_voxel_size);
       out.num("num_correspondences", static_cast<double>(r.correspondences.size()));
       out.num("weight_sum", r.weight_sum).num("num_valid_weights", r.num_valid_weights);
       out.num("inlier_ratio", r.inlier_ratio).num("fitness", r.fitness).num("confidence", r.confidence);
@@ -199,7 +200,8 @@ int main(int argc, char** argv)
                 << r.confidence << ")\npath: " << pcl_dgr::core::toString(r.path) << " (" << r.message << ")\n"
                 << std::setprecision(6);
       std::cout << "weighting: " << r.weighting << "\npoints after downsampling: " << r.num_source_points << " / "
-                << r.num_target_points << "\ncorrespondences: " << r.correspondences.size()
+                << r.num_target_points << "\npose found at voxel size: " << r.global_voxel_size << " m"
+                << "\ncorrespondences: " << r.correspondences.size()
                 << "\ninlier ratio: " << std::setprecision(3) << r.inlier_ratio << "  fitness: " << r.fitness << "\n";
       if (have_gt)
         std::cout << "error vs ground truth: RE " << re << " deg, TE " << te << " m ("

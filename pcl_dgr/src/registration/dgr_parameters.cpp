@@ -146,6 +146,8 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   }
   else if (name == "match_approximate_eps") match_approximate_eps = num();
   else if (name == "max_voxel_ratio") max_voxel_ratio = num();
+  else if (name == "coarse_to_fine") coarse_to_fine = flag();
+  else if (name == "coarse_min_points") coarse_min_points = integer();
   else if (name == "policy.weight_threshold") policy.weight_threshold = num();
   else if (name == "policy.min_weight_sum") policy.min_weight_sum = num();
   else if (name == "policy.min_weight_fraction") policy.min_weight_fraction = num();
@@ -181,6 +183,7 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "use_icp") use_icp = flag();
   else if (name == "icp_distance_factor") icp_distance_factor = num();
   else if (name == "icp_max_iterations") icp_max_iterations = integer();
+  else if (name == "fine_icp_min_motion_factor") fine_icp_min_motion_factor = num();
   else if (name == "min_confidence") min_confidence = num();
   else if (name == "seed") seed = static_cast<std::uint64_t>(integer());
   else if (name == "num_threads") num_threads = integer();
@@ -194,6 +197,10 @@ std::string DGRParameters::validate() const
     return "voxel_size must be a positive number";
   if (!(std::isfinite(max_voxel_ratio) && max_voxel_ratio >= 1.0))
     return "max_voxel_ratio must be at least 1";
+  if (!(std::isfinite(fine_icp_min_motion_factor) && fine_icp_min_motion_factor >= 0.0))
+    return "fine_icp_min_motion_factor must be a number >= 0";
+  if (coarse_min_points < 3)
+    return "coarse_min_points must be at least 3";
   if (!positive(normal_radius_factor) || !positive(feature_radius_factor))
     return "normal and feature radius factors must be positive";
   if (!(std::isfinite(match_approximate_eps) && match_approximate_eps >= 0.0))

@@ -56,6 +56,14 @@ struct DGRParameters {
   /// A learned weighting is used only within this factor of the voxel size it was trained at
   /// (the shipped model: 5 cm); beyond it the safeguard decides, and getResult().message says so.
   double max_voxel_ratio = 1.5;
+  /// Below the learned weighting's voxel size / max_voxel_ratio, find the pose at the weighting's
+  /// own voxel size (features, matching, weights, solver, ICP, confidence there) and refine it by
+  /// ICP on the clouds voxelised at voxel_size, halving the voxel from one ICP level to the next,
+  /// instead of an unguided safeguard on the fine voxels (README "Fine voxels"). Needs
+  /// `downsample` and `use_icp`; used only when both clouds keep at least
+  /// `coarse_min_points` voxels at the coarse size (small objects stay at voxel_size).
+  bool coarse_to_fine = true;
+  int coarse_min_points = 1000;
   core::SafeguardPolicy policy;
   bool use_safeguard = true;
   /// Check a weakly supported DGR pose against the safeguard (see core::DgrSolverOptions; 0: off,
@@ -99,6 +107,10 @@ struct DGRParameters {
   bool use_icp = true;
   double icp_distance_factor = 2.0;  ///< max correspondence distance = factor x voxel
   int icp_max_iterations = 30;
+  /// coarse_to_fine's ICP levels also stop once an iteration moves no point by more than this x
+  /// the level's voxel: point-to-point ICP on a fine scan creeps on by tens of micrometres per
+  /// iteration to the last of its iterations (RMSE changing by under 0.1 %).
+  double fine_icp_min_motion_factor = 0.01;
 
   // Confidence: hasConverged() only when confidence_model says the pose is likely right.
   core::ConfidenceModel confidence_model = core::ConfidenceModel::defaultModel();

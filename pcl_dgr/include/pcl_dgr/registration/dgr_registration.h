@@ -123,6 +123,9 @@ protected:
 
   /** \brief Records a failure: identity, not converged, message and PCL_ERROR. */
   void fail(const std::string& message);
+  /// The learned weighting's voxel size when the pose is to be found there and refined at the
+  /// caller's finer voxel (DGRParameters::coarse_to_fine), else 0.
+  double coarseVoxelSize() const;
 
   pcl_dgr::DGRParameters parameters_;
   FeatureCloudConstPtr source_features_;

@@ -23,8 +23,11 @@ struct DGRResult {
   Eigen::Matrix4d transformation = Eigen::Matrix4d::Identity(); ///< p_target = T p_source
   std::string message;       ///< why this path, or what failed
 
-  std::size_t num_source_points = 0;  ///< after voxel downsampling
+  std::size_t num_source_points = 0;  ///< after voxel downsampling at DGRParameters::voxel_size
   std::size_t num_target_points = 0;
+  /// Voxel size at which the pose was found and the correspondences, inliers, fitness and
+  /// confidence are measured: voxel_size, or the network's own for finer voxels (coarse_to_fine).
+  double global_voxel_size = 0.0;
   /// Putative correspondences; index_query/index_match are indices into the *input* clouds and
   /// `weight` holds phi(w) (0 when no weighting ran).
   pcl::Correspondences correspondences;
@@ -36,7 +39,7 @@ struct DGRResult {
   std::string safeguard_method;       ///< set when the safeguard ran
   int safeguard_inliers = 0;
   int refinement_iterations = 0;
-  int icp_iterations = 0;
+  int icp_iterations = 0;             ///< over every ICP level (coarse_to_fine: the global one and the fine ones)
   bool icp_converged = false;
 
   /// Fraction of correspondences within the RANSAC threshold after the final pose.

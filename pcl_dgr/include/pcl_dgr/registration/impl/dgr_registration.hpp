@@ -116,6 +116,17 @@ Eigen::Matrix3Xd gatherAll(const pcl::PointCloud<PointT>& cloud)
   return m;
 }
 
+/// ICP levels from a coarse voxel to a fine one: coarse / 2, coarse / 4, ... while more than 1.5x
+/// the fine voxel, then the fine voxel itself.
+inline std::vector<double> fineIcpLevels(double coarse, double fine)
+{
+  std::vector<double> levels;
+  for (double v = coarse / 2.0; v > 1.5 * fine; v /= 2.0)
+    levels.push_back(v);
+  levels.push_back(fine);
+  return levels;
+}
+
 template <typename PointT>
 void transformCloud(const pcl::PointCloud<PointT>& in, pcl::PointCloud<PointT>& out, const Eigen::Matrix4f& T)
 {
@@ -168,6 +179,16 @@ void DGRRegistration<PointT, FeatureT>::fail(const std::string& message)
 }
 
 template <typename PointT, typename FeatureT>
+double DGRRegistration<PointT, FeatureT>::coarseVoxelSize() const
+{
+  const pcl_dgr::DGRParameters& P = parameters_;
+  if (!P.coarse_to_fine || !P.downsample || !P.use_icp || P.icp_max_iterations <= 0 || !weighting_)
+    return 0.0;
+  const double trained = weighting_->trainedVoxelSize();
+  return trained > 0.0 && P.voxel_size * P.max_voxel_ratio < trained ? trained : 0.0;
+}
+
+template <typename PointT, typename FeatureT>
 void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& output, const Matrix4& guess)
 {
   using pcl_dgr::core::RegistrationPath;
@@ -178,10 +199,9 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   inliers_.clear();
   ScopedStageTimer total_timer(result_.timings, "total");
   const dgr_detail::ScopedOmpThreads threads(parameters_.num_threads);
-  const pcl_dgr::DGRParameters& P = parameters_;
-  const double voxel = P.voxel_size;
+  const double fine_voxel = parameters_.voxel_size; // the caller's: the final ICP runs at it
 
-  if (const std::string problem = P.validate(); !problem.empty())
+  if (const std::string problem = parameters_.validate(); !problem.empty())
     return fail("invalid parameters: " + problem);
   if (!input_ || input_->empty())
     return fail("the source cloud is empty");
@@ -219,34 +239,47 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
         }
       side[c++] = (hi >= lo).all() ? (hi - lo).maxCoeff() : 0.0;
     }
-    if (extent / voxel > pcl_dgr::frontend::kMaxVoxelIndex) {
+    if (extent / fine_voxel > pcl_dgr::frontend::kMaxVoxelIndex) {
       std::ostringstream reason;
-      reason << "coordinates up to " << extent << " m at a voxel size of " << voxel
+      reason << "coordinates up to " << extent << " m at a voxel size of " << fine_voxel
              << " m exceed the voxel grid (at most " << pcl_dgr::frontend::kMaxVoxelIndex
              << " voxels from the origin): move the clouds nearer the origin or use a larger voxel size";
       return fail(reason.str());
     }
     // A cloud without two distinct finite points is reported after voxelisation, with the counts.
-    if (std::min(side[0], side[1]) > 0.0 && std::min(side[0], side[1]) < 2.0 * voxel) {
+    if (std::min(side[0], side[1]) > 0.0 && std::min(side[0], side[1]) < 2.0 * fine_voxel) {
       std::ostringstream reason;
-      reason << "the voxel size " << voxel << " m is too large for the clouds (source " << side[0] << " m, target "
+      reason << "the voxel size " << fine_voxel << " m is too large for the clouds (source " << side[0] << " m, target "
              << side[1] << " m across): each needs several voxels across; use a smaller voxel size";
       return fail(reason.str());
     }
   }
 
-  // 1. Voxel downsampling (first point per voxel, as the reference).
+  // 1. Voxel downsampling (first point per voxel, as the reference), at the voxel size where the
+  // pose is found: the caller's, or for fine voxels the learned weighting's own (coarse to fine).
+  pcl_dgr::DGRParameters P = parameters_; // the global stage's parameters
   pcl::Indices src_keep, tgt_keep;
   {
     ScopedStageTimer t(result_.timings, "voxelize");
-    if (P.downsample) {
-      src_keep = fe::voxelDownsampleIndices(*input_, voxel);
-      tgt_keep = fe::voxelDownsampleIndices(*target_, voxel);
-    } else {
-      src_keep = fe::finiteIndices(*input_);
-      tgt_keep = fe::finiteIndices(*target_);
+    if (const double coarse = coarseVoxelSize(); coarse > 0.0) {
+      src_keep = fe::voxelDownsampleIndices(*input_, coarse);
+      tgt_keep = fe::voxelDownsampleIndices(*target_, coarse);
+      if (std::min(src_keep.size(), tgt_keep.size()) >= static_cast<std::size_t>(P.coarse_min_points))
+        P.voxel_size = coarse;
+    }
+    if (P.voxel_size == fine_voxel) {
+      if (P.downsample) {
+        src_keep = fe::voxelDownsampleIndices(*input_, fine_voxel);
+        tgt_keep = fe::voxelDownsampleIndices(*target_, fine_voxel);
+      } else {
+        src_keep = fe::finiteIndices(*input_);
+        tgt_keep = fe::finiteIndices(*target_);
+      }
     }
   }
+  const double voxel = P.voxel_size;
+  const bool coarse_to_fine = voxel != fine_voxel;
+  result_.global_voxel_size = voxel;
   result_.num_source_points = src_keep.size();
   result_.num_target_points = tgt_keep.size();
   if (src_keep.size() < 3 || tgt_keep.size() < 3)
@@ -323,6 +356,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   std::vector<float> weights;
   result_.weighting = weighting_ ? weighting_->name() : "none";
   std::string weighting_note;
+  bool use_weighting = static_cast<bool>(weighting_);
   if (weighting_ && weighting_->trainedVoxelSize() > 0.0) {
     const double ratio = voxel / weighting_->trainedVoxelSize();
     if (ratio > P.max_voxel_ratio || ratio < 1.0 / P.max_voxel_ratio) {
@@ -332,9 +366,16 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       weighting_note = note.str();
       PCL_WARN("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), weighting_note.c_str());
       result_.weighting += " (not used)";
+      use_weighting = false;
     }
   }
-  if (weighting_ && weighting_note.empty()) {
+  if (coarse_to_fine) {
+    std::ostringstream note;
+    note << "the pose was found at the network's " << voxel << " m voxels and refined by ICP down to " << fine_voxel
+         << " m (coarse_to_fine); ";
+    weighting_note = note.str();
+  }
+  if (use_weighting) {
     ScopedStageTimer t(result_.timings, "weighting");
     try {
       if (!weighting_->computeWeights(src_pts, tgt_pts, voxel, weights))
@@ -433,7 +474,39 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       T = icp.transform.matrix();
   }
 
-  // Fitness, inliers and confidence under the final pose.
+  // 6b. Coarse to fine: ICP on the caller's voxels, the voxel halved from level to level (a pose
+  // right to a coarse voxel is too far off for 2 x a fine voxel in one step).
+  if (coarse_to_fine) {
+    pcl::Indices src_fine, tgt_fine;
+    {
+      ScopedStageTimer t(result_.timings, "voxelize_fine");
+      src_fine = fe::voxelDownsampleIndices(*input_, fine_voxel);
+      tgt_fine = fe::voxelDownsampleIndices(*target_, fine_voxel);
+    }
+    result_.num_source_points = src_fine.size();
+    result_.num_target_points = tgt_fine.size();
+    ScopedStageTimer t(result_.timings, "icp_fine");
+    for (const double level : dgr_detail::fineIcpLevels(voxel, fine_voxel)) {
+      const bool last = level == fine_voxel;
+      const pcl::PointCloud<PointT> src_level(*input_, last ? src_fine : fe::voxelDownsampleIndices(*input_, level));
+      const pcl::PointCloud<PointT> tgt_level(*target_, last ? tgt_fine : fe::voxelDownsampleIndices(*target_, level));
+      pcl_dgr::core::IcpOptions io;
+      io.max_correspondence_distance = P.icp_distance_factor * level;
+      io.max_iterations = P.icp_max_iterations;
+      io.min_point_motion = P.fine_icp_min_motion_factor * level;
+      const pcl_dgr::core::IcpResult icp =
+          pcl_dgr::core::pointToPointIcp(dgr_detail::gatherAll(src_level), dgr_detail::gatherAll(tgt_level),
+                                         pcl_dgr::core::RigidTransform::fromMatrix(T), io);
+      result_.icp_iterations += icp.iterations;
+      result_.icp_converged = result_.icp_converged && icp.ok;
+      if (!icp.ok)
+        break;
+      T = icp.transform.matrix();
+    }
+  }
+
+  // Fitness, inliers and confidence under the final pose, measured at the global stage's voxels
+  // (the confidence model was calibrated there).
   {
     ScopedStageTimer t(result_.timings, "evaluate");
     const double thr = P.ransac_threshold_factor * voxel;

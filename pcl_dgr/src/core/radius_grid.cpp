@@ -138,8 +138,10 @@ RadiusGrid::Range RadiusGrid::find(const Cell& c) const
 
 int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) const
 {
-  Cursor cursor;
-  return nearest(query, cursor, squared_distance);
+  if (!query.allFinite() || points_.empty())
+    return -1;
+  const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
+  return nearestIn(query, c, [&](const Cell& n) { return find(n); }, squared_distance);
 }
 
 int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* squared_distance) const
@@ -147,8 +149,9 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* sq
   if (!query.allFinite() || points_.empty())
     return -1;
   const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
-  auto range = [&](int dx, int dy, int dz) {
-    const Cell n{c.x + dx, c.y + dy, c.z + dz};
+  if (dense_) // a dense lookup costs no more than the cache's
+    return nearestIn(query, c, [&](const Cell& n) { return find(n); }, squared_distance);
+  auto cached = [&](const Cell& n) {
     const std::uint64_t slot =
         (static_cast<std::uint64_t>(n.x) * 7u + static_cast<std::uint64_t>(n.y) * 31u + static_cast<std::uint64_t>(n.z)) & 127u;
     Cursor::Entry& e = cursor.entries_[slot];
@@ -159,6 +162,12 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* sq
     }
     return e.range;
   };
+  return nearestIn(query, c, cached, squared_distance);
+}
+
+template <typename Lookup>
+int RadiusGrid::nearestIn(const Eigen::Vector3d& query, const Cell& c, Lookup&& lookup, double* squared_distance) const
+{
   // Squared distance from the query to the lower and upper face of its cell, per axis.
   double below[3], above[3];
   const std::int64_t cell[3] = {c.x, c.y, c.z};
@@ -179,7 +188,7 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* sq
       }
     }
   };
-  scan(range(0, 0, 0));
+  scan(lookup(c));
   // Any point within the radius lies in one of the 27 cells around the query's cell; a neighbour
   // whose nearest face is farther than the best so far cannot improve it (equal may still tie).
   for (int dx = -1; dx <= 1; ++dx)
@@ -191,7 +200,7 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* sq
                            (dz < 0 ? below[2] : dz > 0 ? above[2] : 0.0);
         if (gap > best * (1.0 + 1e-9)) // slack for the rounding of cell faces and cell assignment
           continue;
-        scan(range(dx, dy, dz));
+        scan(lookup(Cell{c.x + dx, c.y + dy, c.z + dz}));
       }
   if (best_index >= 0 && squared_distance)
     *squared_distance = best;

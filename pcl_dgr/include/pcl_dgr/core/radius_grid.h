@@ -66,6 +66,8 @@ private:
   };
   static std::uint64_t hash(const Cell& c);
   Range find(const Cell& c) const;
+  template <typename Lookup>
+  int nearestIn(const Eigen::Vector3d& query, const Cell& cell, Lookup&& lookup, double* squared_distance) const;
 
   double radius_;
   // Dense index: cell (x, y, z) of the box [lo, lo + size) has the points [offsets_[k], offsets_[k + 1]).

@@ -4,6 +4,9 @@
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
 
+#include <array>
+#include <set>
+
 using namespace pcl_dgr::core;
 
 TEST_CASE("radius grid finds the exact nearest neighbour within the radius", "[icp]")
@@ -31,6 +34,29 @@ TEST_CASE("radius grid finds the exact nearest neighbour within the radius", "[i
       CHECK(got_d2 == Approx(d2));
     } else {
       CHECK(got == -1);
+    }
+  }
+  // Cell order (counting sort on the dense index, comparison sort on blocks): a permutation, cell
+  // by cell, queries beyond the grid and then non-finite ones last.
+  Eigen::Matrix3Xd queries = pts.leftCols(300);
+  queries.col(5) << std::nan(""), 0.0, 0.0;
+  queries.col(6) << -50.0, 0.0, 0.0;
+  const std::vector<int> order = grid.cellOrder(queries);
+  REQUIRE(order.size() == 300);
+  CHECK(std::set<int>(order.begin(), order.end()).size() == 300);
+  CHECK(order.back() == 5);
+  if (!with_far_outlier)
+    CHECK(order[298] == 6);
+  auto cellOf = [](const Eigen::Vector3d& p) {
+    return std::array<long, 3>{long(std::floor(p.x() / 0.05)), long(std::floor(p.y() / 0.05)), long(std::floor(p.z() / 0.05))};
+  };
+  std::set<std::array<long, 3>> finished;
+  for (std::size_t k = 0; k + 2 < order.size(); ++k) {
+    const auto cell = cellOf(queries.col(order[k]));
+    const auto next = cellOf(queries.col(order[k + 1]));
+    if (next != cell) {
+      CHECK(finished.count(cell) == 0); // each cell's queries are contiguous
+      finished.insert(cell);
     }
   }
   CHECK(grid.nearest(Eigen::Vector3d(1e6, -3e5, 2e4)) == (with_far_outlier ? 2000 : -1));

@@ -141,7 +141,56 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
   if (!query.allFinite() || points_.empty())
     return -1;
   const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
+  if (dense_)
+    return nearestDense(query, c, squared_distance);
   return nearestIn(query, c, [&](const Cell& n) { return find(n); }, squared_distance);
+}
+
+int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double* squared_distance) const
+{
+  // The three cells x-1, x, x+1 of a row are adjacent in the dense layout: one range per row,
+  // scanned whole (about 50 points over the 9 rows of a 3DMatch scan at 2 voxels), which measured
+  // faster than pruning cell by cell. Rows are pruned by their distance in y and z.
+  const std::int64_t x = c.x - lo_.x, y = c.y - lo_.y, z = c.z - lo_.z;
+  const std::int64_t x0 = std::max<std::int64_t>(x - 1, 0), x1 = std::min<std::int64_t>(x + 1, size_.x - 1);
+  double best = radius_ * radius_;
+  int best_index = -1;
+  if (x0 > x1)
+    return -1;
+  double below[2], above[2];
+  const std::int64_t cell[2] = {c.y, c.z};
+  for (int a = 0; a < 2; ++a) {
+    const double lo = static_cast<double>(cell[a]) * radius_;
+    below[a] = (query[a + 1] - lo) * (query[a + 1] - lo);
+    above[a] = (lo + radius_ - query[a + 1]) * (lo + radius_ - query[a + 1]);
+  }
+  auto scanRow = [&](std::int64_t ry, std::int64_t rz) {
+    if (ry < 0 || rz < 0 || ry >= size_.y || rz >= size_.z)
+      return;
+    const std::size_t row = static_cast<std::size_t>((rz * size_.y + ry) * size_.x);
+    const std::uint32_t begin = offsets_[row + static_cast<std::size_t>(x0)], end = offsets_[row + static_cast<std::size_t>(x1) + 1];
+    for (std::uint32_t k = begin; k < end; ++k) {
+      const double d2 = (points_[k] - query).squaredNorm();
+      const int i = indices_[k];
+      if (d2 < best || (d2 == best && best_index >= 0 && i < best_index)) {
+        best = d2;
+        best_index = i;
+      }
+    }
+  };
+  scanRow(y, z);
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dz = -1; dz <= 1; ++dz) {
+      if (dy == 0 && dz == 0)
+        continue;
+      const double gap = (dy < 0 ? below[0] : dy > 0 ? above[0] : 0.0) + (dz < 0 ? below[1] : dz > 0 ? above[1] : 0.0);
+      if (gap > best * (1.0 + 1e-9))
+        continue;
+      scanRow(y + dy, z + dz);
+    }
+  if (best_index >= 0 && squared_distance)
+    *squared_distance = best;
+  return best_index;
 }
 
 int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* squared_distance) const
@@ -149,8 +198,8 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* sq
   if (!query.allFinite() || points_.empty())
     return -1;
   const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
-  if (dense_) // a dense lookup costs no more than the cache's
-    return nearestIn(query, c, [&](const Cell& n) { return find(n); }, squared_distance);
+  if (dense_) // no lookups to cache
+    return nearestDense(query, c, squared_distance);
   auto cached = [&](const Cell& n) {
     const std::uint64_t slot =
         (static_cast<std::uint64_t>(n.x) * 7u + static_cast<std::uint64_t>(n.y) * 31u + static_cast<std::uint64_t>(n.z)) & 127u;
@@ -209,6 +258,29 @@ int RadiusGrid::nearestIn(const Eigen::Vector3d& query, const Cell& c, Lookup&& 
 
 std::vector<int> RadiusGrid::cellOrder(const Eigen::Matrix3Xd& queries) const
 {
+  if (dense_) {
+    // A counting sort by the dense cell index (queries outside the box, then non-finite ones,
+    // last): a comparison sort cost ICP at 5 cm a twentieth of its time.
+    const std::size_t box = offsets_.size() - 1;
+    std::vector<std::size_t> key(static_cast<std::size_t>(queries.cols()));
+    std::vector<std::uint32_t> start(box + 3, 0);
+    for (Eigen::Index i = 0; i < queries.cols(); ++i) {
+      std::size_t k = box + 1;
+      if (queries.col(i).allFinite()) {
+        const std::int64_t x = cellIndex(queries(0, i), radius_) - lo_.x, y = cellIndex(queries(1, i), radius_) - lo_.y,
+                           z = cellIndex(queries(2, i), radius_) - lo_.z;
+        const bool inside = x >= 0 && y >= 0 && z >= 0 && x < size_.x && y < size_.y && z < size_.z;
+        k = inside ? static_cast<std::size_t>((z * size_.y + y) * size_.x + x) : box;
+      }
+      key[static_cast<std::size_t>(i)] = k;
+      ++start[k + 1];
+    }
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    std::vector<int> order(key.size());
+    for (std::size_t i = 0; i < key.size(); ++i)
+      order[start[key[i]]++] = static_cast<int>(i);
+    return order;
+  }
   struct Key {
     Cell cell;
     bool finite;

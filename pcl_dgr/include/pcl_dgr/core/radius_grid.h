@@ -66,6 +66,7 @@ private:
   };
   static std::uint64_t hash(const Cell& c);
   Range find(const Cell& c) const;
+  int nearestDense(const Eigen::Vector3d& query, const Cell& cell, double* squared_distance) const;
   template <typename Lookup>
   int nearestIn(const Eigen::Vector3d& query, const Cell& cell, Lookup&& lookup, double* squared_distance) const;
 

@@ -38,6 +38,16 @@ inline const PreparedCloud& prepared(const std::string& path, double voxel)
   return cache.emplace(key, pc).first->second;
 }
 
+/// A file's points as read, cached per path (for tests that move or voxelise them themselves).
+inline const pcl::PointCloud<pcl::PointXYZ>::Ptr& rawCloud(const std::string& path)
+{
+  static std::map<std::string, pcl::PointCloud<pcl::PointXYZ>::Ptr> cache;
+  auto it = cache.find(path);
+  if (it == cache.end())
+    it = cache.emplace(path, pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(path)).first;
+  return it->second;
+}
+
 /// A rotation uniform over SO(3) and a translation of up to `max_translation`, from a seed.
 inline Eigen::Matrix4d randomMotion(std::uint64_t seed, double max_translation = 1.0)
 {

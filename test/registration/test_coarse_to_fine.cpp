@@ -14,15 +14,6 @@ using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 
 namespace {
 
-const Cloud::Ptr& rawCloud(const std::string& path)
-{
-  static std::map<std::string, Cloud::Ptr> cache;
-  auto it = cache.find(path);
-  if (it == cache.end())
-    it = cache.emplace(path, pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(path)).first;
-  return it->second;
-}
-
 Eigen::Matrix3Xd voxelPoints(const Cloud& cloud, double voxel)
 {
   const pcl::Indices keep = pcl_dgr::frontend::voxelDownsampleIndices(cloud, voxel);

@@ -17,15 +17,6 @@ using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 
 namespace {
 
-const Cloud::Ptr& rawCloud(const std::string& path)
-{
-  static std::map<std::string, Cloud::Ptr> cache;
-  auto it = cache.find(path);
-  if (it == cache.end())
-    it = cache.emplace(path, pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(path)).first;
-  return it->second;
-}
-
 struct Run {
   bool converged = false;
   RegistrationPath path = RegistrationPath::None;

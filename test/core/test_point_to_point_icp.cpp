@@ -35,6 +35,16 @@ TEST_CASE("radius grid finds the exact nearest neighbour within the radius", "[i
     } else {
       CHECK(got == -1);
     }
+    // A known point bounds the search and must not change the answer, wherever it lies: the
+    // answer itself, its duplicate (a tie), a neighbour, a random point, none, an invalid index.
+    RadiusGrid::Cursor cursor;
+    const int near = static_cast<int>(rng.uniform() * 2001) % 2001;
+    for (const int known : {got, got >= 0 && got < 100 ? got + 1000 : got, static_cast<int>(best), near, -1, 5000}) {
+      double hinted_d2 = -1.0;
+      CHECK(grid.nearest(query, known, cursor, &hinted_d2) == got);
+      if (got >= 0)
+        CHECK(hinted_d2 == got_d2);
+    }
   }
   // Cell order (counting sort on the dense index, comparison sort on blocks): a permutation, cell
   // by cell, queries beyond the grid and then non-finite ones last.
@@ -94,6 +104,12 @@ TEST_CASE("radius grid in blocks and through a cursor gives the brute-force answ
     double d2 = -1.0, single_d2 = -1.0;
     const int got = grid.nearest(query, cursor, &d2);
     CHECK(grid.nearest(query, &single_d2) == got);
+    // As ICP calls it: the answer for a nearby query (the same point last iteration) as the hint.
+    const int previous = grid.nearest(query + Eigen::Vector3d(0.003, -0.002, 0.001), cursor);
+    double hinted_d2 = -1.0;
+    CHECK(grid.nearest(query, previous, cursor, &hinted_d2) == got);
+    if (got >= 0)
+      CHECK(hinted_d2 == d2);
     if (!query.allFinite()) {
       CHECK(got == -1);
       continue;

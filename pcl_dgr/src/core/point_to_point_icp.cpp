@@ -20,7 +20,9 @@ struct Matches {
 
 // `order`: the source points in the cell order of the grid under the level's initial pose; the pose
 // moves little from one iteration to the next, so each thread's share stays cell-coherent.
-Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const RigidTransform& T, const std::vector<int>& order)
+// `previous`: the last iteration's matches (or null), which bound each point's search.
+Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const RigidTransform& T, const std::vector<int>& order,
+              const Matches* previous)
 {
   const Eigen::Index n = source.cols();
   Matches m;
@@ -32,7 +34,8 @@ Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const Rigi
 #pragma omp for schedule(static)
     for (Eigen::Index k = 0; k < n; ++k) {
       const auto i = static_cast<std::size_t>(order[static_cast<std::size_t>(k)]);
-      m.target[i] = grid.nearest(T.apply(source.col(static_cast<Eigen::Index>(i))), cursor, &d2[i]);
+      const int known = previous ? previous->target[i] : -1;
+      m.target[i] = grid.nearest(T.apply(source.col(static_cast<Eigen::Index>(i))), known, cursor, &d2[i]);
     }
   }
   double sse = 0.0;
@@ -60,7 +63,7 @@ IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd
   for (Eigen::Index i = 0; i < source.cols(); ++i)
     moved.col(i) = initial.apply(source.col(i));
   const std::vector<int> order = grid.cellOrder(moved);
-  Matches m = match(source, grid, result.transform, order);
+  Matches m = match(source, grid, result.transform, order, nullptr);
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = lo;
   if (source.allFinite()) {
     lo = source.rowwise().minCoeff();
@@ -92,7 +95,7 @@ IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd
     result.transform = fit.transform;
     result.iterations = it + 1;
 
-    const Matches next = match(source, grid, result.transform, order);
+    const Matches next = match(source, grid, result.transform, order, &m);
     const bool converged = std::abs(next.fitness - m.fitness) < options.fitness_change &&
                            std::abs(next.rmse - m.rmse) < options.rmse_change;
     m = next;

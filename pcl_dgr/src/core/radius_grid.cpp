@@ -43,6 +43,7 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
                          static_cast<int>(i)});
   points_.resize(entries.size());
   indices_.resize(entries.size());
+  stored_at_.assign(static_cast<std::size_t>(points.cols()), kNoBlock);
   if (entries.empty())
     return;
 
@@ -66,6 +67,7 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
       const std::size_t k =
           static_cast<std::size_t>(((e.cell.z - lo_.z) * size_.y + (e.cell.y - lo_.y)) * size_.x + (e.cell.x - lo_.x));
       points_[fill[k]] = points.col(e.index);
+      stored_at_[static_cast<std::size_t>(e.index)] = fill[k];
       indices_[fill[k]++] = e.index;
     }
     return;
@@ -86,6 +88,7 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
   for (std::size_t k = 0; k < entries.size(); ++k) {
     points_[k] = points.col(entries[k].index);
     indices_[k] = entries[k].index;
+    stored_at_[static_cast<std::size_t>(entries[k].index)] = static_cast<std::uint32_t>(k);
   }
   std::size_t num_blocks = 0;
   for (std::size_t k = 0; k < entries.size(); ++k)
@@ -142,27 +145,33 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
     return -1;
   const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
   if (dense_)
-    return nearestDense(query, c, squared_distance);
-  return nearestIn(query, c, [&](const Cell& n) { return find(n); }, squared_distance);
+    return nearestDense(query, c, radius_ * radius_, -1, squared_distance);
+  return nearestIn(query, c, [&](const Cell& n) { return find(n); }, radius_ * radius_, -1, squared_distance);
 }
 
-int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double* squared_distance) const
+int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double best, int best_index,
+                             double* squared_distance) const
 {
   // The three cells x-1, x, x+1 of a row are adjacent in the dense layout: one range per row,
   // scanned whole (about 50 points over the 9 rows of a 3DMatch scan at 2 voxels), which measured
   // faster than pruning cell by cell. Rows are pruned by their distance in y and z.
-  const std::int64_t x = c.x - lo_.x, y = c.y - lo_.y, z = c.z - lo_.z;
-  const std::int64_t x0 = std::max<std::int64_t>(x - 1, 0), x1 = std::min<std::int64_t>(x + 1, size_.x - 1);
-  double best = radius_ * radius_;
-  int best_index = -1;
-  if (x0 > x1)
-    return -1;
-  double below[2], above[2];
-  const std::int64_t cell[2] = {c.y, c.z};
-  for (int a = 0; a < 2; ++a) {
+  // With a known point the x neighbours join a row only when its distance can reach them.
+  double below[3], above[3];
+  const std::int64_t cell[3] = {c.x, c.y, c.z};
+  for (int a = 0; a < 3; ++a) {
     const double lo = static_cast<double>(cell[a]) * radius_;
-    below[a] = (query[a + 1] - lo) * (query[a + 1] - lo);
-    above[a] = (lo + radius_ - query[a + 1]) * (lo + radius_ - query[a + 1]);
+    below[a] = (query[a] - lo) * (query[a] - lo);
+    above[a] = (lo + radius_ - query[a]) * (lo + radius_ - query[a]);
+  }
+  const bool bounded = best_index >= 0;
+  const double reach = best * (1.0 + 1e-9); // slack for the rounding of cell faces and cell assignment
+  const std::int64_t x = c.x - lo_.x, y = c.y - lo_.y, z = c.z - lo_.z;
+  const std::int64_t x0 = std::max<std::int64_t>(bounded && below[0] > reach ? x : x - 1, 0);
+  const std::int64_t x1 = std::min<std::int64_t>(bounded && above[0] > reach ? x : x + 1, size_.x - 1);
+  if (x0 > x1) {
+    if (best_index >= 0 && squared_distance)
+      *squared_distance = best;
+    return best_index;
   }
   auto scanRow = [&](std::int64_t ry, std::int64_t rz) {
     if (ry < 0 || rz < 0 || ry >= size_.y || rz >= size_.z)
@@ -172,10 +181,10 @@ int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double
     for (std::uint32_t k = begin; k < end; ++k) {
       const double d2 = (points_[k] - query).squaredNorm();
       const int i = indices_[k];
-      if (d2 < best || (d2 == best && best_index >= 0 && i < best_index)) {
-        best = d2;
-        best_index = i;
-      }
+      // Selects, not branches: which candidate wins is unpredictable.
+      const bool better = (d2 < best) | ((d2 == best) & (i < best_index));
+      best = better ? d2 : best;
+      best_index = better ? i : best_index;
     }
   };
   scanRow(y, z);
@@ -183,7 +192,7 @@ int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double
     for (int dz = -1; dz <= 1; ++dz) {
       if (dy == 0 && dz == 0)
         continue;
-      const double gap = (dy < 0 ? below[0] : dy > 0 ? above[0] : 0.0) + (dz < 0 ? below[1] : dz > 0 ? above[1] : 0.0);
+      const double gap = (dy < 0 ? below[1] : dy > 0 ? above[1] : 0.0) + (dz < 0 ? below[2] : dz > 0 ? above[2] : 0.0);
       if (gap > best * (1.0 + 1e-9))
         continue;
       scanRow(y + dy, z + dz);
@@ -195,11 +204,33 @@ int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double
 
 int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* squared_distance) const
 {
+  return nearestWithCursor(query, cursor, radius_ * radius_, -1, squared_distance);
+}
+
+int RadiusGrid::nearest(const Eigen::Vector3d& query, int known, Cursor& cursor, double* squared_distance) const
+{
+  double best = radius_ * radius_;
+  int best_index = -1;
+  if (known >= 0 && static_cast<std::size_t>(known) < stored_at_.size() && stored_at_[static_cast<std::size_t>(known)] != kNoBlock &&
+      query.allFinite()) {
+    // Computed as the scans compute it, so that the known point ties with itself exactly.
+    const double d2 = (points_[stored_at_[static_cast<std::size_t>(known)]] - query).squaredNorm();
+    if (d2 < best) {
+      best = d2;
+      best_index = known;
+    }
+  }
+  return nearestWithCursor(query, cursor, best, best_index, squared_distance);
+}
+
+int RadiusGrid::nearestWithCursor(const Eigen::Vector3d& query, Cursor& cursor, double best, int best_index,
+                                  double* squared_distance) const
+{
   if (!query.allFinite() || points_.empty())
     return -1;
   const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
   if (dense_) // no lookups to cache
-    return nearestDense(query, c, squared_distance);
+    return nearestDense(query, c, best, best_index, squared_distance);
   auto cached = [&](const Cell& n) {
     const std::uint64_t slot =
         (static_cast<std::uint64_t>(n.x) * 7u + static_cast<std::uint64_t>(n.y) * 31u + static_cast<std::uint64_t>(n.z)) & 127u;
@@ -211,11 +242,12 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, Cursor& cursor, double* sq
     }
     return e.range;
   };
-  return nearestIn(query, c, cached, squared_distance);
+  return nearestIn(query, c, cached, best, best_index, squared_distance);
 }
 
 template <typename Lookup>
-int RadiusGrid::nearestIn(const Eigen::Vector3d& query, const Cell& c, Lookup&& lookup, double* squared_distance) const
+int RadiusGrid::nearestIn(const Eigen::Vector3d& query, const Cell& c, Lookup&& lookup, double best, int best_index,
+                          double* squared_distance) const
 {
   // Squared distance from the query to the lower and upper face of its cell, per axis.
   double below[3], above[3];
@@ -225,8 +257,6 @@ int RadiusGrid::nearestIn(const Eigen::Vector3d& query, const Cell& c, Lookup&& 
     below[a] = (query[a] - lo) * (query[a] - lo);
     above[a] = (lo + radius_ - query[a]) * (lo + radius_ - query[a]);
   }
-  double best = radius_ * radius_;
-  int best_index = -1;
   auto scan = [&](Range r) {
     for (std::uint32_t k = r.begin; k < r.end; ++k) {
       const double d2 = (points_[k] - query).squaredNorm();

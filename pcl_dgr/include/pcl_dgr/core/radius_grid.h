@@ -51,6 +51,11 @@ public:
   int nearest(const Eigen::Vector3d& query, double* squared_distance = nullptr) const;
   /// @brief The same answer, reusing the cursor's lookups when the query shares its cell.
   int nearest(const Eigen::Vector3d& query, Cursor& cursor, double* squared_distance = nullptr) const;
+  /// @brief The same answer again, given `known`: the input index of a point that may lie near the
+  /// query (ICP's previous answer), or -1. When it lies within the radius its distance bounds the
+  /// search, so only the cells and points that could beat it are visited: after ICP's first
+  /// iterations the pose moves by millimetres and most queries then visit one cell.
+  int nearest(const Eigen::Vector3d& query, int known, Cursor& cursor, double* squared_distance = nullptr) const;
 
   /// @brief Indices of `queries` sorted by the grid cell they fall in (non-finite ones last), the
   /// order in which a cursor saves the most lookups.
@@ -66,9 +71,14 @@ private:
   };
   static std::uint64_t hash(const Cell& c);
   Range find(const Cell& c) const;
-  int nearestDense(const Eigen::Vector3d& query, const Cell& cell, double* squared_distance) const;
+  /// The searches start from a best-so-far (`best` squared distance, `best_index`, -1 for none).
+  int nearestDense(const Eigen::Vector3d& query, const Cell& cell, double best, int best_index,
+                   double* squared_distance) const;
   template <typename Lookup>
-  int nearestIn(const Eigen::Vector3d& query, const Cell& cell, Lookup&& lookup, double* squared_distance) const;
+  int nearestIn(const Eigen::Vector3d& query, const Cell& cell, Lookup&& lookup, double best, int best_index,
+                double* squared_distance) const;
+  int nearestWithCursor(const Eigen::Vector3d& query, Cursor& cursor, double best, int best_index,
+                        double* squared_distance) const;
 
   double radius_;
   // Dense index: cell (x, y, z) of the box [lo, lo + size) has the points [offsets_[k], offsets_[k + 1]).
@@ -82,6 +92,7 @@ private:
   std::uint64_t mask_ = 0;
   std::vector<Eigen::Vector3d> points_; ///< grouped by cell, in input order within a cell
   std::vector<int> indices_;            ///< input index of each stored point
+  std::vector<std::uint32_t> stored_at_; ///< position in points_ of each input point (non-finite: none)
 };
 
 } // namespace core

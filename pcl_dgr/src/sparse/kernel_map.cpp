@@ -225,7 +225,9 @@ std::unique_ptr<KernelMap> KernelMap::buildPerPoint(const CoordinateSet& in, con
 #endif
   for (int t = 0; t < threads; ++t) {
     const int64_t u0 = n_out * t / threads, u1 = n_out * (t + 1) / threads;
-    std::vector<Triple>& pairs = parts[static_cast<size_t>(t)];
+    // A vector of the thread's own: the headers in `parts` share a cache line, and every
+    // push_back would write it.
+    std::vector<Triple> pairs;
     pairs.reserve(static_cast<size_t>((u1 - u0) * 4));
     int32_t key[kMaxDimension];
     int o[kMaxDimension];
@@ -265,6 +267,7 @@ std::unique_ptr<KernelMap> KernelMap::buildPerPoint(const CoordinateSet& in, con
         }
       }
     }
+    parts[static_cast<size_t>(t)] = std::move(pairs);
   }
 
   return std::unique_ptr<KernelMap>(new KernelMap(in.size(), n_out, sortTriples(parts, K, n_out)));
@@ -491,7 +494,7 @@ std::unique_ptr<KernelMap> KernelMap::build(const CoordinateSet& in, const Subsp
 #endif
   for (int t = 0; t < threads; ++t) {
     const int64_t c0 = n_cells * t / threads, c1 = n_cells * (t + 1) / threads;
-    std::vector<Triple>& pairs = parts[static_cast<size_t>(t)];
+    std::vector<Triple> pairs; // the thread's own, as in buildPerPoint
     pairs.reserve(static_cast<size_t>((in_index.cellBegin(c1) - in_index.cellBegin(c0)) * 3));
 #define PCL_DGR_BUILD_CELLS(R)                                                                                 \
   buildCells<R>(cx, in_index, out_index, symmetric, K, sub_off, sub_cells, out_stride, c0, c1, pairs)
@@ -504,6 +507,7 @@ std::unique_ptr<KernelMap> KernelMap::build(const CoordinateSet& in, const Subsp
     default: PCL_DGR_BUILD_CELLS(5); break;
     }
 #undef PCL_DGR_BUILD_CELLS
+    parts[static_cast<size_t>(t)] = std::move(pairs);
   }
   return std::unique_ptr<KernelMap>(new KernelMap(in.size(), out.size(), sortTriples(parts, K, out.size())));
 }

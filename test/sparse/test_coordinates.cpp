@@ -2,6 +2,7 @@
 #include "sparse_test_utils.h"
 
 #include <pcl_dgr/sparse/coordinate_manager.h>
+#include <pcl_dgr/sparse/resunet.h>
 #include <pcl_dgr/sparse/sparse_tensor.h>
 
 #include <map>
@@ -204,6 +205,45 @@ TEST_CASE("kernel maps are cached and independent of the thread count", "[sparse
       reference = flat;
     else
       CHECK(flat == reference);
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(2);
+#endif
+}
+
+TEST_CASE("kernel maps prepared up front are the ones built on demand, and a forward asks for no other",
+          "[sparse][kernel_map]")
+{
+  // The shipped preset: kernel-3 maps at strides 1, 2, 4 and the strided maps between 1-2-4-8
+  // (its stride-8 blocks are pointwise).
+  ResUNet net(ResUNetConfig::small(6, 1, 1, 3));
+  net.initialize(5);
+  const int n = 3000;
+  const std::vector<int32_t> c = randomUniqueCoords(6, n, 9, 31);
+  for (int threads : {1, 2}) {
+#ifdef _OPENMP
+    omp_set_num_threads(threads);
+#endif
+    const SparseTensor x = SparseTensor::withOnes(6, c);
+    CoordinateManager& prepared = *x.manager();
+    const std::vector<KernelMapRequest> requests = net.kernelMapRequests();
+    prepared.prepareKernelMaps(requests);
+    CHECK(prepared.cachedKernelMaps() == 6);
+    net.infer(x);
+    CHECK(prepared.cachedKernelMaps() == 6);
+
+    CoordinateManager lazy(6);
+    lazy.setInput(CoordinateSet::build(6, 1, c.data(), n));
+    for (int s = 1; s < 8; s *= 2)
+      lazy.stridedCoordinates(s, 2 * s);
+    for (const KernelMapRequest& r : requests) {
+      INFO("map " << r.in_stride << " -> " << r.out_stride << ", kernel " << r.kernel_size);
+      const KernelMap& want = lazy.kernelMap(r.in_stride, r.out_stride, r.kernel_size);
+      const KernelMap& got = prepared.kernelMap(r.in_stride, r.out_stride, r.kernel_size);
+      CHECK(flatten(got.byOutput()) == flatten(want.byOutput()));
+      if (r.by_input)
+        CHECK(flatten(got.byInput()) == flatten(want.byInput()));
+    }
   }
 #ifdef _OPENMP
   omp_set_num_threads(2);

@@ -34,6 +34,12 @@ void BasicBlock::collectParameters(std::vector<Parameter*>& out)
   norm2.collectParameters(out);
 }
 
+void BasicBlock::appendKernelMapRequests(int stride, std::vector<KernelMapRequest>& out) const
+{
+  conv1.appendKernelMapRequest(stride, out);
+  conv2.appendKernelMapRequest(stride, out);
+}
+
 SparseTensor BasicBlock::forward(const SparseTensor& x, bool training, BasicBlockCache* cache)
 {
   SparseTensor h = conv1.forward(x, cache ? &cache->conv1 : nullptr);

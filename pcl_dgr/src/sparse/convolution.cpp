@@ -233,6 +233,16 @@ void Convolution::collectParameters(std::vector<Parameter*>& out)
     out.push_back(&bias_);
 }
 
+void Convolution::appendKernelMapRequest(int input_stride, std::vector<KernelMapRequest>& out) const
+{
+  if (pointwise_)
+    return;
+  if (!spec_.transposed)
+    out.push_back({input_stride, input_stride * spec_.stride, spec_.kernel_size, false});
+  else if (input_stride % spec_.stride == 0)
+    out.push_back({input_stride / spec_.stride, input_stride, spec_.kernel_size, true});
+}
+
 SparseTensor Convolution::forward(const SparseTensor& input, ConvolutionCache* cache) const
 {
   if (input.isNull())

@@ -1,5 +1,6 @@
 #include <pcl_dgr/sparse/coordinate_manager.h>
 
+#include <algorithm>
 #include <chrono>
 #include <string>
 
@@ -106,6 +107,77 @@ const KernelMap& CoordinateManager::kernelMap(int in_stride, int out_stride, int
   const KernelMap& ref = *map;
   maps_[key] = std::move(map);
   return ref;
+}
+
+void CoordinateManager::prepareKernelMaps(const std::vector<KernelMapRequest>& requests)
+{
+  // Coordinate sets, finest first: each strided set is floored from the request's input set.
+  std::vector<KernelMapRequest> strided;
+  for (const KernelMapRequest& r : requests)
+    if (r.out_stride > r.in_stride)
+      strided.push_back(r);
+  std::sort(strided.begin(), strided.end(),
+            [](const KernelMapRequest& a, const KernelMapRequest& b) { return a.out_stride < b.out_stride; });
+  for (const KernelMapRequest& r : strided)
+    if (hasStride(r.in_stride))
+      stridedCoordinates(r.in_stride, r.out_stride);
+
+  // What is missing: maps whose sets exist (the layers report the others when they run), and
+  // their indexes. Deduplicated, largest input first so that the longest builds start first.
+  std::vector<KernelMapRequest> todo;
+  for (const KernelMapRequest& r : requests) {
+    if (!hasStride(r.in_stride) || !hasStride(r.out_stride))
+      continue;
+    auto same = [&](const KernelMapRequest& o) {
+      return o.in_stride == r.in_stride && o.out_stride == r.out_stride && o.kernel_size == r.kernel_size;
+    };
+    auto it = std::find_if(todo.begin(), todo.end(), same);
+    if (it != todo.end()) {
+      it->by_input = it->by_input || r.by_input;
+      continue;
+    }
+    if (maps_.count(std::make_tuple(r.in_stride, r.out_stride, r.kernel_size)) == 0)
+      todo.push_back(r);
+  }
+  if (todo.empty())
+    return;
+  std::stable_sort(todo.begin(), todo.end(), [&](const KernelMapRequest& a, const KernelMapRequest& b) {
+    return coordinates(a.in_stride).size() > coordinates(b.in_stride).size();
+  });
+  std::vector<int> index_strides;
+  for (const KernelMapRequest& r : todo)
+    for (int s : {r.in_stride, r.out_stride})
+      if (indexes_.count(s) == 0 && std::find(index_strides.begin(), index_strides.end(), s) == index_strides.end())
+        index_strides.push_back(s);
+
+  Stopwatch sw(map_seconds_);
+  std::vector<std::unique_ptr<SubspaceIndex>> new_indexes(index_strides.size());
+  const int64_t n_indexes = static_cast<int64_t>(index_strides.size());
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1)
+#endif
+  for (int64_t i = 0; i < n_indexes; ++i)
+    new_indexes[static_cast<size_t>(i)] =
+        std::make_unique<SubspaceIndex>(coordinates(index_strides[static_cast<size_t>(i)]), subspace_dims_);
+  for (size_t i = 0; i < index_strides.size(); ++i)
+    indexes_[index_strides[i]] = std::move(new_indexes[i]);
+
+  // Nested parallel regions inside KernelMap::build run on their own thread only.
+  std::vector<std::unique_ptr<KernelMap>> new_maps(todo.size());
+  const int64_t n_maps = static_cast<int64_t>(todo.size());
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1)
+#endif
+  for (int64_t i = 0; i < n_maps; ++i) {
+    const KernelMapRequest& r = todo[static_cast<size_t>(i)];
+    auto map = KernelMap::build(coordinates(r.in_stride), *indexes_.at(r.in_stride), coordinates(r.out_stride),
+                                *indexes_.at(r.out_stride), r.kernel_size, r.in_stride);
+    if (r.by_input)
+      map->byInput();
+    new_maps[static_cast<size_t>(i)] = std::move(map);
+  }
+  for (size_t i = 0; i < todo.size(); ++i)
+    maps_[std::make_tuple(todo[i].in_stride, todo[i].out_stride, todo[i].kernel_size)] = std::move(new_maps[i]);
 }
 
 } // namespace sparse

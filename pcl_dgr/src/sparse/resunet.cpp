@@ -484,6 +484,7 @@ void checkInput(const ResUNetConfig& c, const SparseTensor& input)
 SparseTensor ResUNet::forward(const SparseTensor& input, bool training)
 {
   checkInput(config_, input);
+  input.manager()->prepareKernelMaps(kernelMapRequests());
   tape_.reset();
   auto tape = std::make_unique<Tape>();
   const int L = config_.levels();
@@ -522,9 +523,29 @@ SparseTensor ResUNet::forward(const SparseTensor& input, bool training)
   return out;
 }
 
+std::vector<KernelMapRequest> ResUNet::kernelMapRequests() const
+{
+  std::vector<KernelMapRequest> out;
+  const int L = config_.levels();
+  for (int l = 0; l < L; ++l) {
+    const Level& lv = enc_[static_cast<size_t>(l)];
+    lv.conv->appendKernelMapRequest(l == 0 ? 1 : 1 << (l - 1), out);
+    lv.block->appendKernelMapRequests(1 << l, out);
+  }
+  for (int l = L - 1; l >= 1; --l) {
+    const Level& lv = dec_[static_cast<size_t>(l)];
+    lv.conv->appendKernelMapRequest(1 << l, out);
+    lv.block->appendKernelMapRequests(1 << (l - 1), out);
+  }
+  conv1_tr_->appendKernelMapRequest(1, out);
+  final_->appendKernelMapRequest(1, out);
+  return out;
+}
+
 SparseTensor ResUNet::infer(const SparseTensor& input) const
 {
   checkInput(config_, input);
+  input.manager()->prepareKernelMaps(kernelMapRequests());
   const int L = config_.levels();
   std::vector<SparseTensor> skip(static_cast<size_t>(L));
   SparseTensor x = input;

@@ -36,6 +36,8 @@ public:
   FeatureMatrix backward(const FeatureMatrix& grad_output, const BasicBlockCache& cache);
   /// @brief Appends the parameters in state-dict order.
   void collectParameters(std::vector<Parameter*>& out);
+  /// @brief Appends the kernel maps forward() asks for at @p stride.
+  void appendKernelMapRequests(int stride, std::vector<KernelMapRequest>& out) const;
 
   Convolution conv1; ///< first 3x3 convolution
   BatchNorm norm1;   ///< its BN

@@ -86,6 +86,10 @@ public:
   /// @brief Appends the layer's parameters (kernel, then bias if any).
   void collectParameters(std::vector<Parameter*>& out);
 
+  /// @brief Appends the kernel map forward() asks for on an input at @p input_stride (none for a
+  /// pointwise layer), so that a network can have the maps built up front.
+  void appendKernelMapRequest(int input_stride, std::vector<KernelMapRequest>& out) const;
+
 private:
   ConvolutionSpec spec_;
   bool pointwise_;

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <tuple>
+#include <vector>
 #include <pcl_dgr/export.h>
 
 PCL_DGR_API_BEGIN
@@ -22,6 +23,16 @@ namespace sparse {
 /// convolution) and concatenation is row-aligned. Kernel maps are cached by (input stride, output
 /// stride, kernel size); block convolutions at one level, and the strided convolution and its
 /// transposed counterpart, share one map. Not thread-safe: use one manager per thread.
+/// @brief A kernel map a layer will ask for: the arguments of CoordinateManager::kernelMap(), and
+/// whether the layer reads it by input row (a transposed convolution).
+struct KernelMapRequest
+{
+  int in_stride = 1;
+  int out_stride = 1;
+  int kernel_size = 3;
+  bool by_input = false;
+};
+
 class CoordinateManager
 {
 public:
@@ -48,6 +59,13 @@ public:
   /// a hypercube of size @p kernel_size whose offsets are scaled by @p in_stride. Cached.
   const KernelMap& kernelMap(int in_stride, int out_stride, int kernel_size);
 
+  /// @brief Builds, before the layers ask, the maps of @p requests that are not cached yet, and the
+  /// coordinate sets they need (a coarser stride floored from the next finer one, as
+  /// stridedCoordinates() would). The sets are built in order; the neighbour indexes, then the maps,
+  /// are built concurrently, one per thread: most maps of a 5k-correspondence forward are too small
+  /// to split across threads, and building them one after another left the second core idle.
+  /// The maps are the ones kernelMap() would build.
+  void prepareKernelMaps(const std::vector<KernelMapRequest>& requests);
   /// @brief Number of cached kernel maps.
   size_t cachedKernelMaps() const { return maps_.size(); }
 

@@ -109,6 +109,10 @@ public:
   /// @brief Eval-mode forward without a tape; const and thread-safe on a shared network.
   SparseTensor infer(const SparseTensor& input) const;
 
+  /// @brief The kernel maps a forward asks the input's manager for, layer by layer; both forwards
+  /// have them built up front (CoordinateManager::prepareKernelMaps()).
+  std::vector<KernelMapRequest> kernelMapRequests() const;
+
   /// @brief Backward from d(loss)/d(output) (rows aligned with the output of the last forward()).
   /// Accumulates into the parameter gradients and returns d(loss)/d(input features).
   /// @throws std::logic_error without a preceding forward().

@@ -1,10 +1,17 @@
 #include <pcl_dgr/frontend/radius_neighbourhoods.h>
 
+#include "cpu_features.h"
+
 #include <algorithm>
 #include <limits>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define PCL_DGR_RADIUS_AVX2 1
+#endif
 
 namespace pcl_dgr {
 namespace frontend {
@@ -65,6 +72,128 @@ private:
   std::uint64_t mask_ = 0;
 };
 
+// The candidates of one grid cell's queries, gathered from the 27 cells around it: coordinates in
+// separate arrays and input indices, padded to a multiple of 8 with points too far to be kept.
+struct Candidates {
+  std::vector<float> x, y, z;
+  std::vector<int> index;
+  void clear()
+  {
+    x.clear();
+    y.clear();
+    z.clear();
+    index.clear();
+  }
+  void push(const Eigen::Vector3f& p, int i)
+  {
+    x.push_back(p.x());
+    y.push_back(p.y());
+    z.push_back(p.z());
+    index.push_back(i);
+  }
+  std::size_t pad()
+  {
+    const std::size_t n = index.size();
+    while (index.size() % 8 != 0)
+      push(Eigen::Vector3f::Constant(1e30f), -1); // squared distance +inf: never kept
+    return n;
+  }
+};
+
+// Writes the candidates within the radius of (px, py, pz) to out_index / out_distance: those
+// within the inner radius first, then the others, each part in candidate order; returns how many,
+// and the inner ones' count in `inner`. The outputs need room for candidates + 8 entries.
+using KeepFunction = std::size_t (*)(const Candidates& c, float px, float py, float pz, float inner2, float r2,
+                                     float* scratch, int* out_index, float* out_distance, std::size_t& inner);
+
+std::size_t keepGeneric(const Candidates& c, float px, float py, float pz, float inner2, float r2, float* d,
+                        int* out_index, float* out_distance, std::size_t& inner)
+{
+  const std::size_t n = c.index.size();
+  const float* __restrict x = c.x.data();
+  const float* __restrict y = c.y.data();
+  const float* __restrict z = c.z.data();
+  for (std::size_t m = 0; m < n; ++m) {
+    const float ex = x[m] - px, ey = y[m] - py, ez = z[m] - pz;
+    d[m] = ex * ex + ey * ey + ez * ez;
+  }
+  // Branch-free compaction writes one slot past the last kept entry.
+  std::size_t kept = 0;
+  for (std::size_t m = 0; m < n; ++m) {
+    out_index[kept] = c.index[m];
+    out_distance[kept] = d[m];
+    kept += d[m] <= inner2 ? 1 : 0;
+  }
+  inner = kept;
+  for (std::size_t m = 0; m < n; ++m) {
+    out_index[kept] = c.index[m];
+    out_distance[kept] = d[m];
+    kept += (d[m] > inner2) & (d[m] <= r2) ? 1 : 0;
+  }
+  return kept;
+}
+
+#ifdef PCL_DGR_RADIUS_AVX2
+// For every 8-bit mask, the lanes it selects, in order: the permutation that packs them to the front.
+struct PackTable {
+  alignas(32) std::int32_t lanes[256][8];
+  PackTable()
+  {
+    for (int mask = 0; mask < 256; ++mask) {
+      int k = 0;
+      for (int lane = 0; lane < 8; ++lane)
+        if (mask & (1 << lane))
+          lanes[mask][k++] = lane;
+      while (k < 8)
+        lanes[mask][k++] = 0;
+    }
+  }
+};
+
+// Appends the lanes of `mask` of eight candidates from m on, packed to the front.
+__attribute__((target("avx2"))) inline std::size_t packAvx2(const PackTable& table, const int* index, const float* d,
+                                                              std::size_t m, int mask, int* out_index,
+                                                              float* out_distance, std::size_t kept)
+{
+  const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(table.lanes[mask]));
+  const __m256i idx = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(index + m));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out_index + kept), _mm256_permutevar8x32_epi32(idx, perm));
+  _mm256_storeu_ps(out_distance + kept, _mm256_permutevar8x32_ps(_mm256_loadu_ps(d + m), perm));
+  return kept + static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(mask)));
+}
+
+// The same selection eight candidates at a time. Without FMA (target avx2 only), so that the
+// distances round exactly as the generic ones.
+__attribute__((target("avx2"))) std::size_t keepAvx2(const Candidates& c, float px, float py, float pz, float inner2,
+                                                      float r2, float* d, int* out_index, float* out_distance,
+                                                      std::size_t& inner)
+{
+  static const PackTable table;
+  const std::size_t n = c.index.size(); // a multiple of 8
+  const __m256 qx = _mm256_set1_ps(px), qy = _mm256_set1_ps(py), qz = _mm256_set1_ps(pz);
+  for (std::size_t m = 0; m < n; m += 8) {
+    const __m256 ex = _mm256_sub_ps(_mm256_loadu_ps(c.x.data() + m), qx);
+    const __m256 ey = _mm256_sub_ps(_mm256_loadu_ps(c.y.data() + m), qy);
+    const __m256 ez = _mm256_sub_ps(_mm256_loadu_ps(c.z.data() + m), qz);
+    const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ex, ex), _mm256_mul_ps(ey, ey)), _mm256_mul_ps(ez, ez));
+    _mm256_storeu_ps(d + m, d2);
+  }
+  const __m256 in2 = _mm256_set1_ps(inner2), out2 = _mm256_set1_ps(r2);
+  std::size_t kept = 0;
+  for (std::size_t m = 0; m < n; m += 8)
+    kept = packAvx2(table, c.index.data(), d, m, _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(d + m), in2, _CMP_LE_OQ)),
+                    out_index, out_distance, kept);
+  inner = kept;
+  for (std::size_t m = 0; m < n; m += 8) {
+    const __m256 d2 = _mm256_loadu_ps(d + m);
+    const int mask =
+        _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(d2, in2, _CMP_GT_OQ), _mm256_cmp_ps(d2, out2, _CMP_LE_OQ)));
+    kept = packAvx2(table, c.index.data(), d, m, mask, out_index, out_distance, kept);
+  }
+  return kept;
+}
+#endif
+
 } // namespace
 
 RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& points, float radius, float inner_radius)
@@ -116,8 +245,8 @@ RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& p
     sorted[k] = points[order[k]];
 
   // Queries go cell by cell: the points of one cell share the 27 cells around it, so those are
-  // gathered once into flat arrays and every query scans them in SIMD lanes, with branch-free
-  // compaction (the scan order is the same as one hash lookup per query and cell would give).
+  // gathered once into flat arrays and every query scans them in SIMD lanes, packing the kept ones
+  // (the scan order is the same as one hash lookup per query and cell would give).
   std::vector<std::uint32_t> cell_first;
   cell_first.reserve(cells + 1);
   for (std::size_t k = 0; k < order.size(); ++k)
@@ -125,6 +254,11 @@ RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& p
       cell_first.push_back(static_cast<std::uint32_t>(k));
   cell_first.push_back(static_cast<std::uint32_t>(order.size()));
 
+#ifdef PCL_DGR_RADIUS_AVX2
+  const KeepFunction keep = detail::cpuHasAvx2Fma() ? keepAvx2 : keepGeneric;
+#else
+  const KeepFunction keep = keepGeneric;
+#endif
   const float r2 = radius * radius, inner2 = inner_radius * inner_radius;
   std::vector<std::vector<int>> cell_index(cells);
   std::vector<std::vector<float>> cell_distance(cells);
@@ -132,59 +266,36 @@ RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& p
   std::vector<std::uint64_t> count(n, 0);
 #pragma omp parallel
   {
-    std::vector<float> cx, cy, cz, d2, sd;
-    std::vector<int> ci, si;
+    Candidates candidates;
+    std::vector<float> d2, sd;
+    std::vector<int> si;
 #pragma omp for schedule(dynamic, 4)
     for (std::int64_t c = 0; c < static_cast<std::int64_t>(cells); ++c) {
       const std::uint32_t q_begin = cell_first[static_cast<std::size_t>(c)];
       const std::uint32_t q_end = cell_first[static_cast<std::size_t>(c) + 1];
       const Cell home = cell[order[q_begin]];
-      cx.clear();
-      cy.clear();
-      cz.clear();
-      ci.clear();
+      candidates.clear();
       for (std::int64_t dx = -1; dx <= 1; ++dx)
         for (std::int64_t dy = -1; dy <= 1; ++dy)
           for (std::int64_t dz = -1; dz <= 1; ++dz) {
             const CellTable::Slot* s = table.find({home.x + dx, home.y + dy, home.z + dz});
             if (!s)
               continue;
-            for (std::uint32_t k = s->begin; k < s->end; ++k) {
-              cx.push_back(sorted[k].x());
-              cy.push_back(sorted[k].y());
-              cz.push_back(sorted[k].z());
-              ci.push_back(static_cast<int>(order[k]));
-            }
+            for (std::uint32_t k = s->begin; k < s->end; ++k)
+              candidates.push(sorted[k], static_cast<int>(order[k]));
           }
-      const std::size_t m_count = ci.size();
-      d2.resize(m_count);
+      const std::size_t m_count = candidates.pad();
+      d2.resize(candidates.index.size());
+      si.resize(candidates.index.size() + 8);
+      sd.resize(candidates.index.size() + 8);
       auto& out_index = cell_index[static_cast<std::size_t>(c)];
       auto& out_distance = cell_distance[static_cast<std::size_t>(c)];
+      out_index.reserve(m_count);
+      out_distance.reserve(m_count);
       for (std::uint32_t q = q_begin; q < q_end; ++q) {
-        const float px = sorted[q].x(), py = sorted[q].y(), pz = sorted[q].z();
-        const float* __restrict x = cx.data();
-        const float* __restrict y = cy.data();
-        const float* __restrict z = cz.data();
-        float* __restrict d = d2.data();
-        for (std::size_t m = 0; m < m_count; ++m) {
-          const float ex = x[m] - px, ey = y[m] - py, ez = z[m] - pz;
-          d[m] = ex * ex + ey * ey + ez * ez;
-        }
-        // Branch-free compaction writes one slot past the last kept entry, hence the scratch room.
-        si.resize(2 * m_count + 1);
-        sd.resize(2 * m_count + 1);
-        std::size_t kept = 0;
-        for (std::size_t m = 0; m < m_count; ++m) {
-          si[kept] = ci[m];
-          sd[kept] = d[m];
-          kept += d[m] <= inner2 ? 1 : 0;
-        }
-        const std::size_t inner = kept;
-        for (std::size_t m = 0; m < m_count; ++m) {
-          si[kept] = ci[m];
-          sd[kept] = d[m];
-          kept += (d[m] > inner2) & (d[m] <= r2) ? 1 : 0;
-        }
+        std::size_t inner = 0;
+        const std::size_t kept = keep(candidates, sorted[q].x(), sorted[q].y(), sorted[q].z(), inner2, r2, d2.data(),
+                                      si.data(), sd.data(), inner);
         const std::size_t start = out_index.size();
         out_index.insert(out_index.end(), si.begin(), si.begin() + static_cast<std::ptrdiff_t>(kept));
         out_distance.insert(out_distance.end(), sd.begin(), sd.begin() + static_cast<std::ptrdiff_t>(kept));

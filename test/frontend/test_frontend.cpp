@@ -146,3 +146,108 @@ TEST_CASE("FPFH on a real fragment: one descriptor per point, invalid ones flagg
   CHECK(m.cols() == 33);
   CHECK(valid2 == valid);
 }
+
+TEST_CASE("The pruned descriptor search gives the brute-force answers on real FPFH, ties included", "[frontend][real]")
+{
+  // Two redkitchen fragments at 5 cm (about 5k descriptors each). B gets exact duplicates of some
+  // of its own rows (ties: the lower index must win wherever the blocks are visited from) and of
+  // some rows of A (distance 0).
+  auto describe = [](const std::string& file) {
+    const auto full = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile(file));
+    auto voxels = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(*full, voxelDownsampleIndices(*full, 0.05));
+    std::vector<char> valid;
+    FeatureMatrix m;
+    computeFpfh<pcl::PointXYZ>(voxels, FpfhOptions::forVoxelSize(0.05), &valid, &m);
+    FeatureMatrix kept(std::count(valid.begin(), valid.end(), 1), 33);
+    Eigen::Index k = 0;
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      if (valid[static_cast<std::size_t>(i)])
+        kept.row(k++) = m.row(i);
+    return kept;
+  };
+  const FeatureMatrix a = describe("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_1.ply");
+  const FeatureMatrix b0 = describe("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply");
+  REQUIRE(a.rows() > 4000);
+  REQUIRE(b0.rows() > 4000);
+  FeatureMatrix b(b0.rows() + 60, 33);
+  b.topRows(b0.rows()) = b0;
+  for (int d = 0; d < 30; ++d) {
+    b.row(b0.rows() + d) = b0.row(97 * d);    // duplicate of an earlier row of B
+    b.row(b0.rows() + 30 + d) = a.row(113 * d); // a row of A itself
+  }
+  std::vector<int> pruned(static_cast<std::size_t>(a.rows())), full_scan = pruned, portable = pruned, portable_full = pruned;
+  nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), 33, pruned.data(), true, true);
+  nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), 33, full_scan.data(), true, false);
+  nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), 33, portable.data(), false, true);
+  nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), 33, portable_full.data(), false, false);
+  CHECK(pruned == full_scan);
+  CHECK(portable == portable_full);
+  // The answer is the nearest row up to float rounding, and never a later duplicate.
+  int checked = 0;
+  for (Eigen::Index i = 0; i < a.rows(); i += 7, ++checked) {
+    const int j = pruned[static_cast<std::size_t>(i)];
+    REQUIRE(j >= 0);
+    const double truth = (b.cast<double>().rowwise() - a.row(i).cast<double>()).rowwise().squaredNorm().minCoeff();
+    CHECK((b.row(j).cast<double>() - a.row(i).cast<double>()).squaredNorm() <= truth + 1e-3 * (1.0 + truth));
+    CHECK_FALSE((j >= b0.rows() && j < b0.rows() + 30)); // a copy loses to its earlier original
+  }
+  CHECK(checked > 500);
+  for (int d = 0; d < 30; ++d) {
+    const int j = pruned[static_cast<std::size_t>(113 * d)];
+    CHECK((b.row(j) - a.row(113 * d)).squaredNorm() == 0.0f); // its own copy, or an earlier equal row
+  }
+  // Forty equal rows span every lane of a 16-column block: within a lane the earlier index must win
+  // too, whichever block is visited first.
+  FeatureMatrix copies(b0.rows() + 40, 33);
+  copies.topRows(b0.rows()) = b0;
+  for (int d = 0; d < 40; ++d)
+    copies.row(b0.rows() + d) = b0.row(5);
+  FeatureMatrix query = a.topRows(50);
+  query.row(49) = b0.row(5);
+  std::vector<int> got(50);
+  nearestDescriptorRows(query.data(), 50, copies.data(), copies.rows(), 33, got.data());
+  CHECK(got[49] == 5);
+  // Sizes around the block sizes (6 rows, 16 columns).
+  for (const int nb : {1, 15, 16, 17, 33}) {
+    std::vector<int> p(7), f(7);
+    nearestDescriptorRows(a.data(), 7, b.data(), nb, 33, p.data(), true, true);
+    nearestDescriptorRows(a.data(), 7, b.data(), nb, 33, f.data(), true, false);
+    CHECK(p == f);
+    CHECK(*std::min_element(p.begin(), p.end()) >= 0);
+    CHECK(*std::max_element(p.begin(), p.end()) < nb);
+  }
+}
+
+TEST_CASE("The pruned descriptor search does not stop short of a neighbour that lies along the axis", "[frontend]")
+{
+  // B spreads 1000 units along axis 0 and 100 along the others, so its principal axis is axis 0.
+  // Each query has its nearest row 10 units along axis 0 (a projection gap equal to the distance,
+  // the bound's limit) and a decoy 10.1 units along axis 1 (no gap): a bound any tighter than
+  // |q_a - q_b| <= |a - b| stops at the decoy.
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> along(0.0f, 1000.0f), across(0.0f, 100.0f);
+  const int background = 2000, queries = 100;
+  FeatureMatrix b(background + 2 * queries, 33), a(queries, 33);
+  auto draw = [&](FeatureMatrix& m, Eigen::Index i) {
+    m(i, 0) = along(rng);
+    for (int k = 1; k < 33; ++k)
+      m(i, k) = across(rng);
+  };
+  for (int i = 0; i < background; ++i)
+    draw(b, i);
+  for (int q = 0; q < queries; ++q) {
+    draw(a, q);
+    b.row(background + 2 * q) = a.row(q);
+    b(background + 2 * q, 1) += 10.1f; // decoy
+    b.row(background + 2 * q + 1) = a.row(q);
+    b(background + 2 * q + 1, 0) += 10.0f; // the nearest
+  }
+  for (const bool simd : {true, false}) {
+    std::vector<int> got(queries);
+    nearestDescriptorRows(a.data(), queries, b.data(), b.rows(), 33, got.data(), simd, true);
+    int right = 0;
+    for (int q = 0; q < queries; ++q)
+      right += got[static_cast<std::size_t>(q)] == background + 2 * q + 1 ? 1 : 0;
+    CHECK(right == queries);
+  }
+}

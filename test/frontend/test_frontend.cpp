@@ -207,6 +207,18 @@ TEST_CASE("The pruned descriptor search gives the brute-force answers on real FP
   std::vector<int> got(50);
   nearestDescriptorRows(query.data(), 50, copies.data(), copies.rows(), 33, got.data());
   CHECK(got[49] == 5);
+  // Non-finite rows (matchFeatures drops them first; the search itself must not trip over them):
+  // a NaN row of A finds nothing, a NaN row of B is never the answer.
+  FeatureMatrix with_nan = query, b_nan = b.topRows(300);
+  with_nan(3, 7) = std::numeric_limits<float>::quiet_NaN();
+  b_nan(10, 0) = std::numeric_limits<float>::infinity();
+  b_nan(11, 5) = std::numeric_limits<float>::quiet_NaN();
+  std::vector<int> nan_pruned(50), nan_full(50);
+  nearestDescriptorRows(with_nan.data(), 50, b_nan.data(), 300, 33, nan_pruned.data(), true, true);
+  nearestDescriptorRows(with_nan.data(), 50, b_nan.data(), 300, 33, nan_full.data(), true, false);
+  CHECK(nan_pruned == nan_full);
+  CHECK(nan_pruned[3] == -1);
+  CHECK(std::count(nan_pruned.begin(), nan_pruned.end(), 10) + std::count(nan_pruned.begin(), nan_pruned.end(), 11) == 0);
   // Sizes around the block sizes (6 rows, 16 columns).
   for (const int nb : {1, 15, 16, 17, 33}) {
     std::vector<int> p(7), f(7);

@@ -42,15 +42,18 @@ std::vector<double> principalAxis(const float* B, std::int64_t nb, int dims)
 {
   const std::int64_t step = std::max<std::int64_t>(1, nb / 1024);
   std::vector<double> mean(static_cast<std::size_t>(dims), 0.0), v(static_cast<std::size_t>(dims), 1.0), next;
-  std::int64_t count = 0;
-  for (std::int64_t j = 0; j < nb; j += step, ++count)
+  std::vector<std::int64_t> sample;
+  for (std::int64_t j = 0; j < nb; j += step)
+    if (std::all_of(B + j * dims, B + (j + 1) * dims, [](float x) { return std::isfinite(x); }))
+      sample.push_back(j);
+  for (const std::int64_t j : sample)
     for (int k = 0; k < dims; ++k)
       mean[static_cast<std::size_t>(k)] += B[j * dims + k];
   for (double& m : mean)
-    m /= static_cast<double>(count);
+    m /= static_cast<double>(std::max<std::size_t>(1, sample.size()));
   for (int iteration = 0; iteration < 12; ++iteration) {
     next.assign(static_cast<std::size_t>(dims), 0.0);
-    for (std::int64_t j = 0; j < nb; j += step) {
+    for (const std::int64_t j : sample) {
       double dot = 0.0;
       for (int k = 0; k < dims; ++k)
         dot += (B[j * dims + k] - mean[static_cast<std::size_t>(k)]) * v[static_cast<std::size_t>(k)];
@@ -74,12 +77,14 @@ std::vector<double> principalAxis(const float* B, std::int64_t nb, int dims)
   return v;
 }
 
+// A row with a non-finite value scores NaN against every other, so it can never be the answer
+// (nor find one); +inf sorts it last and keeps the sort's ordering strict.
 double project(const float* row, const std::vector<double>& axis)
 {
   double q = 0.0;
   for (std::size_t k = 0; k < axis.size(); ++k)
     q += row[k] * axis[k];
-  return q;
+  return std::isfinite(q) ? q : std::numeric_limits<double>::infinity();
 }
 
 Columns sortedColumns(const float* B, std::int64_t nb, int dims, const std::vector<double>& axis)

@@ -300,6 +300,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
     try {
       src_desc = fe::toFeatureMatrix(*src_features, &src_valid);
       tgt_desc = fe::toFeatureMatrix(*tgt_features, &tgt_valid);
+      ScopedStageTimer t(result_.timings, "normals"); // FPFH computes them on the way otherwise
       tgt_normals = fe::voxelNormals<PointT>(*tgt_voxels, P.normal_radius_factor * voxel);
     } catch (const std::exception& e) {
       return fail(e.what());

@@ -149,6 +149,16 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
   return nearestIn(query, c, [&](const Cell& n) { return find(n); }, radius_ * radius_, -1, squared_distance);
 }
 
+void RadiusGrid::faceGaps(const Eigen::Vector3d& query, const Cell& c, double* below, double* above) const
+{
+  const std::int64_t cell[3] = {c.x, c.y, c.z};
+  for (int a = 0; a < 3; ++a) {
+    const double lo = static_cast<double>(cell[a]) * radius_;
+    below[a] = (query[a] - lo) * (query[a] - lo);
+    above[a] = (lo + radius_ - query[a]) * (lo + radius_ - query[a]);
+  }
+}
+
 int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double best, int best_index,
                              double* squared_distance) const
 {
@@ -157,12 +167,7 @@ int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double
   // faster than pruning cell by cell. Rows are pruned by their distance in y and z.
   // With a known point the x neighbours join a row only when its distance can reach them.
   double below[3], above[3];
-  const std::int64_t cell[3] = {c.x, c.y, c.z};
-  for (int a = 0; a < 3; ++a) {
-    const double lo = static_cast<double>(cell[a]) * radius_;
-    below[a] = (query[a] - lo) * (query[a] - lo);
-    above[a] = (lo + radius_ - query[a]) * (lo + radius_ - query[a]);
-  }
+  faceGaps(query, c, below, above);
   const bool bounded = best_index >= 0;
   const double reach = best * (1.0 + 1e-9); // slack for the rounding of cell faces and cell assignment
   const std::int64_t x = c.x - lo_.x, y = c.y - lo_.y, z = c.z - lo_.z;
@@ -249,14 +254,8 @@ template <typename Lookup>
 int RadiusGrid::nearestIn(const Eigen::Vector3d& query, const Cell& c, Lookup&& lookup, double best, int best_index,
                           double* squared_distance) const
 {
-  // Squared distance from the query to the lower and upper face of its cell, per axis.
   double below[3], above[3];
-  const std::int64_t cell[3] = {c.x, c.y, c.z};
-  for (int a = 0; a < 3; ++a) {
-    const double lo = static_cast<double>(cell[a]) * radius_;
-    below[a] = (query[a] - lo) * (query[a] - lo);
-    above[a] = (lo + radius_ - query[a]) * (lo + radius_ - query[a]);
-  }
+  faceGaps(query, c, below, above);
   auto scan = [&](Range r) {
     for (std::uint32_t k = r.begin; k < r.end; ++k) {
       const double d2 = (points_[k] - query).squaredNorm();

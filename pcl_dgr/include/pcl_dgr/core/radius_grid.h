@@ -71,6 +71,8 @@ private:
   };
   static std::uint64_t hash(const Cell& c);
   Range find(const Cell& c) const;
+  /// Squared distance from the query to the lower and upper face of its cell, per axis.
+  void faceGaps(const Eigen::Vector3d& query, const Cell& cell, double* below, double* above) const;
   /// The searches start from a best-so-far (`best` squared distance, `best_index`, -1 for none).
   int nearestDense(const Eigen::Vector3d& query, const Cell& cell, double best, int best_index,
                    double* squared_distance) const;

@@ -3,6 +3,7 @@
 
 #include <flann/flann.hpp>
 
+#include <algorithm>
 #include <limits>
 
 namespace pcl_dgr {
@@ -74,6 +75,45 @@ std::vector<int> nearestAny(const FeatureMatrix& a, const FeatureMatrix& b, cons
 }
 
 } // namespace
+
+FeatureMatches matchFeaturesKNearest(const FeatureMatrix& source, const FeatureMatrix& target, int k,
+                                     const std::vector<char>* source_valid, const std::vector<char>* target_valid)
+{
+  if (k < 1)
+    throw std::invalid_argument("k must be at least 1");
+  if (source.rows() > 0 && target.rows() > 0 && source.cols() != target.cols())
+    throw std::invalid_argument("source and target descriptors differ in length (" + std::to_string(source.cols()) +
+                                " vs " + std::to_string(target.cols()) + ")");
+  FeatureMatches matches;
+  const Compact s = compact(source, source_valid), t = compact(target, target_valid);
+  const Eigen::Index ns = s.rows.rows(), nt = t.rows.rows();
+  if (ns == 0 || nt == 0)
+    return matches;
+  const int kk = static_cast<int>(std::min<Eigen::Index>(k, nt));
+  flann::Matrix<float> data(const_cast<float*>(t.rows.data()), static_cast<size_t>(nt), static_cast<size_t>(t.rows.cols()));
+  flann::Index<flann::L2_Simple<float>> index(data, flann::KDTreeSingleIndexParams(15));
+  index.buildIndex();
+  const flann::SearchParams params(-1, 0.0f);
+  std::vector<int> idx(static_cast<size_t>(ns) * static_cast<size_t>(kk), -1);
+  std::vector<float> dist(idx.size(), 0.0f);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (Eigen::Index i = 0; i < ns; ++i) {
+    flann::Matrix<float> query(const_cast<float*>(s.rows.row(i).data()), 1, static_cast<size_t>(s.rows.cols()));
+    flann::Matrix<int> indices(&idx[static_cast<size_t>(i) * static_cast<size_t>(kk)], 1, static_cast<size_t>(kk));
+    flann::Matrix<float> dists(&dist[static_cast<size_t>(i) * static_cast<size_t>(kk)], 1, static_cast<size_t>(kk));
+    index.knnSearch(query, indices, dists, static_cast<size_t>(kk), params);
+  }
+  for (Eigen::Index i = 0; i < ns; ++i)
+    for (int r = 0; r < kk; ++r) {
+      const size_t at = static_cast<size_t>(i) * static_cast<size_t>(kk) + static_cast<size_t>(r);
+      if (idx[at] < 0)
+        continue;
+      matches.source.push_back(s.index[static_cast<size_t>(i)]);
+      matches.target.push_back(t.index[static_cast<size_t>(idx[at])]);
+      matches.squared_distance.push_back(dist[at]);
+    }
+  return matches;
+}
 
 FeatureMatches matchFeatures(const FeatureMatrix& source, const FeatureMatrix& target,
                              const std::vector<char>* source_valid, const std::vector<char>* target_valid,

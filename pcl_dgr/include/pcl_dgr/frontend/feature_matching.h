@@ -65,6 +65,14 @@ FeatureMatches matchFeatures(const FeatureMatrix& source, const FeatureMatrix& t
                              const std::vector<char>* source_valid = nullptr,
                              const std::vector<char>* target_valid = nullptr, const MatchOptions& options = {});
 
+/// @brief For every valid source row, its k nearest valid target rows (fewer when the target has
+/// fewer), nearest first, source by source: the pool SampleConsensusPrerejective's correspondence
+/// randomness draws from. FLANN's exact single k-d tree; does not depend on the thread count.
+/// @throws std::invalid_argument if the descriptor lengths differ or k < 1.
+FeatureMatches matchFeaturesKNearest(const FeatureMatrix& source, const FeatureMatrix& target, int k,
+                                     const std::vector<char>* source_valid = nullptr,
+                                     const std::vector<char>* target_valid = nullptr);
+
 namespace detail {
 template <typename T, typename = void>
 struct HasDescriptorSize : std::false_type {};

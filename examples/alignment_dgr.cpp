@@ -1,9 +1,8 @@
 // alignment_dgr: PCL's tutorial "Robust pose estimation of rigid objects"
 // (doc/tutorials/content/alignment_prerejective.rst) with pcl::DGRRegistration in place of
-// pcl::SampleConsensusPrerejective. The pipeline is the tutorial's, line for line: PointNormal
-// clouds, a 5 mm VoxelGrid, NormalEstimationOMP on the scene, FPFHEstimationOMP (r = 2.5 cm), then
-// the aligner with the tutorial's settings. Headless: the tutorial's visualiser is replaced by
-// --save-aligned.
+// pcl::SampleConsensusPrerejective and nothing else changed: PointNormal clouds, a 5 mm VoxelGrid,
+// NormalEstimationOMP (r = 1 cm) on the scene, FPFHEstimationOMP (r = 2.5 cm), then the aligner
+// with the tutorial's setters. Headless: the tutorial's visualiser is replaced by --save-aligned.
 #include "common/cli.h"
 
 #include <pcl_dgr/io/point_cloud_io.h>
@@ -16,6 +15,8 @@
 #include <pcl/filters/filter.h>
 #include <pcl/filters/voxel_grid.h>
 
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 
 using PointNT = pcl::PointNormal;
@@ -70,17 +71,19 @@ int main(int argc, char** argv)
     grid.setInputCloud(scene_before_downsampling);
     grid.filter(*scene);
 
+    const bool object_has_normals = std::any_of(object->begin(), object->end(), [](const PointNT& p) {
+      return std::isfinite(p.normal_x) && (p.normal_x != 0.0f || p.normal_y != 0.0f || p.normal_z != 0.0f);
+    });
+
     pcl::console::print_highlight("Estimating scene normals...\n");
     pcl::NormalEstimationOMP<PointNT, PointNT> nest;
-    nest.setRadiusSearch(leaf);
-    nest.setInputCloud(scene);
-    nest.setSearchSurface(scene_before_downsampling);
-    nest.compute(*scene);
-    // Unlike chef.pcd, a generic object file has no normals: estimate them the same way.
-    nest.setInputCloud(object);
-    nest.setSearchSurface(object);
     nest.setRadiusSearch(2.0 * leaf);
-    nest.compute(*object);
+    nest.setInputCloud(scene);
+    nest.compute(*scene);
+    if (!object_has_normals) { // chef.pcd has them; a generic object file may not
+      nest.setInputCloud(object);
+      nest.compute(*object);
+    }
 
     pcl::console::print_highlight("Estimating features...\n");
     FeatureEstimationT fest;
@@ -93,18 +96,24 @@ int main(int argc, char** argv)
     fest.compute(*scene_features);
 
     pcl::console::print_highlight("Starting alignment...\n");
-    pcl::DGRRegistration<PointNT, FeatureT> align(pcl_dgr::DGRParameters::forVoxelSize(leaf));
+    pcl::DGRRegistration<PointNT, PointNT, FeatureT> align;
     align.setInputSource(object);
     align.setSourceFeatures(object_features);
     align.setInputTarget(scene);
     align.setTargetFeatures(scene_features);
+    align.setMaximumIterations(50000);               // safeguard hypotheses, at most
+    align.setNumberOfSamples(3);                     // points per hypothesis
+    align.setCorrespondenceRandomness(5);            // draw among the 5 nearest features
+    align.setSimilarityThreshold(0.9f);              // edge-length prerejection
+    align.setMaxCorrespondenceDistance(2.5f * leaf); // inlier threshold
+    align.setInlierFraction(0.25f);                  // required inlier fraction
     {
       pcl::ScopeTime t("Alignment");
       align.align(*object_aligned);
     }
 
     if (!align.hasConverged()) {
-      pcl::console::print_error("Alignment failed: %s\n", align.getResult().message.c_str());
+      pcl::console::print_error("Alignment failed!\n");
       return kNotConverged;
     }
     const Eigen::Matrix4f transformation = align.getFinalTransformation();
@@ -115,7 +124,6 @@ int main(int argc, char** argv)
     pcl::console::print_info("t = < %0.3f, %0.3f, %0.3f >\n", transformation(0, 3), transformation(1, 3), transformation(2, 3));
     pcl::console::print_info("\n");
     pcl::console::print_info("Inliers: %i/%i\n", static_cast<int>(align.getInliers().size()), static_cast<int>(object->size()));
-    pcl::console::print_info("Path: %s (%s)\n", pcl_dgr::core::toString(align.getPath()), align.getResult().message.c_str());
     if (args.has("save-aligned"))
       pcl_dgr::io::savePointCloud(args.get("save-aligned"), *object_aligned);
     return kOk;

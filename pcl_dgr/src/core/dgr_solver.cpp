@@ -13,6 +13,7 @@ const char* toString(RegistrationPath path)
   case RegistrationPath::None: return "none";
   case RegistrationPath::Dgr: return "dgr";
   case RegistrationPath::Safeguard: return "safeguard";
+  case RegistrationPath::Guess: return "guess";
   }
   return "unknown";
 }

@@ -22,6 +22,27 @@ DGRParameters DGRParameters::indoor()
   return p;
 }
 
+DGRParameters DGRParameters::automatic()
+{
+  DGRParameters p = indoor();
+  p.voxel_size = 0.0;
+  // At a scale the presets were not tuned for the final ICP may need more than the reference's 30
+  // iterations (a near-symmetric object turns slowly about its axis); it still stops once the
+  // fitness and RMSE settle.
+  p.icp_max_iterations = 100;
+  return p;
+}
+
+int DGRParameters::safeguardSampleSize() const
+{
+  switch (safeguard_method) {
+  case SafeguardMethod::GuidedRansac: return guided_sample_size;
+  case SafeguardMethod::CorrespondenceRansac: return ransac_sample_size;
+  case SafeguardMethod::Prerejective: return ransac_sample_size;
+  }
+  return ransac_sample_size;
+}
+
 DGRParameters DGRParameters::outdoor()
 {
   DGRParameters p;
@@ -42,7 +63,9 @@ DGRParameters DGRParameters::preset(const std::string& name)
     return indoor();
   if (name == "outdoor")
     return outdoor();
-  throw std::invalid_argument("unknown preset '" + name + "' (expected 'indoor' or 'outdoor')");
+  if (name == "automatic")
+    return automatic();
+  throw std::invalid_argument("unknown preset '" + name + "' (expected 'indoor', 'outdoor' or 'automatic')");
 }
 
 frontend::FrontEndOptions DGRParameters::frontEndOptions() const
@@ -73,7 +96,7 @@ core::DgrSolverOptions DGRParameters::solverOptions() const
   o.consensus_threshold = ransac_threshold_factor * voxel_size;
   o.refinement = refinement;
   o.refinement.quantization_size = refinement_quantization_factor * voxel_size;
-  o.ransac.inlier_threshold = ransac_threshold_factor * voxel_size;
+  o.ransac.inlier_threshold = inlierThreshold(voxel_size);
   o.ransac.max_hypotheses = ransac_max_hypotheses;
   o.ransac.sample_size = ransac_sample_size;
   o.ransac.edge_length_similarity = ransac_edge_length_similarity;
@@ -160,6 +183,13 @@ void DGRParameters::set(const std::string& name, const std::string& v)
     else throw std::invalid_argument("safeguard_method must be 'guided_ransac', 'correspondence_ransac' or 'prerejective'");
   }
   else if (name == "min_safeguard_inliers") min_safeguard_inliers = integer();
+  else if (name == "automatic_voxels_across") automatic_voxels_across = num();
+  else if (name == "inlier_threshold") inlier_threshold = num();
+  else if (name == "correspondence_randomness") correspondence_randomness = integer();
+  else if (name == "inlier_fraction") inlier_fraction = num();
+  else if (name == "safeguard_restarts") safeguard_restarts = integer();
+  else if (name == "min_support_inliers") min_support_inliers = integer();
+  else if (name == "min_support_voxels") min_support_voxels = integer();
   else if (name == "ransac_threshold_factor") ransac_threshold_factor = num();
   else if (name == "ransac_max_hypotheses") ransac_max_hypotheses = integer();
   else if (name == "ransac_sample_size") ransac_sample_size = integer();
@@ -171,7 +201,6 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "guided_uniform_share") guided_uniform_share = num();
   else if (name == "guided_weight_score") guided_weight_score = num();
   else if (name == "guided_min_hypotheses") guided_min_hypotheses = integer();
-  else if (name == "prerejective_iterations") prerejective_iterations = integer();
   else if (name == "use_refinement") use_refinement = flag();
   else if (name == "consensus_hypotheses") consensus_hypotheses = integer();
   else if (name == "refinement_quantization_factor") refinement_quantization_factor = num();
@@ -193,8 +222,22 @@ void DGRParameters::set(const std::string& name, const std::string& v)
 std::string DGRParameters::validate() const
 {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!positive(voxel_size))
-    return "voxel_size must be a positive number";
+  if (!(std::isfinite(voxel_size) && voxel_size >= 0.0))
+    return "voxel_size must be a positive number, or 0 to read it off the clouds";
+  if (!positive(automatic_voxels_across))
+    return "automatic_voxels_across must be positive";
+  if (!(std::isfinite(inlier_threshold) && inlier_threshold >= 0.0))
+    return "inlier_threshold must be a distance >= 0 (0: ransac_threshold_factor x voxel)";
+  if (correspondence_randomness < 1)
+    return "correspondence_randomness must be at least 1";
+  if (safeguard_restarts < 1)
+    return "safeguard_restarts must be at least 1";
+  if (!(inlier_fraction >= 0.0 && inlier_fraction <= 1.0))
+    return "inlier_fraction must lie in [0, 1]";
+  if (min_support_inliers < 0 || min_support_voxels < 0)
+    return "min_support_inliers and min_support_voxels must be >= 0";
+  if (!(ransac_edge_length_similarity >= 0.0 && ransac_edge_length_similarity < 1.0))
+    return "the edge-length similarity must lie in [0, 1)";
   if (!(std::isfinite(max_voxel_ratio) && max_voxel_ratio >= 1.0))
     return "max_voxel_ratio must be at least 1";
   if (!(std::isfinite(fine_icp_min_motion_factor) && fine_icp_min_motion_factor >= 0.0))
@@ -205,8 +248,7 @@ std::string DGRParameters::validate() const
     return "normal and feature radius factors must be positive";
   if (!(std::isfinite(match_approximate_eps) && match_approximate_eps >= 0.0))
     return "match_approximate_eps must be a number >= 0";
-  if (!positive(ransac_threshold_factor) || !positive(refinement_quantization_factor) || !positive(icp_distance_factor) ||
-      !positive(prerejective_distance_factor))
+  if (!positive(ransac_threshold_factor) || !positive(refinement_quantization_factor) || !positive(icp_distance_factor))
     return "distance factors must be positive";
   if (ransac_max_hypotheses <= 0 || ransac_sample_size < 3 || ransac_sample_size > 16 || guided_sample_size < 3 ||
       guided_sample_size > 16)
@@ -224,7 +266,7 @@ std::string DGRParameters::validate() const
     return "verify_inlier_fraction must lie in [0, 1]";
   if (!(min_confidence >= 0.0 && min_confidence <= 1.0))
     return "min_confidence must lie in [0, 1]";
-  if (icp_max_iterations < 0 || prerejective_iterations <= 0 || consensus_hypotheses < 0)
+  if (icp_max_iterations < 0 || consensus_hypotheses < 0)
     return "iteration counts must be positive";
   return {};
 }

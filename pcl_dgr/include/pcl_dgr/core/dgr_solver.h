@@ -25,7 +25,8 @@ namespace core {
 enum class RegistrationPath {
   None,      ///< no pose (bad input, or every estimator failed)
   Dgr,       ///< weighted Procrustes on the network's weights, then robust refinement
-  Safeguard  ///< sample consensus, because the weights said too few correspondences are valid
+  Safeguard, ///< sample consensus, because the weights said too few correspondences are valid
+  Guess      ///< the caller's initial guess, which had more inliers than the estimated pose
 };
 
 const char* toString(RegistrationPath path);

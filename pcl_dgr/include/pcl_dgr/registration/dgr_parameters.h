@@ -21,8 +21,10 @@ enum class SafeguardMethod {
   GuidedRansac,
   /// The reference's safeguard: RANSAC with 80 000 uniformly drawn hypotheses.
   CorrespondenceRansac,
-  /// pcl::SampleConsensusPrerejective on the voxelised clouds and their features. It draws from
-  /// the process-wide rand(), which pcl_dgr does not reseed: not deterministic per seed.
+  /// pcl::SampleConsensusPrerejective on the voxelised clouds and their features, with the
+  /// sampling settings below (iterations, samples, correspondence randomness, similarity, inlier
+  /// threshold and fraction). It draws from the process-wide rand(), which pcl_dgr does not
+  /// reseed: not deterministic per seed. Needs PointSource == PointTarget.
   Prerejective
 };
 
@@ -32,7 +34,11 @@ const char* toString(SafeguardMethod method);
 /// `voxel_size`, so the voxel size enters in one place and every radius follows it.
 struct DGRParameters {
   /// Voxel size of the downsampling (metres); also the unit of the network's 6D coordinates.
+  /// 0: read off the clouds at align() (frontend::chooseVoxelSize(); automatic()).
   double voxel_size = 0.05;
+  /// With voxel_size 0: the voxel resolves the smaller cloud by at least this many voxels across
+  /// its size (and is never finer than the coarser cloud's point spacing).
+  double automatic_voxels_across = 50.0;
   /// Downsample the inputs (first point per voxel). Turn off only for clouds that are already
   /// voxelised at voxel_size and must be used point for point (benchmarks feeding every method
   /// the same points); non-finite points are still dropped.
@@ -72,6 +78,29 @@ struct DGRParameters {
   SafeguardMethod safeguard_method = SafeguardMethod::GuidedRansac;
   int min_safeguard_inliers = 10;
 
+  // The safeguard's sampling, whichever method (pcl::DGRRegistration's PCL setters map here)
+  /// Inlier threshold in metres (setMaxCorrespondenceDistance()): the safeguard's, and that of
+  /// getInliers() and inlier_fraction. 0: ransac_threshold_factor x voxel.
+  double inlier_threshold = 0.0;
+  /// The safeguard draws each sampled correspondence among the k nearest target descriptors of
+  /// its source point (SampleConsensusPrerejective's correspondence randomness); 1: the nearest.
+  int correspondence_randomness = 1;
+  /// With correspondence_randomness > 1: the hypothesis budget is split over this many
+  /// independent restarts, and the restart whose pose lands the most source voxels within the
+  /// inlier threshold of the target wins (SampleConsensusPrerejective's ranking).
+  int safeguard_restarts = 8;
+  /// When > 0, the caller's acceptance rule replaces min_confidence (SampleConsensusPrerejective's
+  /// inlier fraction): hasConverged() needs this fraction of the (indexed) source points within
+  /// the inlier threshold of the target under the pose (and still min_support_inliers and a
+  /// determined geometry).
+  double inlier_fraction = 0.0;
+  /// hasConverged() needs at least this many correspondences within the threshold under the pose:
+  /// a pose supported by a handful of voxels is not evidence, whatever the ratios say.
+  int min_support_inliers = 30;
+  /// hasConverged() needs both clouds to keep at least this many voxels where the pose is found:
+  /// on fewer, the inlier threshold (2 voxels) spans the object and any pose gathers "inliers".
+  int min_support_voxels = 100;
+
   // Correspondence RANSAC safeguard
   double ransac_threshold_factor = 2.0;  ///< inlier threshold = factor x voxel (reference: 2)
   int ransac_max_hypotheses = 80000;     ///< reference: exactly 80 000
@@ -86,14 +115,6 @@ struct DGRParameters {
   double guided_uniform_share = 0.25;    ///< share of uniformly drawn samples
   double guided_weight_score = 1.0;      ///< score = inliers + this x their summed weight
   int guided_min_hypotheses = 1000;
-
-  // Prerejective safeguard (tutorial settings; distances follow the voxel)
-  int prerejective_iterations = 50000;
-  int prerejective_samples = 3;
-  int prerejective_correspondence_randomness = 5;
-  float prerejective_similarity = 0.9f;
-  double prerejective_distance_factor = 2.0;
-  float prerejective_inlier_fraction = 0.25f;
 
   // DGR path
   /// Weighted-consensus hypotheses beside the weighted Procrustes fit (0: the reference).
@@ -126,12 +147,20 @@ struct DGRParameters {
 
   /// @brief Indoor RGB-D fragments (3DMatch-like): 5 cm voxels.
   static DGRParameters indoor();
+  /// @brief The indoor settings with the voxel size read off the clouds at align() (voxel_size 0)
+  /// and a final ICP of up to 100 iterations: pcl::DGRRegistration's default.
+  static DGRParameters automatic();
   /// @brief Outdoor LiDAR scans (KITTI-like): 30 cm voxels.
   static DGRParameters outdoor();
   /// @brief The indoor settings at another voxel size (every distance follows it).
   static DGRParameters forVoxelSize(double voxel_size);
-  /// @brief Preset by name: "indoor" or "outdoor". @throws std::invalid_argument otherwise.
+  /// @brief Preset by name: "indoor", "outdoor" or "automatic". @throws std::invalid_argument otherwise.
   static DGRParameters preset(const std::string& name);
+
+  /// @brief The inlier threshold in metres at `voxel` (inlier_threshold, or the factor x voxel).
+  double inlierThreshold(double voxel) const { return inlier_threshold > 0.0 ? inlier_threshold : ransac_threshold_factor * voxel; }
+  /// @brief Points per hypothesis of the safeguard that safeguard_method selects.
+  int safeguardSampleSize() const;
 
   /// @brief The front end's options (voxel, FPFH radii, matching), shared with training.
   frontend::FrontEndOptions frontEndOptions() const;

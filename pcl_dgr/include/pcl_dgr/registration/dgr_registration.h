@@ -16,38 +16,58 @@ PCL_DGR_API_BEGIN
 namespace pcl {
 
 /** \brief Deep Global Registration (Choy, Dong, Koltun, CVPR 2020): a global, correspondence-based
- * registration that replaces SampleConsensusPrerejective.
+ * registration with the class shape of pcl::SampleConsensusPrerejective, so that code written for
+ * it compiles and works with the class name swapped.
  *
  * align() runs:
- *  1. voxel downsampling of source and target (first point per voxel, voxel size from the parameters);
- *  2. descriptors: FPFH by default, or the ones given with setSourceFeatures()/setTargetFeatures()
+ *  1. the working voxel: DGRParameters::voxel_size, or when it is 0 (the default constructor)
+ *     one read off the clouds (frontend::chooseVoxelSize(): their point spacing and size, moved
+ *     onto the network's 5 cm when within max_voxel_ratio of it);
+ *  2. voxel downsampling of source (the points of setIndices() only) and target;
+ *  3. descriptors: FPFH by default, or the ones given with setSourceFeatures()/setTargetFeatures()
  *     (one per input point; any PCL descriptor type);
- *  3. putative correspondences by exact nearest neighbour in descriptor space (optionally mutual);
- *  4. a weight per correspondence from the weighting stage (setWeighting(): the learned 6D network
+ *  4. putative correspondences by exact nearest neighbour in descriptor space (optionally mutual;
+ *     the safeguard draws from the k nearest, setCorrespondenceRandomness());
+ *  5. a weight per correspondence from the weighting stage (setWeighting(): the learned 6D network
  *     pcl::registration::CorrespondenceRejectorConvNet6D, or none/uniform/oracle);
- *  5. phi(w) = w if w >= tau else 0; if the clipped weights sum to less than max(200, tau_s N) the
+ *  6. phi(w) = w if w >= tau else 0; if the clipped weights sum to less than max(200, tau_s N) the
  *     safeguard (sample consensus) estimates the pose, else weighted Procrustes followed by robust
  *     refinement on SE(3);
- *  6. optionally point-to-point ICP on the downsampled clouds.
+ *  7. optionally point-to-point ICP on the downsampled clouds;
+ *  8. a guess passed to align(output, guess) that is not the identity competes with that pose, as
+ *     in SampleConsensusPrerejective: the one with more inliers is kept.
  *
- * hasConverged() is true only when a pose was estimated from enough support; getResult() says
- * which path produced it, and holds the weights, the correspondences, the time of every stage and
- * the fitness. A guess passed to align(output, guess) pre-transforms the source; the final
- * transformation includes it.
+ * hasConverged() is true only when the pose's own evidence says it is likely right: the
+ * confidence reaches DGRParameters::min_confidence, at least min_support_inliers correspondences
+ * agree with it, and at least the inlier fraction (setInlierFraction()) of the source points lies
+ * within the inlier threshold of the target. getResult() says which path produced the pose, and
+ * holds the weights, the correspondences, the time of every stage and the confidence. `output` is
+ * transformed only when the pose converged (as SampleConsensusPrerejective does); the pose itself
+ * is always available from getFinalTransformation() and getResult().
+ *
+ * Settings of the base classes (README "Coming from SampleConsensusPrerejective"):
+ * | setter | effect |
+ * |---|---|
+ * | setMaximumIterations(n) | the safeguard's hypothesis cap (its confidence stop may end it earlier) |
+ * | setMaxCorrespondenceDistance(d) | the inlier threshold: the safeguard's, getInliers()' and the inlier fraction's |
+ * | setIndices() | only these source points are registered; getInliers() indexes the input cloud |
+ * | setRANSACOutlierRejectionThreshold(), setRANSACIterations(), setTransformationEpsilon(), setTransformationRotationEpsilon(), setEuclideanFitnessEpsilon(), setSearchMethodSource() | no effect (none on SampleConsensusPrerejective either) |
+ * | setSearchMethodTarget() | used by getFitnessScore() only |
  *
  * Bad input (empty or all-NaN clouds, feature counts that do not match the clouds, too few points
  * after downsampling, invalid parameters) leaves hasConverged() false, the identity as the final
  * transformation, `output` untransformed, and a PCL_ERROR plus getResult().message explaining why.
  *
- * \tparam PointT point type of both clouds (needs x, y, z)
+ * \tparam PointSource point type of the source cloud (needs x, y, z)
+ * \tparam PointTarget point type of the target cloud (needs x, y, z)
  * \tparam FeatureT descriptor type; only FPFHSignature33 can be computed internally
  * \author pcl_dgr developers
  * \ingroup registration
  */
-template <typename PointT, typename FeatureT = pcl::FPFHSignature33>
-class DGRRegistration : public Registration<PointT, PointT, float> {
+template <typename PointSource, typename PointTarget = PointSource, typename FeatureT = pcl::FPFHSignature33>
+class DGRRegistration : public Registration<PointSource, PointTarget, float> {
 public:
-  using Base = Registration<PointT, PointT, float>;
+  using Base = Registration<PointSource, PointTarget, float>;
   using typename Base::Matrix4;
   using typename Base::PointCloudSource;
   using typename Base::PointCloudSourceConstPtr;
@@ -55,15 +75,17 @@ public:
   using typename Base::PointCloudTargetConstPtr;
 
   using FeatureCloud = pcl::PointCloud<FeatureT>;
+  using FeatureCloudPtr = typename FeatureCloud::Ptr;
   using FeatureCloudConstPtr = typename FeatureCloud::ConstPtr;
   using WeightingPtr = std::shared_ptr<pcl_dgr::core::InlierWeighting>;
 
-  using Ptr = shared_ptr<DGRRegistration<PointT, FeatureT>>;
-  using ConstPtr = shared_ptr<const DGRRegistration<PointT, FeatureT>>;
+  using Ptr = shared_ptr<DGRRegistration<PointSource, PointTarget, FeatureT>>;
+  using ConstPtr = shared_ptr<const DGRRegistration<PointSource, PointTarget, FeatureT>>;
 
-  /** \brief Indoor preset (5 cm voxels) and the default weighting stage. */
+  /** \brief The indoor settings with the voxel size read off the clouds at align()
+   * (DGRParameters::automatic()), and the default weighting stage. */
   DGRRegistration();
-  /** \brief Explicit parameters (see pcl_dgr::DGRParameters::indoor()/outdoor()). */
+  /** \brief Explicit parameters (see pcl_dgr::DGRParameters::indoor()/outdoor()/automatic()). */
   explicit DGRRegistration(const pcl_dgr::DGRParameters& parameters);
   ~DGRRegistration() override = default;
 
@@ -79,9 +101,37 @@ public:
   void setTargetFeatures(const FeatureCloudConstPtr& features) { target_features_ = features; }
   FeatureCloudConstPtr getTargetFeatures() const { return target_features_; }
 
-  void setParameters(const pcl_dgr::DGRParameters& parameters) { parameters_ = parameters; }
-  const pcl_dgr::DGRParameters& getParameters() const { return parameters_; }
-  /** \brief Voxel size in metres; every radius of the pipeline scales with it. */
+  /** \brief Points per safeguard hypothesis (3 to 16; SampleConsensusPrerejective's meaning). The
+   * DGR path does not sample. */
+  void setNumberOfSamples(int nr_samples)
+  {
+    parameters_.ransac_sample_size = nr_samples;
+    parameters_.guided_sample_size = nr_samples;
+  }
+  int getNumberOfSamples() const { return parameters_.safeguardSampleSize(); }
+  /** \brief The safeguard pairs each source point with one of its k nearest target descriptors
+   * (drawn at random per hypothesis); k = 1: the nearest only. The network always weighs the
+   * nearest: it was trained on nearest-neighbour correspondences. */
+  void setCorrespondenceRandomness(int k) { parameters_.correspondence_randomness = k; }
+  int getCorrespondenceRandomness() const { return parameters_.correspondence_randomness; }
+  /** \brief Edge-length prerejection of the safeguard's samples, in [0, 1): every edge between two
+   * sampled source points and the edge between their matches must be within this ratio. 0: off. */
+  void setSimilarityThreshold(float similarity_threshold)
+  {
+    parameters_.ransac_edge_length_similarity = similarity_threshold;
+  }
+  float getSimilarityThreshold() const { return static_cast<float>(parameters_.ransac_edge_length_similarity); }
+  /** \brief Required fraction, in [0, 1], of the source points (setIndices()' if given) that lie
+   * within the inlier threshold of a target point under the pose, for hasConverged(). */
+  void setInlierFraction(float inlier_fraction) { parameters_.inlier_fraction = inlier_fraction; }
+  float getInlierFraction() const { return static_cast<float>(parameters_.inlier_fraction); }
+
+  /** \brief Replaces every setting; the base classes' maximum iterations and correspondence
+   * distance follow them. */
+  void setParameters(const pcl_dgr::DGRParameters& parameters);
+  /** \brief The settings align() uses, with those made through the base classes' setters. */
+  pcl_dgr::DGRParameters getParameters() const;
+  /** \brief Voxel size in metres (0: read off the clouds); every radius of the pipeline scales with it. */
   void setVoxelSize(double voxel_size) { parameters_.voxel_size = voxel_size; }
   double getVoxelSize() const { return parameters_.voxel_size; }
   void setMutualFilter(bool mutual) { parameters_.mutual_filter = mutual; }
@@ -107,14 +157,22 @@ public:
   /** \brief What the last align() did. */
   const pcl_dgr::DGRResult& getResult() const { return result_; }
   pcl_dgr::core::RegistrationPath getPath() const { return result_.path; }
-  /** \brief Source indices (into the input cloud) of the correspondences that agree with the
-   * final pose within the RANSAC threshold, like SampleConsensusPrerejective::getInliers(). */
+  /** \brief As SampleConsensusPrerejective::getInliers(): indices into the source cloud of the
+   * points (setIndices()' if given) whose nearest target point lies within the inlier threshold
+   * under the final pose. */
   const pcl::Indices& getInliers() const { return inliers_; }
+  /** \brief The number of iterations the last align() ran (as NormalDistributionsTransform's): the
+   * safeguard's hypotheses when it ran, else the robust refinement's iterations. */
+  int getFinalNumIteration() const { return nr_iterations_; }
 
 protected:
   using Base::converged_;
+  using Base::corr_dist_threshold_;
   using Base::final_transformation_;
+  using Base::indices_;
   using Base::input_;
+  using Base::max_iterations_;
+  using Base::nr_iterations_;
   using Base::reg_name_;
   using Base::target_;
   using Base::transformation_;
@@ -124,8 +182,8 @@ protected:
   /** \brief Records a failure: identity, not converged, message and PCL_ERROR. */
   void fail(const std::string& message);
   /// The learned weighting's voxel size when the pose is to be found there and refined at the
-  /// caller's finer voxel (DGRParameters::coarse_to_fine), else 0.
-  double coarseVoxelSize() const;
+  /// finer working voxel (DGRParameters::coarse_to_fine), else 0.
+  double coarseVoxelSize(const pcl_dgr::DGRParameters& parameters) const;
 
   pcl_dgr::DGRParameters parameters_;
   FeatureCloudConstPtr source_features_;
@@ -143,10 +201,10 @@ public:
 #ifdef PCL_NO_PRECOMPILE
 #include <pcl_dgr/registration/impl/dgr_registration.hpp>
 #else
-extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZ, pcl::FPFHSignature33>;
-extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZI, pcl::FPFHSignature33>;
-extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZRGB, pcl::FPFHSignature33>;
-extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointNormal, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZ, pcl::PointXYZ, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZI, pcl::PointXYZI, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZRGB, pcl::PointXYZRGB, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33>;
 #endif
 
 PCL_DGR_API_END

@@ -23,7 +23,9 @@ struct DGRResult {
   Eigen::Matrix4d transformation = Eigen::Matrix4d::Identity(); ///< p_target = T p_source
   std::string message;       ///< why this path, or what failed
 
-  std::size_t num_source_points = 0;  ///< after voxel downsampling at DGRParameters::voxel_size
+  /// The working voxel: DGRParameters::voxel_size, or the one read off the clouds when it is 0.
+  double voxel_size = 0.0;
+  std::size_t num_source_points = 0;  ///< after voxel downsampling at the working voxel
   std::size_t num_target_points = 0;
   /// Voxel size at which the pose was found and the correspondences, inliers, fitness and
   /// confidence are measured: voxel_size, or the network's own for finer voxels (coarse_to_fine).
@@ -42,6 +44,9 @@ struct DGRResult {
   int icp_iterations = 0;             ///< over every ICP level (coarse_to_fine: the global one and the fine ones)
   bool icp_converged = false;
 
+  /// Correspondences within the RANSAC threshold after the final pose (hasConverged() needs
+  /// DGRParameters::min_support_inliers of them).
+  int support_inliers = 0;
   /// Fraction of correspondences within the RANSAC threshold after the final pose.
   double inlier_ratio = 0.0;
   /// Fraction of downsampled source points with a target point within that threshold after the

@@ -240,7 +240,7 @@ bool DGRMultiwayRegistration<PointT>::compute()
     edge.j = pairs[static_cast<std::size_t>(p)].second;
     const auto pair_start = std::chrono::steady_clock::now();
     try {
-      pcl::DGRRegistration<PointT, pcl::FPFHSignature33> dgr;
+      pcl::DGRRegistration<PointT, PointT, pcl::FPFHSignature33> dgr;
       pcl_dgr::DGRParameters pairwise = parameters_.pairwise;
       pairwise.downsample = false; // the fragments are voxelised already
       pairwise.num_threads = 1;

@@ -2,6 +2,7 @@
 
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
+#include <pcl_dgr/core/random.h>
 #include <pcl_dgr/frontend/front_end.h>
 #include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/dgr_registration.h>
@@ -10,12 +11,14 @@
 #include <pcl/console/print.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
 #include <pcl/search/kdtree.h>
+#include <pcl_dgr/frontend/cloud_scale.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <exception>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <type_traits>
@@ -96,14 +99,11 @@ private:
 };
 
 template <typename PointT>
-Eigen::Matrix3Xd gatherPoints(const pcl::PointCloud<PointT>& cloud, const std::vector<int>& indices,
-                              const Eigen::Matrix4d& transform)
+Eigen::Matrix3Xd gatherPoints(const pcl::PointCloud<PointT>& cloud, const std::vector<int>& indices)
 {
   Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(indices.size()));
-  const Eigen::Matrix3d R = transform.topLeftCorner<3, 3>();
-  const Eigen::Vector3d t = transform.topRightCorner<3, 1>();
   for (std::size_t k = 0; k < indices.size(); ++k)
-    m.col(static_cast<Eigen::Index>(k)) = R * cloud[indices[k]].getVector3fMap().template cast<double>() + t;
+    m.col(static_cast<Eigen::Index>(k)) = cloud[indices[k]].getVector3fMap().template cast<double>();
   return m;
 }
 
@@ -114,6 +114,37 @@ Eigen::Matrix3Xd gatherAll(const pcl::PointCloud<PointT>& cloud)
   for (std::size_t k = 0; k < cloud.size(); ++k)
     m.col(static_cast<Eigen::Index>(k)) = cloud[k].getVector3fMap().template cast<double>();
   return m;
+}
+
+/// The finite points of `cloud` among `indices` (all when null), as columns, with their indices.
+template <typename PointT>
+Eigen::Matrix3Xd gatherFinite(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices, pcl::Indices& kept)
+{
+  kept.clear();
+  const std::size_t n = indices ? indices->size() : cloud.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto i = indices ? (*indices)[k] : static_cast<pcl::index_t>(k);
+    const PointT& p = cloud[static_cast<std::size_t>(i)];
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
+      kept.push_back(i);
+  }
+  return gatherPoints(cloud, kept);
+}
+
+/// Largest |coordinate| and largest bounding-box side of a cloud's finite points.
+template <typename PointT>
+std::pair<double, double> extentAndSide(const pcl::PointCloud<PointT>& cloud)
+{
+  double extent = 0.0;
+  Eigen::Array3d lo = Eigen::Array3d::Constant(std::numeric_limits<double>::max()), hi = -lo;
+  for (const auto& p : cloud.points)
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
+      const Eigen::Array3d q(p.x, p.y, p.z);
+      lo = lo.min(q);
+      hi = hi.max(q);
+      extent = std::max(extent, q.abs().maxCoeff());
+    }
+  return {extent, (hi >= lo).all() ? (hi - lo).maxCoeff() : 0.0};
 }
 
 /// ICP levels from a coarse voxel to a fine one: coarse / 2, coarse / 4, ... while more than 1.5x
@@ -127,6 +158,27 @@ inline std::vector<double> fineIcpLevels(double coarse, double fine)
   return levels;
 }
 
+/// Indices (among `indices`, all when null) of the source points whose nearest target point lies
+/// within `threshold` under `pose`: SampleConsensusPrerejective's inliers.
+template <typename PointSource>
+pcl::Indices pointInliers(const pcl::PointCloud<PointSource>& source, const pcl::Indices* indices,
+                          const pcl_dgr::core::RadiusGrid& target_grid, const Eigen::Matrix4d& pose)
+{
+  pcl::Indices kept;
+  const Eigen::Matrix3Xd pts = gatherFinite(source, indices, kept);
+  const Eigen::Matrix3d R = pose.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = pose.topRightCorner<3, 1>();
+  std::vector<char> inlier(kept.size(), 0);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index k = 0; k < pts.cols(); ++k)
+    inlier[static_cast<std::size_t>(k)] = target_grid.nearest(R * pts.col(k) + t) >= 0;
+  pcl::Indices out;
+  for (std::size_t k = 0; k < kept.size(); ++k)
+    if (inlier[k])
+      out.push_back(kept[k]);
+  return out;
+}
+
 template <typename PointT>
 void transformCloud(const pcl::PointCloud<PointT>& in, pcl::PointCloud<PointT>& out, const Eigen::Matrix4f& T)
 {
@@ -138,35 +190,60 @@ void transformCloud(const pcl::PointCloud<PointT>& in, pcl::PointCloud<PointT>& 
 
 } // namespace dgr_detail
 
-template <typename PointT, typename FeatureT>
-DGRRegistration<PointT, FeatureT>::DGRRegistration() : DGRRegistration(pcl_dgr::DGRParameters::indoor())
+#define PCL_DGR_TPL template <typename PointSource, typename PointTarget, typename FeatureT>
+#define PCL_DGR_CLASS DGRRegistration<PointSource, PointTarget, FeatureT>
+
+PCL_DGR_TPL
+PCL_DGR_CLASS::DGRRegistration() : DGRRegistration(pcl_dgr::DGRParameters::automatic())
 {
 }
 
-template <typename PointT, typename FeatureT>
-DGRRegistration<PointT, FeatureT>::DGRRegistration(const pcl_dgr::DGRParameters& parameters)
-    : parameters_(parameters), weighting_(pcl_dgr::defaultWeighting())
+PCL_DGR_TPL
+PCL_DGR_CLASS::DGRRegistration(const pcl_dgr::DGRParameters& parameters) : weighting_(pcl_dgr::defaultWeighting())
 {
   reg_name_ = "DGRRegistration";
-  this->setSearchMethodTarget(pcl::make_shared<dgr_detail::LazyKdTree<PointT>>());
+  this->setSearchMethodTarget(pcl::make_shared<dgr_detail::LazyKdTree<PointTarget>>());
+  setParameters(parameters);
 }
 
-template <typename PointT, typename FeatureT>
-void DGRRegistration<PointT, FeatureT>::setInputSource(const PointCloudSourceConstPtr& cloud)
+PCL_DGR_TPL
+void PCL_DGR_CLASS::setParameters(const pcl_dgr::DGRParameters& parameters)
+{
+  parameters_ = parameters;
+  max_iterations_ = parameters.ransac_max_hypotheses;
+  corr_dist_threshold_ = parameters.inlier_threshold > 0.0 ? parameters.inlier_threshold
+                                                            : std::sqrt(std::numeric_limits<double>::max());
+}
+
+PCL_DGR_TPL
+pcl_dgr::DGRParameters PCL_DGR_CLASS::getParameters() const
+{
+  // The base classes' setters write these two members; PCL's default distance (sqrt of the
+  // largest double, "everything is an inlier") means "not given": the threshold follows the voxel.
+  pcl_dgr::DGRParameters P = parameters_;
+  P.ransac_max_hypotheses = max_iterations_;
+  P.inlier_threshold = std::isfinite(corr_dist_threshold_) && corr_dist_threshold_ > 0.0 && corr_dist_threshold_ < 1e30
+                           ? corr_dist_threshold_
+                           : 0.0;
+  return P;
+}
+
+PCL_DGR_TPL
+void PCL_DGR_CLASS::setInputSource(const PointCloudSourceConstPtr& cloud)
 {
   this->source_cloud_updated_ = true;
-  pcl::PCLBase<PointT>::setInputCloud(cloud);
+  pcl::PCLBase<PointSource>::setInputCloud(cloud);
 }
 
-template <typename PointT, typename FeatureT>
-void DGRRegistration<PointT, FeatureT>::setInputTarget(const PointCloudTargetConstPtr& cloud)
+PCL_DGR_TPL
+void PCL_DGR_CLASS::setInputTarget(const PointCloudTargetConstPtr& cloud)
 {
   target_ = cloud;
   this->target_cloud_updated_ = true;
 }
 
-template <typename PointT, typename FeatureT>
-void DGRRegistration<PointT, FeatureT>::fail(const std::string& message)
+PCL_DGR_TPL
+void PCL_DGR_CLASS::fail(const std::string& message)
 {
   converged_ = false;
   final_transformation_.setIdentity();
@@ -178,18 +255,17 @@ void DGRRegistration<PointT, FeatureT>::fail(const std::string& message)
   PCL_ERROR("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), message.c_str());
 }
 
-template <typename PointT, typename FeatureT>
-double DGRRegistration<PointT, FeatureT>::coarseVoxelSize() const
+PCL_DGR_TPL
+double PCL_DGR_CLASS::coarseVoxelSize(const pcl_dgr::DGRParameters& P) const
 {
-  const pcl_dgr::DGRParameters& P = parameters_;
   if (!P.coarse_to_fine || !P.downsample || !P.use_icp || P.icp_max_iterations <= 0 || !weighting_)
     return 0.0;
   const double trained = weighting_->trainedVoxelSize();
   return trained > 0.0 && P.voxel_size * P.max_voxel_ratio < trained ? trained : 0.0;
 }
 
-template <typename PointT, typename FeatureT>
-void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& output, const Matrix4& guess)
+PCL_DGR_TPL
+void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix4& guess)
 {
   using pcl_dgr::core::RegistrationPath;
   using pcl_dgr::core::ScopedStageTimer;
@@ -197,11 +273,12 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
 
   result_ = pcl_dgr::DGRResult{};
   inliers_.clear();
+  nr_iterations_ = 0;
   ScopedStageTimer total_timer(result_.timings, "total");
-  const dgr_detail::ScopedOmpThreads threads(parameters_.num_threads);
-  const double fine_voxel = parameters_.voxel_size; // the caller's: the final ICP runs at it
+  pcl_dgr::DGRParameters P = getParameters(); // the global stage's parameters
+  const dgr_detail::ScopedOmpThreads threads(P.num_threads);
 
-  if (const std::string problem = parameters_.validate(); !problem.empty())
+  if (const std::string problem = P.validate(); !problem.empty())
     return fail("invalid parameters: " + problem);
   if (!input_ || input_->empty())
     return fail("the source cloud is empty");
@@ -223,22 +300,41 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
                   "setTargetFeatures()");
   }
 
+  // setIndices(): only those source points take part; every index reported stays an index into input_.
+  const pcl::Indices* subset = indices_ && !this->fake_indices_ ? indices_.get() : nullptr;
+  if (subset) {
+    for (const auto i : *subset)
+      if (i < 0 || static_cast<std::size_t>(i) >= input_->size())
+        return fail("setIndices() holds index " + std::to_string(i) + ", outside the source cloud of " +
+                    std::to_string(input_->size()) + " points");
+    if (subset->empty())
+      return fail("setIndices() selects no source point");
+  }
+  const PointCloudSourceConstPtr source_points =
+      subset ? PointCloudSourceConstPtr(pcl::make_shared<PointCloudSource>(*input_, *subset)) : input_;
+  const auto toInput = [&](pcl::index_t k) { return subset ? (*subset)[static_cast<std::size_t>(k)] : k; };
+
+  // The working voxel: the caller's, or read off the clouds (moved onto the network's voxel when
+  // near it, so that the network can be used).
+  if (P.voxel_size == 0.0) {
+    ScopedStageTimer t(result_.timings, "scale");
+    fe::VoxelChoice choice;
+    choice.voxels_across = P.automatic_voxels_across;
+    choice.preferred_voxel = weighting_ ? weighting_->trainedVoxelSize() : 0.0;
+    choice.snap_ratio = P.max_voxel_ratio;
+    P.voxel_size = fe::chooseVoxelSize(fe::measureCloudScale(*source_points), fe::measureCloudScale(*target_), choice);
+    if (!(P.voxel_size > 0.0))
+      return fail("no voxel size can be read off the clouds (each needs at least 4 distinct finite points): "
+                  "set one with setVoxelSize()");
+  }
+  const double fine_voxel = P.voxel_size; // the working voxel: the final ICP runs at it
+  result_.voxel_size = fine_voxel;
+
   // Coordinates must fit the integer voxel grid (and the network's 6D grid) at this voxel size.
   {
-    double extent = 0.0;
-    double side[2] = {0.0, 0.0}; // largest side of each cloud's bounding box
-    int c = 0;
-    for (const auto* cloud : {&*input_, &*target_}) {
-      Eigen::Array3d lo = Eigen::Array3d::Constant(std::numeric_limits<double>::max()), hi = -lo;
-      for (const auto& p : cloud->points)
-        if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
-          const Eigen::Array3d q(p.x, p.y, p.z);
-          lo = lo.min(q);
-          hi = hi.max(q);
-          extent = std::max(extent, q.abs().maxCoeff());
-        }
-      side[c++] = (hi >= lo).all() ? (hi - lo).maxCoeff() : 0.0;
-    }
+    const auto [src_extent, src_side] = dgr_detail::extentAndSide(*source_points);
+    const auto [tgt_extent, tgt_side] = dgr_detail::extentAndSide(*target_);
+    const double extent = std::max(src_extent, tgt_extent);
     if (extent / fine_voxel > pcl_dgr::frontend::kMaxVoxelIndex) {
       std::ostringstream reason;
       reason << "coordinates up to " << extent << " m at a voxel size of " << fine_voxel
@@ -247,32 +343,31 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       return fail(reason.str());
     }
     // A cloud without two distinct finite points is reported after voxelisation, with the counts.
-    if (std::min(side[0], side[1]) > 0.0 && std::min(side[0], side[1]) < 2.0 * fine_voxel) {
+    if (std::min(src_side, tgt_side) > 0.0 && std::min(src_side, tgt_side) < 2.0 * fine_voxel) {
       std::ostringstream reason;
-      reason << "the voxel size " << fine_voxel << " m is too large for the clouds (source " << side[0] << " m, target "
-             << side[1] << " m across): each needs several voxels across; use a smaller voxel size";
+      reason << "the voxel size " << fine_voxel << " m is too large for the clouds (source " << src_side << " m, target "
+             << tgt_side << " m across): each needs several voxels across; use a smaller voxel size";
       return fail(reason.str());
     }
   }
 
   // 1. Voxel downsampling (first point per voxel, as the reference), at the voxel size where the
-  // pose is found: the caller's, or for fine voxels the learned weighting's own (coarse to fine).
-  pcl_dgr::DGRParameters P = parameters_; // the global stage's parameters
-  pcl::Indices src_keep, tgt_keep;
+  // pose is found: the working one, or for fine voxels the learned weighting's own (coarse to fine).
+  pcl::Indices src_keep, tgt_keep; // src_keep: into source_points
   {
     ScopedStageTimer t(result_.timings, "voxelize");
-    if (const double coarse = coarseVoxelSize(); coarse > 0.0) {
-      src_keep = fe::voxelDownsampleIndices(*input_, coarse);
+    if (const double coarse = coarseVoxelSize(P); coarse > 0.0) {
+      src_keep = fe::voxelDownsampleIndices(*source_points, coarse);
       tgt_keep = fe::voxelDownsampleIndices(*target_, coarse);
       if (std::min(src_keep.size(), tgt_keep.size()) >= static_cast<std::size_t>(P.coarse_min_points))
         P.voxel_size = coarse;
     }
     if (P.voxel_size == fine_voxel) {
       if (P.downsample) {
-        src_keep = fe::voxelDownsampleIndices(*input_, fine_voxel);
+        src_keep = fe::voxelDownsampleIndices(*source_points, fine_voxel);
         tgt_keep = fe::voxelDownsampleIndices(*target_, fine_voxel);
       } else {
-        src_keep = fe::finiteIndices(*input_);
+        src_keep = fe::finiteIndices(*source_points);
         tgt_keep = fe::finiteIndices(*target_);
       }
     }
@@ -285,8 +380,11 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   if (src_keep.size() < 3 || tgt_keep.size() < 3)
     return fail("too few finite points after voxel downsampling (source " + std::to_string(src_keep.size()) +
                 ", target " + std::to_string(tgt_keep.size()) + ", need at least 3 each)");
-  auto src_voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*input_, src_keep);
-  auto tgt_voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*target_, tgt_keep);
+  pcl::Indices src_input(src_keep.size()); // src_keep as indices into input_
+  for (std::size_t k = 0; k < src_keep.size(); ++k)
+    src_input[k] = toInput(src_keep[k]);
+  auto src_voxels = pcl::make_shared<PointCloudSource>(*input_, src_input);
+  auto tgt_voxels = pcl::make_shared<PointCloudTarget>(*target_, tgt_keep);
 
   // 2. Descriptors: the user's (one per input point), or FPFH on the voxels, whose normals are
   // oriented by a rule that does not depend on the frame unless the parameters say otherwise.
@@ -295,13 +393,13 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   std::vector<Eigen::Vector3f> tgt_normals; // for the confidence: how well the overlap constrains the pose
   fe::FeatureMatrix src_desc, tgt_desc;
   if (source_features_) {
-    src_features = pcl::make_shared<FeatureCloud>(*source_features_, src_keep);
+    src_features = pcl::make_shared<FeatureCloud>(*source_features_, src_input);
     tgt_features = pcl::make_shared<FeatureCloud>(*target_features_, tgt_keep);
     try {
       src_desc = fe::toFeatureMatrix(*src_features, &src_valid);
       tgt_desc = fe::toFeatureMatrix(*tgt_features, &tgt_valid);
       ScopedStageTimer t(result_.timings, "normals"); // FPFH computes them on the way otherwise
-      tgt_normals = fe::voxelNormals<PointT>(*tgt_voxels, P.normal_radius_factor * voxel);
+      tgt_normals = fe::voxelNormals<PointTarget>(*tgt_voxels, P.normal_radius_factor * voxel);
     } catch (const std::exception& e) {
       return fail(e.what());
     }
@@ -310,11 +408,11 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
     try {
       {
         ScopedStageTimer t(result_.timings, "features_source");
-        src_features = fe::computeFpfh<PointT>(src_voxels, fo, &src_valid, &src_desc);
+        src_features = fe::computeFpfh<PointSource>(src_voxels, fo, &src_valid, &src_desc);
       }
       {
         ScopedStageTimer t(result_.timings, "features_target");
-        tgt_features = fe::computeFpfh<PointT>(tgt_voxels, fo, &tgt_valid, &tgt_desc, &tgt_normals);
+        tgt_features = fe::computeFpfh<PointTarget>(tgt_voxels, fo, &tgt_valid, &tgt_desc, &tgt_normals);
       }
     } catch (const std::exception& e) {
       return fail(std::string("FPFH failed: ") + e.what());
@@ -348,9 +446,8 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
     return fail("fewer than 3 putative correspondences (" + std::to_string(matches.size()) +
                 "): the descriptors are invalid or the clouds too small");
 
-  const Eigen::Matrix4d guess_d = guess.template cast<double>();
-  const Eigen::Matrix3Xd src_pts = dgr_detail::gatherPoints(*src_voxels, matches.source, guess_d);
-  const Eigen::Matrix3Xd tgt_pts = dgr_detail::gatherPoints(*tgt_voxels, matches.target, Eigen::Matrix4d::Identity());
+  const Eigen::Matrix3Xd src_pts = dgr_detail::gatherPoints(*src_voxels, matches.source);
+  const Eigen::Matrix3Xd tgt_pts = dgr_detail::gatherPoints(*tgt_voxels, matches.target);
 
   // 4. Weights. A learned stage far from its training voxel size sees coordinates it never saw:
   // its weights are not used, and the safeguard decides.
@@ -365,7 +462,7 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
       note << "the network was trained at " << weighting_->trainedVoxelSize() << " m voxels and is not used at " << voxel
            << " m (max_voxel_ratio " << P.max_voxel_ratio << "): the safeguard decides; ";
       weighting_note = note.str();
-      PCL_WARN("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), weighting_note.c_str());
+      PCL_DEBUG("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), weighting_note.c_str());
       result_.weighting += " (not used)";
       use_weighting = false;
     }
@@ -387,169 +484,308 @@ void DGRRegistration<PointT, FeatureT>::computeTransformation(PointCloudSource& 
   }
 
   // 5. DGR path or safeguard.
+  const pcl_dgr::core::DgrSolverOptions solver_options = P.solverOptions();
   pcl_dgr::core::SafeguardFunction safeguard;
+  // The safeguard's pool when it draws among the k nearest descriptors (correspondence randomness).
+  Eigen::Matrix3Xd pool_src, pool_tgt;
+  std::vector<float> pool_weights;
   if (P.safeguard_method == pcl_dgr::SafeguardMethod::Prerejective) {
-    safeguard = [&](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
-      pcl_dgr::core::SafeguardOutcome out;
-      out.method = "prerejective";
-      // Prerejective re-matches descriptors itself; NaN descriptors must not reach its k-d tree.
-      auto select = [](const pcl::PointCloud<PointT>& pts, const FeatureCloud& feats, const std::vector<char>& ok,
-                       const Eigen::Matrix4d& T, pcl::PointCloud<PointT>& out_pts, FeatureCloud& out_feats) {
-        const Eigen::Matrix3f R = T.topLeftCorner<3, 3>().cast<float>();
-        const Eigen::Vector3f tr = T.topRightCorner<3, 1>().cast<float>();
-        for (std::size_t i = 0; i < pts.size(); ++i)
-          if (ok[i]) {
-            PointT p = pts[i];
-            p.getVector3fMap() = R * pts[i].getVector3fMap() + tr;
-            out_pts.push_back(p);
-            out_feats.push_back(feats[i]);
-          }
+    if constexpr (std::is_same_v<PointSource, PointTarget>) {
+      safeguard = [&](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
+        pcl_dgr::core::SafeguardOutcome out;
+        out.method = "prerejective";
+        // Prerejective re-matches descriptors itself; NaN descriptors must not reach its k-d tree.
+        auto select = [](const PointCloudSource& pts, const FeatureCloud& feats, const std::vector<char>& ok,
+                         PointCloudSource& out_pts, FeatureCloud& out_feats) {
+          for (std::size_t i = 0; i < pts.size(); ++i)
+            if (ok[i]) {
+              out_pts.push_back(pts[i]);
+              out_feats.push_back(feats[i]);
+            }
+        };
+        auto s = pcl::make_shared<PointCloudSource>();
+        auto t = pcl::make_shared<PointCloudSource>();
+        auto sf = pcl::make_shared<FeatureCloud>();
+        auto tf = pcl::make_shared<FeatureCloud>();
+        select(*src_voxels, *src_features, src_valid, *s, *sf);
+        select(*tgt_voxels, *tgt_features, tgt_valid, *t, *tf);
+        pcl::SampleConsensusPrerejective<PointSource, PointSource, FeatureT> sac;
+        sac.setInputSource(s);
+        sac.setSourceFeatures(sf);
+        sac.setInputTarget(t);
+        sac.setTargetFeatures(tf);
+        sac.setMaximumIterations(P.ransac_max_hypotheses);
+        sac.setNumberOfSamples(P.ransac_sample_size);
+        sac.setCorrespondenceRandomness(P.correspondence_randomness);
+        sac.setSimilarityThreshold(static_cast<float>(P.ransac_edge_length_similarity));
+        sac.setMaxCorrespondenceDistance(P.inlierThreshold(voxel));
+        sac.setInlierFraction(static_cast<float>(P.inlier_fraction));
+        // SampleConsensusPrerejective draws from the process-wide rand(); reseeding it would change
+        // the caller's random state, so this option is not deterministic per seed (README).
+        PointCloudSource aligned;
+        sac.align(aligned);
+        out.ok = sac.hasConverged();
+        out.hypotheses = P.ransac_max_hypotheses;
+        out.transform = pcl_dgr::core::RigidTransform::fromMatrix(sac.getFinalTransformation().template cast<double>());
+        out.num_inliers = static_cast<int>(sac.getInliers().size());
+        out.fitness = s->empty() ? 0.0 : static_cast<double>(out.num_inliers) / s->size();
+        if (!out.ok)
+          out.message = "SampleConsensusPrerejective did not converge";
+        return out;
       };
-      auto s = pcl::make_shared<pcl::PointCloud<PointT>>();
-      auto t = pcl::make_shared<pcl::PointCloud<PointT>>();
-      auto sf = pcl::make_shared<FeatureCloud>();
-      auto tf = pcl::make_shared<FeatureCloud>();
-      select(*src_voxels, *src_features, src_valid, guess_d, *s, *sf);
-      select(*tgt_voxels, *tgt_features, tgt_valid, Eigen::Matrix4d::Identity(), *t, *tf);
-      pcl::SampleConsensusPrerejective<PointT, PointT, FeatureT> sac;
-      sac.setInputSource(s);
-      sac.setSourceFeatures(sf);
-      sac.setInputTarget(t);
-      sac.setTargetFeatures(tf);
-      sac.setMaximumIterations(P.prerejective_iterations);
-      sac.setNumberOfSamples(P.prerejective_samples);
-      sac.setCorrespondenceRandomness(P.prerejective_correspondence_randomness);
-      sac.setSimilarityThreshold(P.prerejective_similarity);
-      sac.setMaxCorrespondenceDistance(P.prerejective_distance_factor * voxel);
-      sac.setInlierFraction(P.prerejective_inlier_fraction);
-      // SampleConsensusPrerejective draws from the process-wide rand(); reseeding it would change
-      // the caller's random state, so this option is not deterministic per seed (README).
-      pcl::PointCloud<PointT> aligned;
-      sac.align(aligned);
-      out.ok = sac.hasConverged();
-      out.transform = pcl_dgr::core::RigidTransform::fromMatrix(sac.getFinalTransformation().template cast<double>());
-      out.num_inliers = static_cast<int>(sac.getInliers().size());
-      out.fitness = s->empty() ? 0.0 : static_cast<double>(out.num_inliers) / s->size();
-      if (!out.ok)
-        out.message = "SampleConsensusPrerejective did not converge";
-      return out;
+    } else {
+      return fail("the prerejective safeguard needs the same point type for source and target "
+                  "(PCL 1.13's SampleConsensusPrerejective)");
+    }
+  } else if (P.correspondence_randomness > 1) {
+    fe::FeatureMatches pool;
+    {
+      ScopedStageTimer t(result_.timings, "matching_k_nearest");
+      try {
+        pool = fe::matchFeaturesKNearest(src_desc, tgt_desc, P.correspondence_randomness, &src_valid, &tgt_valid);
+      } catch (const std::exception& e) {
+        return fail(std::string("feature matching failed: ") + e.what());
+      }
+    }
+    pool_src = dgr_detail::gatherPoints(*src_voxels, pool.source);
+    pool_tgt = dgr_detail::gatherPoints(*tgt_voxels, pool.target);
+    // The network weighs each source point's nearest match; the other k - 1 are drawn by the
+    // safeguard's uniform share only.
+    if (!weights.empty() && solver_options.guided_safeguard) {
+      std::vector<float> nearest_weight(src_voxels->size(), 0.0f);
+      std::vector<int> nearest_target(src_voxels->size(), -1);
+      for (std::size_t k = 0; k < matches.size(); ++k) {
+        const float w = weights[k];
+        nearest_weight[static_cast<std::size_t>(matches.source[k])] =
+            w >= solver_options.policy.weight_threshold ? w : 0.0f;
+        nearest_target[static_cast<std::size_t>(matches.source[k])] = matches.target[k];
+      }
+      pool_weights.resize(pool.size(), 0.0f);
+      for (std::size_t k = 0; k < pool.size(); ++k)
+        if (nearest_target[static_cast<std::size_t>(pool.source[k])] == pool.target[k])
+          pool_weights[k] = nearest_weight[static_cast<std::size_t>(pool.source[k])];
+    }
+    // Drawn among k candidates, most correspondences are wrong and their inlier count ranks
+    // hypotheses poorly; as SampleConsensusPrerejective, rank by the source voxels that land on
+    // the target instead. The hypothesis budget is split over independent restarts, each one's
+    // best pose a candidate.
+    safeguard = [&](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
+      const Eigen::Matrix3Xd src_cloud = dgr_detail::gatherAll(*src_voxels);
+      const pcl_dgr::core::RadiusGrid grid(dgr_detail::gatherAll(*tgt_voxels), P.inlierThreshold(voxel));
+
+      const Eigen::Matrix3Xd tgt_cloud = dgr_detail::gatherAll(*tgt_voxels);
+      // Each candidate is scored where ICP takes it, so that a rough sample near the right pose
+      // is not beaten by a tighter one near a wrong pose.
+      const auto landed = [&](pcl_dgr::core::RigidTransform& pose) {
+        if (P.use_icp && P.icp_max_iterations > 0) {
+          pcl_dgr::core::IcpOptions io;
+          io.max_correspondence_distance = P.icp_distance_factor * voxel;
+          io.max_iterations = P.icp_max_iterations;
+          const pcl_dgr::core::IcpResult icp = pcl_dgr::core::pointToPointIcp(src_cloud, tgt_cloud, pose, io);
+          if (icp.ok)
+            pose = icp.transform;
+        }
+        int n = 0;
+        for (Eigen::Index k = 0; k < src_cloud.cols(); ++k)
+          n += grid.nearest(pose.apply(src_cloud.col(k))) >= 0;
+        return n;
+      };
+      pcl_dgr::core::RansacOptions ro = solver_options.ransac;
+      const int restarts = std::max(1, std::min(P.safeguard_restarts, ro.max_hypotheses / 1000));
+      ro.max_hypotheses = std::max(1, ro.max_hypotheses / restarts);
+      // The inlier ratio of a k-candidate pool says little about the chance of a better sample:
+      // spend the whole budget, as SampleConsensusPrerejective spends its iterations.
+      ro.confidence = 1.0;
+      pcl_dgr::core::SafeguardOutcome best;
+      int best_landed = -1, hypotheses = 0;
+      for (int r = 0; r < restarts; ++r) {
+        ro.seed = pcl_dgr::core::CounterRng(P.seed, static_cast<std::uint64_t>(r)).next();
+        pcl_dgr::core::SafeguardOutcome out =
+            pcl_dgr::core::ransacSafeguard(pool_src, pool_tgt, ro, pool_weights.empty() ? nullptr : &pool_weights);
+        hypotheses += out.hypotheses;
+        const int n = out.ok ? landed(out.transform) : -1;
+        if (n > best_landed) {
+          best_landed = n;
+          best = std::move(out);
+        }
+      }
+      best.hypotheses = hypotheses;
+      return best;
     };
   }
-  const pcl_dgr::core::DgrSolution solution = pcl_dgr::core::solveDgr(src_pts, tgt_pts, weights, P.solverOptions(), safeguard);
+  const pcl_dgr::core::DgrSolution solution = pcl_dgr::core::solveDgr(src_pts, tgt_pts, weights, solver_options, safeguard);
   result_.timings.append(solution.timings);
   result_.weights = solution.weights;
   result_.weight_sum = solution.weight_sum;
   result_.num_valid_weights = solution.num_valid;
   result_.refinement_iterations = solution.refinement.iterations;
-  if (solution.path == RegistrationPath::Safeguard || !solution.safeguard.method.empty()) {
+  const bool safeguard_ran = solution.path == RegistrationPath::Safeguard || !solution.safeguard.method.empty();
+  if (safeguard_ran) {
     result_.safeguard_method = solution.safeguard.method;
     result_.safeguard_inliers = solution.safeguard.num_inliers;
   }
+  nr_iterations_ = safeguard_ran ? solution.safeguard.hypotheses : solution.refinement.iterations;
   result_.correspondences.resize(matches.size());
   for (std::size_t k = 0; k < matches.size(); ++k) {
     auto& c = result_.correspondences[k];
-    c.index_query = src_keep[static_cast<std::size_t>(matches.source[k])];
+    c.index_query = src_input[static_cast<std::size_t>(matches.source[k])];
     c.index_match = tgt_keep[static_cast<std::size_t>(matches.target[k])];
     c.weight = solution.weights.empty() ? 0.0f : solution.weights[k];
   }
-  if (!solution.converged) {
-    fail("no pose: " + solution.message);
-    return;
-  }
+  // As in SampleConsensusPrerejective, a guess other than the identity is a hypothesis of its own.
+  const bool guess_competes = !guess.isApprox(Matrix4::Identity(), 0.01f);
+  if (!solution.converged && !guess_competes)
+    return fail("no pose: " + solution.message);
 
-  Eigen::Matrix4d T = solution.transform.matrix() * guess_d;
-
-  // 6. Optional ICP on the downsampled clouds (from the original source frame).
+  Eigen::Matrix4d T = solution.transform.matrix();
   const Eigen::Matrix3Xd src_all = dgr_detail::gatherAll(*src_voxels);
   const Eigen::Matrix3Xd tgt_all = dgr_detail::gatherAll(*tgt_voxels);
-  if (P.use_icp && P.icp_max_iterations > 0) {
-    ScopedStageTimer t(result_.timings, "icp");
-    pcl_dgr::core::IcpOptions io;
-    io.max_correspondence_distance = P.icp_distance_factor * voxel;
-    io.max_iterations = P.icp_max_iterations;
-    const pcl_dgr::core::IcpResult icp =
-        pcl_dgr::core::pointToPointIcp(src_all, tgt_all, pcl_dgr::core::RigidTransform::fromMatrix(T), io);
-    result_.icp_converged = icp.ok;
-    result_.icp_iterations = icp.iterations;
-    if (icp.ok)
-      T = icp.transform.matrix();
-  }
-
-  // 6b. Coarse to fine: ICP on the caller's voxels, the voxel halved from level to level (a pose
-  // right to a coarse voxel is too far off for 2 x a fine voxel in one step).
-  if (coarse_to_fine) {
-    pcl::Indices src_fine, tgt_fine;
-    {
-      ScopedStageTimer t(result_.timings, "voxelize_fine");
-      src_fine = fe::voxelDownsampleIndices(*input_, fine_voxel);
-      tgt_fine = fe::voxelDownsampleIndices(*target_, fine_voxel);
-    }
-    result_.num_source_points = src_fine.size();
-    result_.num_target_points = tgt_fine.size();
-    ScopedStageTimer t(result_.timings, "icp_fine");
-    for (const double level : dgr_detail::fineIcpLevels(voxel, fine_voxel)) {
-      const bool last = level == fine_voxel;
-      const pcl::PointCloud<PointT> src_level(*input_, last ? src_fine : fe::voxelDownsampleIndices(*input_, level));
-      const pcl::PointCloud<PointT> tgt_level(*target_, last ? tgt_fine : fe::voxelDownsampleIndices(*target_, level));
+  if (solution.converged) {
+    // 6. Optional ICP on the downsampled clouds.
+    if (P.use_icp && P.icp_max_iterations > 0) {
+      ScopedStageTimer t(result_.timings, "icp");
       pcl_dgr::core::IcpOptions io;
-      io.max_correspondence_distance = P.icp_distance_factor * level;
+      io.max_correspondence_distance = P.icp_distance_factor * voxel;
       io.max_iterations = P.icp_max_iterations;
-      io.min_point_motion = P.fine_icp_min_motion_factor * level;
       const pcl_dgr::core::IcpResult icp =
-          pcl_dgr::core::pointToPointIcp(dgr_detail::gatherAll(src_level), dgr_detail::gatherAll(tgt_level),
-                                         pcl_dgr::core::RigidTransform::fromMatrix(T), io);
-      result_.icp_iterations += icp.iterations;
-      result_.icp_converged = result_.icp_converged && icp.ok;
-      if (!icp.ok)
-        break;
-      T = icp.transform.matrix();
+          pcl_dgr::core::pointToPointIcp(src_all, tgt_all, pcl_dgr::core::RigidTransform::fromMatrix(T), io);
+      result_.icp_converged = icp.ok;
+      result_.icp_iterations = icp.iterations;
+      if (icp.ok)
+        T = icp.transform.matrix();
+    }
+
+    // 6b. Coarse to fine: ICP on the working voxels, the voxel halved from level to level (a pose
+    // right to a coarse voxel is too far off for 2 x a fine voxel in one step).
+    if (coarse_to_fine) {
+      pcl::Indices src_fine, tgt_fine;
+      {
+        ScopedStageTimer t(result_.timings, "voxelize_fine");
+        src_fine = fe::voxelDownsampleIndices(*source_points, fine_voxel);
+        tgt_fine = fe::voxelDownsampleIndices(*target_, fine_voxel);
+      }
+      result_.num_source_points = src_fine.size();
+      result_.num_target_points = tgt_fine.size();
+      ScopedStageTimer t(result_.timings, "icp_fine");
+      for (const double level : dgr_detail::fineIcpLevels(voxel, fine_voxel)) {
+        const bool last = level == fine_voxel;
+        const PointCloudSource src_level(*source_points,
+                                         last ? src_fine : fe::voxelDownsampleIndices(*source_points, level));
+        const PointCloudTarget tgt_level(*target_, last ? tgt_fine : fe::voxelDownsampleIndices(*target_, level));
+        pcl_dgr::core::IcpOptions io;
+        io.max_correspondence_distance = P.icp_distance_factor * level;
+        io.max_iterations = P.icp_max_iterations;
+        io.min_point_motion = P.fine_icp_min_motion_factor * level;
+        const pcl_dgr::core::IcpResult icp =
+            pcl_dgr::core::pointToPointIcp(dgr_detail::gatherAll(src_level), dgr_detail::gatherAll(tgt_level),
+                                           pcl_dgr::core::RigidTransform::fromMatrix(T), io);
+        result_.icp_iterations += icp.iterations;
+        result_.icp_converged = result_.icp_converged && icp.ok;
+        if (!icp.ok)
+          break;
+        T = icp.transform.matrix();
+      }
     }
   }
 
-  // Fitness, inliers and confidence under the final pose, measured at the global stage's voxels
-  // (the confidence model was calibrated there).
-  {
-    ScopedStageTimer t(result_.timings, "evaluate");
-    const double thr = P.ransac_threshold_factor * voxel;
-    const pcl_dgr::core::RigidTransform final_pose = pcl_dgr::core::RigidTransform::fromMatrix(T);
-    Eigen::Matrix3Xd corr_src(3, static_cast<Eigen::Index>(matches.size())), corr_tgt(3, corr_src.cols());
-    for (std::size_t k = 0; k < matches.size(); ++k) {
-      corr_src.col(static_cast<Eigen::Index>(k)) = src_all.col(matches.source[k]);
-      corr_tgt.col(static_cast<Eigen::Index>(k)) = tgt_all.col(matches.target[k]);
-      if ((final_pose.apply(corr_src.col(static_cast<Eigen::Index>(k))) - corr_tgt.col(static_cast<Eigen::Index>(k)))
-              .squaredNorm() < thr * thr)
-        inliers_.push_back(src_keep[static_cast<std::size_t>(matches.source[k])]);
+  // 7. Inliers as PCL counts them (source points with a target point within the inlier threshold),
+  // for the guess's competition and the inlier fraction; confidence at the global stage's voxels
+  // (where the confidence model was calibrated).
+  ScopedStageTimer evaluate_timer(result_.timings, "evaluate");
+  const double inlier_threshold = P.inlierThreshold(fine_voxel);
+  std::unique_ptr<pcl_dgr::core::RadiusGrid> target_grid;
+  const auto pointInliersOf = [&](const Eigen::Matrix4d& pose) {
+    if (!target_grid) {
+      pcl::Indices kept;
+      target_grid = std::make_unique<pcl_dgr::core::RadiusGrid>(dgr_detail::gatherFinite(*target_, nullptr, kept),
+                                                               inlier_threshold);
     }
-    result_.confidence_features = pcl_dgr::core::measureConfidenceFeatures(
-        src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights, final_pose, thr,
-        solution.path == RegistrationPath::Safeguard);
-    result_.inlier_ratio = result_.confidence_features.inlier_ratio;
-    result_.fitness = result_.confidence_features.fitness;
-    result_.confidence = P.confidence_model.predict(result_.confidence_features);
+    return dgr_detail::pointInliers(*input_, subset ? subset : nullptr, *target_grid, pose);
+  };
+  bool from_guess = !solution.converged;
+  if (from_guess)
+    T = guess.template cast<double>();
+  inliers_ = pointInliersOf(T);
+  if (guess_competes && !from_guess) {
+    pcl::Indices guess_inliers = pointInliersOf(guess.template cast<double>());
+    if (guess_inliers.size() > inliers_.size()) {
+      T = guess.template cast<double>();
+      inliers_ = std::move(guess_inliers);
+      from_guess = true;
+    }
   }
+  const std::size_t num_source = subset ? subset->size() : input_->size();
+  const double thr = P.ransac_threshold_factor * voxel;
+  const pcl_dgr::core::RigidTransform final_pose = pcl_dgr::core::RigidTransform::fromMatrix(T);
+  Eigen::Matrix3Xd corr_src(3, static_cast<Eigen::Index>(matches.size())), corr_tgt(3, corr_src.cols());
+  int support = 0; // correspondences within the threshold under the final pose
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    const auto col = static_cast<Eigen::Index>(k);
+    corr_src.col(col) = src_all.col(matches.source[k]);
+    corr_tgt.col(col) = tgt_all.col(matches.target[k]);
+    support += (final_pose.apply(corr_src.col(col)) - corr_tgt.col(col)).squaredNorm() < thr * thr;
+  }
+  result_.support_inliers = support;
+  result_.confidence_features = pcl_dgr::core::measureConfidenceFeatures(
+      src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights, final_pose, thr,
+      solution.path == RegistrationPath::Safeguard);
+  result_.inlier_ratio = result_.confidence_features.inlier_ratio;
+  result_.fitness = result_.confidence_features.fitness;
+  result_.confidence = P.confidence_model.predict(result_.confidence_features);
+  evaluate_timer.stop();
 
   // A pose is reported as converged only when the run's own evidence says it is likely right; a
   // weaker one is still returned (getFinalTransformation(), getResult()) but not as converged.
   final_transformation_ = T.cast<float>();
   transformation_ = final_transformation_;
-  converged_ = result_.confidence >= P.min_confidence;
+  // The caller's acceptance rule when they gave one (SampleConsensusPrerejective's inlier
+  // fraction), else the calibrated confidence; either way a pose needs support and a determined
+  // geometry.
+  const bool caller_rule = P.inlier_fraction > 0.0;
+  const bool confident = result_.confidence >= P.min_confidence;
+  const std::size_t global_voxels = std::min(src_keep.size(), tgt_keep.size());
+  const bool enough_voxels = global_voxels >= static_cast<std::size_t>(P.min_support_voxels);
+  const bool supported = support >= P.min_support_inliers && enough_voxels;
+  const bool degenerate = result_.confidence_features.constraint < P.confidence_model.degenerate_constraint;
+  const bool enough_inliers =
+      static_cast<double>(inliers_.size()) >= P.inlier_fraction * static_cast<double>(num_source);
+  converged_ = supported && !degenerate && (caller_rule ? enough_inliers : confident);
   result_.converged = converged_;
-  result_.path = solution.path;
+  result_.path = from_guess ? RegistrationPath::Guess : solution.path;
   result_.transformation = T;
-  result_.message = weighting_note + solution.message;
+  result_.message = weighting_note + (from_guess ? std::string(solution.converged ? "the initial guess has more inliers than "
+                                                                                  "the estimated pose: guess kept"
+                                                                                : "no pose estimated (" + solution.message +
+                                                                                      "): the initial guess evaluated")
+                                                 : solution.message);
   if (!converged_) {
     std::ostringstream why;
-    if (result_.confidence_features.constraint < P.confidence_model.degenerate_constraint)
+    if (degenerate)
       why << "; degenerate geometry: the overlap leaves the pose free along some direction";
-    why << "; confidence " << result_.confidence << " below min_confidence " << P.min_confidence << " (inlier ratio "
-        << result_.inlier_ratio << ", overlap " << result_.fitness << ", constraint "
-        << result_.confidence_features.constraint << "): pose not trusted";
+    if (!enough_voxels)
+      why << "; the pose was found on " << src_keep.size() << " source and " << tgt_keep.size() << " target voxels of "
+          << voxel << " m, fewer than min_support_voxels " << P.min_support_voxels
+          << ": the clouds are too small for this voxel size (a smaller one, or 0 to read it off the clouds)";
+    else if (!supported)
+      why << "; only " << support << " correspondences (of " << matches.size() << ", on " << src_keep.size()
+          << " source voxels) agree with the pose, below min_support_inliers " << P.min_support_inliers
+          << ": too little support to trust it";
+    if (caller_rule && !enough_inliers)
+      why << "; " << inliers_.size() << " of " << num_source << " source points within " << inlier_threshold
+          << " m of the target, below the inlier fraction " << P.inlier_fraction;
+    if (!caller_rule && !confident)
+      why << "; confidence " << result_.confidence << " below min_confidence " << P.min_confidence << " (inlier ratio "
+          << result_.inlier_ratio << ", overlap " << result_.fitness << ", constraint "
+          << result_.confidence_features.constraint << ")";
+    why << ": pose not trusted";
     result_.message += why.str();
     PCL_WARN("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), result_.message.c_str());
+  } else {
+    dgr_detail::transformCloud(output, output, final_transformation_);
   }
-  dgr_detail::transformCloud(*input_, output, final_transformation_);
 }
 
+#undef PCL_DGR_CLASS
+#undef PCL_DGR_TPL
+
 } // namespace pcl
-
-

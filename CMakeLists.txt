@@ -67,6 +67,8 @@ if(NOT EXISTS "${PCL_DGR_DATA_DIR}")
 endif()
 
 include(GNUInstallDirs)
+# Installed tools find the installed libraries beside them, wherever the prefix is.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 add_subdirectory(pcl_dgr)
 
 if(PCL_DGR_BUILD_EXAMPLES)

@@ -40,6 +40,14 @@ cmake -S test/consumer -B build-ci/consumer -G Ninja -DCMAKE_PREFIX_PATH="$root/
 cmake --build build-ci/consumer
 PCL_DGR_DATA_DIR="$data_dir" build-ci/consumer/pcl_dgr_consumer "$data_dir/stanford_bunny/xyz/bun045.ply" \
   "$data_dir/stanford_bunny/xyz/bun000.ply"
+cmake -S test/consumer_tutorial -B build-ci/consumer_tutorial -G Ninja -DCMAKE_PREFIX_PATH="$root/build-ci/install"
+cmake --build build-ci/consumer_tutorial
+build-ci/consumer_tutorial/tutorial_prerejective "$data_dir"
+build-ci/consumer_tutorial/tutorial_dgr "$data_dir" --check-pose
+build-ci/consumer_tutorial/tutorial_dgr "$data_dir" --default-registration --check-pose
+# Installed tools run from the prefix (install RPATH), not only from the build tree.
+build-ci/install/bin/pcl_dgr_register --help > /dev/null
+build-ci/install/bin/alignment_dgr "$data_dir/pcl_tutorial/chef.pcd" "$data_dir/pcl_tutorial/rs1.pcd"
 cmake -S test/consumer_training -B build-ci/consumer_training -G Ninja -DCMAKE_PREFIX_PATH="$root/build-ci/install"
 cmake --build build-ci/consumer_training
 build-ci/consumer_training/pcl_dgr_training_consumer

@@ -160,7 +160,7 @@ public:
   /** \brief As SampleConsensusPrerejective::getInliers(): indices into the source cloud of the
    * points (setIndices()' if given) whose nearest target point lies within the inlier threshold
    * under the final pose. */
-  const pcl::Indices& getInliers() const { return inliers_; }
+  const pcl::Indices& getInliers() const;
   /** \brief The number of iterations the last align() ran (as NormalDistributionsTransform's): the
    * safeguard's hypotheses when it ran, else the robust refinement's iterations. */
   int getFinalNumIteration() const { return nr_iterations_; }
@@ -190,7 +190,23 @@ protected:
   FeatureCloudConstPtr target_features_;
   WeightingPtr weighting_;
   pcl_dgr::DGRResult result_;
-  pcl::Indices inliers_;
+
+  /// What getInliers() counts against, kept from the last align(): counting every source point
+  /// against the whole target is the dearest step on a raw 300k-point scan (a nearest-neighbour
+  /// search per point), so it runs there only when align() needs it (inlier fraction, guess)
+  /// and otherwise on the first getInliers().
+  struct InlierQuery {
+    PointCloudSourceConstPtr source;
+    PointCloudTargetConstPtr target;
+    pcl::Indices subset;  ///< empty: every source point
+    bool use_subset = false;
+    Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+    double threshold = 0.0;
+  };
+  pcl::Indices countInliers(const InlierQuery& query) const;
+  InlierQuery inlier_query_;
+  mutable pcl::Indices inliers_;
+  mutable bool inliers_ready_ = false;
 
 public:
   PCL_MAKE_ALIGNED_OPERATOR_NEW

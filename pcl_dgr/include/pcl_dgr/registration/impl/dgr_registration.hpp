@@ -265,6 +265,24 @@ double PCL_DGR_CLASS::coarseVoxelSize(const pcl_dgr::DGRParameters& P) const
 }
 
 PCL_DGR_TPL
+pcl::Indices PCL_DGR_CLASS::countInliers(const InlierQuery& q) const
+{
+  pcl::Indices kept;
+  const pcl_dgr::core::RadiusGrid grid(dgr_detail::gatherFinite(*q.target, nullptr, kept), q.threshold);
+  return dgr_detail::pointInliers(*q.source, q.use_subset ? &q.subset : nullptr, grid, q.pose);
+}
+
+PCL_DGR_TPL
+const pcl::Indices& PCL_DGR_CLASS::getInliers() const
+{
+  if (!inliers_ready_) {
+    inliers_ = countInliers(inlier_query_);
+    inliers_ready_ = true;
+  }
+  return inliers_;
+}
+
+PCL_DGR_TPL
 void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix4& guess)
 {
   using pcl_dgr::core::RegistrationPath;
@@ -273,6 +291,8 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
 
   result_ = pcl_dgr::DGRResult{};
   inliers_.clear();
+  inliers_ready_ = true; // none until a pose exists
+  inlier_query_ = InlierQuery{};
   nr_iterations_ = 0;
   ScopedStageTimer total_timer(result_.timings, "total");
   pcl_dgr::DGRParameters P = getParameters(); // the global stage's parameters
@@ -692,24 +712,27 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   // for the guess's competition and the inlier fraction; confidence at the global stage's voxels
   // (where the confidence model was calibrated).
   ScopedStageTimer evaluate_timer(result_.timings, "evaluate");
-  const double inlier_threshold = P.inlierThreshold(fine_voxel);
-  std::unique_ptr<pcl_dgr::core::RadiusGrid> target_grid;
-  const auto pointInliersOf = [&](const Eigen::Matrix4d& pose) {
-    if (!target_grid) {
-      pcl::Indices kept;
-      target_grid = std::make_unique<pcl_dgr::core::RadiusGrid>(dgr_detail::gatherFinite(*target_, nullptr, kept),
-                                                               inlier_threshold);
-    }
-    return dgr_detail::pointInliers(*input_, subset ? subset : nullptr, *target_grid, pose);
-  };
+  inlier_query_.source = input_;
+  inlier_query_.target = target_;
+  inlier_query_.use_subset = subset != nullptr;
+  inlier_query_.subset = subset ? *subset : pcl::Indices{};
+  inlier_query_.threshold = P.inlierThreshold(fine_voxel);
   bool from_guess = !solution.converged;
   if (from_guess)
     T = guess.template cast<double>();
-  inliers_ = pointInliersOf(T);
+  inlier_query_.pose = T;
+  inliers_ready_ = false;
+  if (guess_competes || P.inlier_fraction > 0.0) {
+    inliers_ = countInliers(inlier_query_);
+    inliers_ready_ = true;
+  }
   if (guess_competes && !from_guess) {
-    pcl::Indices guess_inliers = pointInliersOf(guess.template cast<double>());
+    InlierQuery guess_query = inlier_query_;
+    guess_query.pose = guess.template cast<double>();
+    pcl::Indices guess_inliers = countInliers(guess_query);
     if (guess_inliers.size() > inliers_.size()) {
-      T = guess.template cast<double>();
+      T = guess_query.pose;
+      inlier_query_.pose = T;
       inliers_ = std::move(guess_inliers);
       from_guess = true;
     }
@@ -771,7 +794,7 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
           << " source voxels) agree with the pose, below min_support_inliers " << P.min_support_inliers
           << ": too little support to trust it";
     if (caller_rule && !enough_inliers)
-      why << "; " << inliers_.size() << " of " << num_source << " source points within " << inlier_threshold
+      why << "; " << inliers_.size() << " of " << num_source << " source points within " << inlier_query_.threshold
           << " m of the target, below the inlier fraction " << P.inlier_fraction;
     if (!caller_rule && !confident)
       why << "; confidence " << result_.confidence << " below min_confidence " << P.min_confidence << " (inlier ratio "

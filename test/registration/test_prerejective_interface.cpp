@@ -279,3 +279,27 @@ TEST_CASE("a pose on a few dozen voxels is not reported converged", "[registrati
   CHECK(dgr.getResult().message.find("voxels") != std::string::npos);
   CHECK(dgr.getResult().message.find("not trusted") != std::string::npos);
 }
+
+TEST_CASE("the k-nearest safeguard gives the same pose with 1 and 2 threads and is seeded", "[registration][tutorial]")
+{
+  const TutorialPair& p = tutorialPair();
+  const auto run = [&](int threads, std::uint64_t seed) {
+    Dgr dgr;
+    dgr.setInputSource(p.object);
+    dgr.setInputTarget(p.scene);
+    dgr.setCorrespondenceRandomness(5);
+    dgr.setSimilarityThreshold(0.9f);
+    dgr.setMaxCorrespondenceDistance(0.0125);
+    dgr.setInlierFraction(0.25f);
+    dgr.setNumberOfThreads(threads);
+    dgr.setSeed(seed);
+    Cloud aligned;
+    dgr.align(aligned);
+    return std::make_pair(dgr.getFinalTransformation(), dgr.getInliers().size());
+  };
+  const auto one = run(1, 0), two = run(2, 0);
+  CHECK(one.first.isApprox(two.first, 1e-5f));
+  CHECK(one.second == two.second);
+  const auto again = run(2, 0);
+  CHECK(again.first == two.first);
+}

@@ -26,8 +26,9 @@ transformation T (row-major, p_tgt = T p_src). SRC and TGT are PLY or PCD files,
 with float or double coordinates.
 
 Options:
-  --preset NAME        indoor (5 cm voxels, default) or outdoor (30 cm)
-  --voxel METRES       voxel size (overrides the preset; every radius scales with it)
+  --preset NAME        indoor (5 cm voxels, default), outdoor (30 cm), or automatic (the voxel read
+                       off the clouds: point spacing and size, 5 cm when near it)
+  --voxel METRES       voxel size (overrides the preset; every radius scales with it; 0: automatic)
   --weighting NAME     default | none | uniform | oracle (oracle needs a ground truth)
   --safeguard NAME     guided_ransac (default: guided by the network) | correspondence_ransac (the
                        reference: 80 000 uniform hypotheses) | prerejective
@@ -176,6 +177,7 @@ int main(int argc, char** argv)
       out.str("weighting", r.weighting);
       out.num("num_source_points", static_cast<double>(r.num_source_points));
       out.num("num_target_points", static_cast<double>(r.num_target_points));
+      out.num("voxel_size", r.voxel_size);
       out.num("global_voxel_size", r.global_voxel_size);
       out.num("num_correspondences", static_cast<double>(r.correspondences.size()));
       out.num("weight_sum", r.weight_sum).num("num_valid_weights", r.num_valid_weights);
@@ -199,7 +201,8 @@ int main(int argc, char** argv)
       std::cout << "converged: " << (r.converged ? "yes" : "no") << " (confidence " << std::setprecision(3)
                 << r.confidence << ")\npath: " << pcl_dgr::core::toString(r.path) << " (" << r.message << ")\n"
                 << std::setprecision(6);
-      std::cout << "weighting: " << r.weighting << "\npoints after downsampling: " << r.num_source_points << " / "
+      std::cout << "weighting: " << r.weighting << "\nworking voxel: " << r.voxel_size << " m"
+                << "\npoints after downsampling: " << r.num_source_points << " / "
                 << r.num_target_points << "\npose found at voxel size: " << r.global_voxel_size << " m"
                 << "\ncorrespondences: " << r.correspondences.size()
                 << "\ninlier ratio: " << std::setprecision(3) << r.inlier_ratio << "  fitness: " << r.fitness << "\n";

@@ -110,7 +110,13 @@ private:
     case DgrVariant::Uniform: p.use_safeguard = false; break;
     case DgrVariant::WithIcp: p.use_icp = true; break;
     case DgrVariant::NoIcp: p.use_icp = false; break;
-    case DgrVariant::PrerejectiveSafeguard: p.safeguard_method = pcl_dgr::SafeguardMethod::Prerejective; break;
+    case DgrVariant::PrerejectiveSafeguard: // with the tutorial's sampling, as before the settings were shared
+      p.safeguard_method = pcl_dgr::SafeguardMethod::Prerejective;
+      p.ransac_max_hypotheses = 50000;
+      p.ransac_sample_size = 3;
+      p.correspondence_randomness = 5;
+      p.ransac_edge_length_similarity = 0.9;
+      break;
     case DgrVariant::UniformSafeguard: p.safeguard_method = pcl_dgr::SafeguardMethod::CorrespondenceRansac; break;
     default: break;
     }

@@ -231,9 +231,13 @@ TEST_CASE("setIndices() registers only those source points and reports indices i
   CHECK(pcl_dgr_test::rotationErrorDeg(dgr.getFinalTransformation().cast<double>(), p.reference) < 10.0);
 
   auto bad = pcl::make_shared<pcl::Indices>(pcl::Indices{0, static_cast<pcl::index_t>(p.object->size() + 5)});
-  dgr.setIndices(bad);
+  dgr.setIndices(bad); // pcl::Registration::align() would read the indexed point before any check
   dgr.align(aligned);
   CHECK_FALSE(dgr.hasConverged());
+  CHECK(dgr.getResult().message.find("outside the source cloud") != std::string::npos);
+  dgr.setIndices(pcl::IndicesPtr()); // back to every point
+  dgr.align(aligned);
+  CHECK(aligned.size() == p.object->size());
 }
 
 TEST_CASE("a guess competes with the estimated pose, as in SampleConsensusPrerejective", "[registration][tutorial]")

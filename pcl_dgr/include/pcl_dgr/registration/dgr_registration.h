@@ -74,6 +74,10 @@ public:
   using typename Base::PointCloudTarget;
   using typename Base::PointCloudTargetConstPtr;
 
+  using IndicesPtr = pcl::IndicesPtr;
+  using IndicesConstPtr = pcl::IndicesConstPtr;
+  using PointIndicesConstPtr = pcl::PointIndicesConstPtr;
+
   using FeatureCloud = pcl::PointCloud<FeatureT>;
   using FeatureCloudPtr = typename FeatureCloud::Ptr;
   using FeatureCloudConstPtr = typename FeatureCloud::ConstPtr;
@@ -93,6 +97,14 @@ public:
    * align() can report them. */
   void setInputSource(const PointCloudSourceConstPtr& cloud) override;
   void setInputTarget(const PointCloudTargetConstPtr& cloud) override;
+
+  /** \brief As PCL's: only these source points are registered. An index outside the source cloud
+   * is reported by align() (hasConverged() false, the reason in getResult().message) instead of
+   * being read by pcl::Registration::align(), which copies the indexed points before any check. */
+  void setIndices(const IndicesPtr& indices) override;
+  void setIndices(const IndicesConstPtr& indices) override;
+  void setIndices(const PointIndicesConstPtr& indices) override;
+  using Base::setIndices;
 
   /** \brief Descriptors of the source cloud, one per input point. Reset with a null pointer. */
   void setSourceFeatures(const FeatureCloudConstPtr& features) { source_features_ = features; }
@@ -204,6 +216,11 @@ protected:
     double threshold = 0.0;
   };
   pcl::Indices countInliers(const InlierQuery& query) const;
+  /// Hands the base class the caller's indices that lie within the current source cloud, and
+  /// remembers the first that does not.
+  void applyIndices();
+  IndicesPtr user_indices_;
+  std::string bad_indices_;
   InlierQuery inlier_query_;
   mutable pcl::Indices inliers_;
   mutable bool inliers_ready_ = false;

@@ -233,6 +233,53 @@ void PCL_DGR_CLASS::setInputSource(const PointCloudSourceConstPtr& cloud)
 {
   this->source_cloud_updated_ = true;
   pcl::PCLBase<PointSource>::setInputCloud(cloud);
+  if (user_indices_)
+    applyIndices();
+}
+
+PCL_DGR_TPL
+void PCL_DGR_CLASS::setIndices(const IndicesPtr& indices)
+{
+  user_indices_ = indices;
+  applyIndices();
+}
+
+PCL_DGR_TPL
+void PCL_DGR_CLASS::setIndices(const IndicesConstPtr& indices)
+{
+  user_indices_ = indices ? pcl::make_shared<pcl::Indices>(*indices) : IndicesPtr();
+  applyIndices();
+}
+
+PCL_DGR_TPL
+void PCL_DGR_CLASS::setIndices(const PointIndicesConstPtr& indices)
+{
+  user_indices_ = indices ? pcl::make_shared<pcl::Indices>(indices->indices) : IndicesPtr();
+  applyIndices();
+}
+
+PCL_DGR_TPL
+void PCL_DGR_CLASS::applyIndices()
+{
+  bad_indices_.clear();
+  if (!user_indices_) {
+    pcl::PCLBase<PointSource>::setIndices(IndicesPtr());
+    return;
+  }
+  if (!input_) { // checked again when the source arrives
+    pcl::PCLBase<PointSource>::setIndices(user_indices_);
+    return;
+  }
+  auto valid = pcl::make_shared<pcl::Indices>();
+  valid->reserve(user_indices_->size());
+  for (const auto i : *user_indices_) {
+    if (i >= 0 && static_cast<std::size_t>(i) < input_->size())
+      valid->push_back(i);
+    else if (bad_indices_.empty())
+      bad_indices_ = "setIndices() holds index " + std::to_string(i) + ", outside the source cloud of " +
+                     std::to_string(input_->size()) + " points";
+  }
+  pcl::PCLBase<PointSource>::setIndices(bad_indices_.empty() ? user_indices_ : valid);
 }
 
 PCL_DGR_TPL
@@ -321,6 +368,10 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   }
 
   // setIndices(): only those source points take part; every index reported stays an index into input_.
+  if (user_indices_)
+    applyIndices(); // the caller may have changed the vector since
+  if (!bad_indices_.empty())
+    return fail(bad_indices_);
   const pcl::Indices* subset = indices_ && !this->fake_indices_ ? indices_.get() : nullptr;
   if (subset) {
     for (const auto i : *subset)

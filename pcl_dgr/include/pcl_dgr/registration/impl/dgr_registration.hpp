@@ -1,8 +1,8 @@
 #pragma once
 
+#include <pcl_dgr/core/candidate_pool_safeguard.h>
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
-#include <pcl_dgr/core/random.h>
 #include <pcl_dgr/frontend/front_end.h>
 #include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/dgr_registration.h>
@@ -636,52 +636,16 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
         if (nearest_target[static_cast<std::size_t>(pool.source[k])] == pool.target[k])
           pool_weights[k] = nearest_weight[static_cast<std::size_t>(pool.source[k])];
     }
-    // Drawn among k candidates, most correspondences are wrong and their inlier count ranks
-    // hypotheses poorly; as SampleConsensusPrerejective, rank by the source voxels that land on
-    // the target instead. The hypothesis budget is split over independent restarts, each one's
-    // best pose a candidate.
-    safeguard = [&](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
-      const Eigen::Matrix3Xd src_cloud = dgr_detail::gatherAll(*src_voxels);
-      const pcl_dgr::core::RadiusGrid grid(dgr_detail::gatherAll(*tgt_voxels), P.inlierThreshold(voxel));
-
-      const Eigen::Matrix3Xd tgt_cloud = dgr_detail::gatherAll(*tgt_voxels);
-      // Each candidate is scored where ICP takes it, so that a rough sample near the right pose
-      // is not beaten by a tighter one near a wrong pose.
-      const auto landed = [&](pcl_dgr::core::RigidTransform& pose) {
-        if (P.use_icp && P.icp_max_iterations > 0) {
-          pcl_dgr::core::IcpOptions io;
-          io.max_correspondence_distance = P.icp_distance_factor * voxel;
-          io.max_iterations = P.icp_max_iterations;
-          const pcl_dgr::core::IcpResult icp = pcl_dgr::core::pointToPointIcp(src_cloud, tgt_cloud, pose, io);
-          if (icp.ok)
-            pose = icp.transform;
-        }
-        int n = 0;
-        for (Eigen::Index k = 0; k < src_cloud.cols(); ++k)
-          n += grid.nearest(pose.apply(src_cloud.col(k))) >= 0;
-        return n;
-      };
-      pcl_dgr::core::RansacOptions ro = solver_options.ransac;
-      const int restarts = std::max(1, std::min(P.safeguard_restarts, ro.max_hypotheses / 1000));
-      ro.max_hypotheses = std::max(1, ro.max_hypotheses / restarts);
-      // The inlier ratio of a k-candidate pool says little about the chance of a better sample:
-      // spend the whole budget, as SampleConsensusPrerejective spends its iterations.
-      ro.confidence = 1.0;
-      pcl_dgr::core::SafeguardOutcome best;
-      int best_landed = -1, hypotheses = 0;
-      for (int r = 0; r < restarts; ++r) {
-        ro.seed = pcl_dgr::core::CounterRng(P.seed, static_cast<std::uint64_t>(r)).next();
-        pcl_dgr::core::SafeguardOutcome out =
-            pcl_dgr::core::ransacSafeguard(pool_src, pool_tgt, ro, pool_weights.empty() ? nullptr : &pool_weights);
-        hypotheses += out.hypotheses;
-        const int n = out.ok ? landed(out.transform) : -1;
-        if (n > best_landed) {
-          best_landed = n;
-          best = std::move(out);
-        }
-      }
-      best.hypotheses = hypotheses;
-      return best;
+    pcl_dgr::core::CandidatePoolOptions pool_options;
+    pool_options.ransac = solver_options.ransac;
+    pool_options.restarts = P.safeguard_restarts;
+    pool_options.landing_threshold = P.inlierThreshold(voxel);
+    pool_options.icp.max_correspondence_distance = P.icp_distance_factor * voxel;
+    pool_options.icp.max_iterations = P.use_icp ? P.icp_max_iterations : 0;
+    safeguard = [&, pool_options](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
+      return pcl_dgr::core::candidatePoolSafeguard(pool_src, pool_tgt, pool_weights.empty() ? nullptr : &pool_weights,
+                                                   dgr_detail::gatherAll(*src_voxels), dgr_detail::gatherAll(*tgt_voxels),
+                                                   pool_options);
     };
   }
   const pcl_dgr::core::DgrSolution solution = pcl_dgr::core::solveDgr(src_pts, tgt_pts, weights, solver_options, safeguard);

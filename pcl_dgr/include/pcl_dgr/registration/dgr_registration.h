@@ -215,7 +215,8 @@ protected:
     Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
     double threshold = 0.0;
   };
-  pcl::Indices countInliers(const InlierQuery& query) const;
+  /// The inliers of each pose, on one grid over the target.
+  std::vector<pcl::Indices> countInliers(const InlierQuery& query, const std::vector<Eigen::Matrix4d>& poses) const;
   /// Hands the base class the caller's indices that lie within the current source cloud, and
   /// remembers the first that does not.
   void applyIndices();

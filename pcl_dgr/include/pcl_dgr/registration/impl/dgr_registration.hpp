@@ -312,18 +312,21 @@ double PCL_DGR_CLASS::coarseVoxelSize(const pcl_dgr::DGRParameters& P) const
 }
 
 PCL_DGR_TPL
-pcl::Indices PCL_DGR_CLASS::countInliers(const InlierQuery& q) const
+std::vector<pcl::Indices> PCL_DGR_CLASS::countInliers(const InlierQuery& q, const std::vector<Eigen::Matrix4d>& poses) const
 {
   pcl::Indices kept;
   const pcl_dgr::core::RadiusGrid grid(dgr_detail::gatherFinite(*q.target, nullptr, kept), q.threshold);
-  return dgr_detail::pointInliers(*q.source, q.use_subset ? &q.subset : nullptr, grid, q.pose);
+  std::vector<pcl::Indices> inliers;
+  for (const Eigen::Matrix4d& pose : poses)
+    inliers.push_back(dgr_detail::pointInliers(*q.source, q.use_subset ? &q.subset : nullptr, grid, pose));
+  return inliers;
 }
 
 PCL_DGR_TPL
 const pcl::Indices& PCL_DGR_CLASS::getInliers() const
 {
   if (!inliers_ready_) {
-    inliers_ = countInliers(inlier_query_);
+    inliers_ = std::move(countInliers(inlier_query_, {inlier_query_.pose}).front());
     inliers_ready_ = true;
   }
   return inliers_;
@@ -555,6 +558,8 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   }
 
   // 5. DGR path or safeguard.
+  const Eigen::Matrix3Xd src_all = dgr_detail::gatherAll(*src_voxels);
+  const Eigen::Matrix3Xd tgt_all = dgr_detail::gatherAll(*tgt_voxels);
   const pcl_dgr::core::DgrSolverOptions solver_options = P.solverOptions();
   pcl_dgr::core::SafeguardFunction safeguard;
   // The safeguard's pool when it draws among the k nearest descriptors (correspondence randomness).
@@ -644,8 +649,7 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
     pool_options.icp.max_iterations = P.use_icp ? P.icp_max_iterations : 0;
     safeguard = [&, pool_options](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
       return pcl_dgr::core::candidatePoolSafeguard(pool_src, pool_tgt, pool_weights.empty() ? nullptr : &pool_weights,
-                                                   dgr_detail::gatherAll(*src_voxels), dgr_detail::gatherAll(*tgt_voxels),
-                                                   pool_options);
+                                                   src_all, tgt_all, pool_options);
     };
   }
   const pcl_dgr::core::DgrSolution solution = pcl_dgr::core::solveDgr(src_pts, tgt_pts, weights, solver_options, safeguard);
@@ -673,8 +677,6 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
     return fail("no pose: " + solution.message);
 
   Eigen::Matrix4d T = solution.transform.matrix();
-  const Eigen::Matrix3Xd src_all = dgr_detail::gatherAll(*src_voxels);
-  const Eigen::Matrix3Xd tgt_all = dgr_detail::gatherAll(*tgt_voxels);
   if (solution.converged) {
     // 6. Optional ICP on the downsampled clouds.
     if (P.use_icp && P.icp_max_iterations > 0) {
@@ -738,19 +740,18 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   inlier_query_.pose = T;
   inliers_ready_ = false;
   if (guess_competes || P.inlier_fraction > 0.0) {
-    inliers_ = countInliers(inlier_query_);
-    inliers_ready_ = true;
-  }
-  if (guess_competes && !from_guess) {
-    InlierQuery guess_query = inlier_query_;
-    guess_query.pose = guess.template cast<double>();
-    pcl::Indices guess_inliers = countInliers(guess_query);
-    if (guess_inliers.size() > inliers_.size()) {
-      T = guess_query.pose;
+    std::vector<Eigen::Matrix4d> poses{T};
+    if (guess_competes && !from_guess)
+      poses.push_back(guess.template cast<double>());
+    std::vector<pcl::Indices> counted = countInliers(inlier_query_, poses);
+    const bool guess_wins = counted.size() == 2 && counted[1].size() > counted[0].size();
+    if (guess_wins) {
+      T = poses[1];
       inlier_query_.pose = T;
-      inliers_ = std::move(guess_inliers);
       from_guess = true;
     }
+    inliers_ = std::move(counted[guess_wins ? 1 : 0]);
+    inliers_ready_ = true;
   }
   const std::size_t num_source = subset ? subset->size() : input_->size();
   const double thr = P.ransac_threshold_factor * voxel;

@@ -1,6 +1,7 @@
 // pcl_dgr_synth: writes a synthetic indoor registration dataset (fragments + ground-truth pairs
 // with controlled overlap) to a folder, in the layout and formats of the real data in shared/data;
-// with --sequence, scan sequences for multi-way registration in the 3DMatch/Redwood layout.
+// with --sequence, scan sequences for multi-way registration in the 3DMatch/Redwood layout; with
+// --objects, single-view range scans of small synthetic objects in the pair layout.
 //
 // Exit codes: 0 success, 1 runtime failure (generation or I/O), 2 usage error.
 #include <pcl_dgr/core/random.h>
@@ -34,6 +35,7 @@ struct UsageError : std::runtime_error {
 
 const char* kUsage = R"(Usage: pcl_dgr_synth --out DIR [options]
        pcl_dgr_synth --sequence --out DIR [sequence options]
+       pcl_dgr_synth --objects --out DIR [object options]
 
 Generates synthetic indoor scenes, scans them with a virtual Kinect-like RGB-D camera, fuses
 fragments (TSDF, 3DMatch style) and selects fragment pairs with exact ground truth whose overlap
@@ -93,6 +95,27 @@ Sequence options (with --out, --seed, --scenes [rooms 0..N-1 of the seed], --fra
   --fragments-per-sequence M fragments per room (default 30)
   --loops F                  times the loop is walked (default 1.5)
   --pair-overlap F           minimum overlap of the gt.log pairs (default 0.3, as 3DMatch)
+
+Object mode (--objects): small statue-like objects (compounds of ellipsoids, cylinders and
+boxes; largest extent log-uniform in [min-size, max-size]), each scanned from a ring of views
+(every 360/V deg from a random start, elevation -10..45 deg) as single-view range scans with the
+Kinect-like sensor at sensor scale (object 0.7 m, camera 1-2.2 m away), then scaled down to the
+object's size (noise and spacing scale along). Output in the layout of the pair mode:
+  DIR/fragments/scene_XXX/frag_YYY.ply       view YYY of object XXX (its camera frame, metres)
+  DIR/fragments/scene_XXX/frag_YYY.info.txt  'scene_XXX synth 0 F-1' + 4x4 camera->object pose
+  DIR/pairs.txt, DIR/overlaps.txt, DIR/unrelated.txt (pairs of views of two different objects),
+  DIR/PROVENANCE.md (object sizes, points per view, spacing, overlap threshold, histogram)
+Overlap: share of source points within 2.5 x the median point spacing (scaled with each
+object) of a target point after T.
+
+Object options (with --out, --seed, --scenes [objects, default 6], --pairs [default 60],
+--unrelated, --min-overlap [default 0.3], --max-overlap [default 0.95], --bin-width,
+--width/--height [default 640x480], --threads, --no-noise, --json, --quiet):
+  --objects                  write object scans instead of room fragments
+  --views V                  views per object (default 8)
+  --min-size M               smallest largest-extent of an object, metres (default 0.1)
+  --max-size M               largest largest-extent of an object, metres (default 0.6)
+  --frames-per-view K        depth frames per view, K > 1 fused by voxel averaging (default 1)
 )";
 
 double parseDouble(const std::string& opt, const std::string& v)
@@ -141,7 +164,9 @@ struct Options {
   int unrelated = 0;
   bool json = false, quiet = false;
   bool sequence = false;
+  bool objects = false;
   synth::DatasetParams params;
+  synth::ObjectScanParams object_params; ///< with --objects
   synth::SequenceParams sequence_params; ///< with --sequence; its base is `params`
 };
 
@@ -152,8 +177,15 @@ Options parse(int argc, char** argv, bool& help)
   int width = 320, height = 240;
   bool size_given = false;
   std::vector<std::string> pair_options, sequence_options; // given options that only one mode knows
+  std::vector<std::string> room_options, object_options, given;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    given.push_back(a);
+    if (a == "--overlap-threshold" || a == "--frames-per-fragment" || a == "--fragments-per-scene" || a == "--voxel" ||
+        a == "--fusion" || a == "--max-points" || a == "--sequence" || a == "--fragments-per-sequence" || a == "--loops" ||
+        a == "--pair-overlap")
+      room_options.push_back(a);
+    if (a == "--views" || a == "--min-size" || a == "--max-size" || a == "--frames-per-view") object_options.push_back(a);
     if (a == "--pairs" || a == "--unrelated" || a == "--min-overlap" || a == "--max-overlap" || a == "--bin-width" ||
         a == "--fragments-per-scene")
       pair_options.push_back(a);
@@ -186,6 +218,11 @@ Options parse(int argc, char** argv, bool& help)
     else if (a == "--threads") o.params.threads = static_cast<int>(parseInt(a, value(), 0, 1024));
     else if (a == "--no-noise") { o.params.sensor.enable_noise = false; o.params.sensor.enable_dropout = false; }
     else if (a == "--sequence") o.sequence = true;
+    else if (a == "--objects") o.objects = true;
+    else if (a == "--views") o.object_params.views_per_object = static_cast<int>(parseInt(a, value(), 2, 360));
+    else if (a == "--min-size") o.object_params.min_size = parseDouble(a, value());
+    else if (a == "--max-size") o.object_params.max_size = parseDouble(a, value());
+    else if (a == "--frames-per-view") o.object_params.frames_per_view = static_cast<int>(parseInt(a, value(), 1, 16));
     else if (a == "--fragments-per-sequence") o.sequence_params.fragments = static_cast<int>(parseInt(a, value(), 2, 100000));
     else if (a == "--loops") o.sequence_params.loops = parseDouble(a, value());
     else if (a == "--pair-overlap") o.sequence_params.pair_min_overlap = parseDouble(a, value());
@@ -194,6 +231,23 @@ Options parse(int argc, char** argv, bool& help)
     else throw UsageError("unknown option '" + a + "'");
   }
   if (o.out.empty()) throw UsageError("--out DIR is required");
+  if (o.objects) {
+    if (!room_options.empty()) throw UsageError(room_options.front() + " does not apply to --objects");
+    auto has = [&](const char* name) { return std::find(given.begin(), given.end(), name) != given.end(); };
+    synth::ObjectScanParams& q = o.object_params;
+    if (has("--scenes")) q.num_objects = o.params.num_scenes;
+    if (has("--pairs")) q.num_pairs = o.params.num_pairs;
+    if (has("--min-overlap")) q.min_overlap = o.params.min_overlap;
+    if (has("--max-overlap")) q.max_overlap = o.params.max_overlap;
+    if (has("--bin-width")) q.bin_width = o.params.bin_width;
+    if (size_given) q.camera = synth::CameraIntrinsics::kinect(width, height);
+    q.threads = o.params.threads;
+    q.noise = o.params.sensor.enable_noise;
+    const std::string problem = synth::validate(q);
+    if (!problem.empty()) throw UsageError(problem);
+    return o;
+  }
+  if (!object_options.empty()) throw UsageError(object_options.front() + " needs --objects");
   if (size_given) o.params.camera = synth::CameraIntrinsics::kinect(width, height);
   if (o.sequence) {
     if (!pair_options.empty()) throw UsageError(pair_options.front() + " does not apply to --sequence");
@@ -299,10 +353,13 @@ std::string jsonEscape(const std::string& in)
   return out;
 }
 
-void writeOutputs(const Options& o, const synth::Dataset& d, const std::string& command, double seconds)
+/// Fragment PLYs and poses, pairs.txt, overlaps.txt and (with --unrelated) unrelated.txt: shared
+/// by the room and the object mode.
+void writeFragmentsAndPairs(const Options& o, const std::vector<synth::Fragment>& fragments,
+                            const std::vector<synth::FragmentPair>& pair_list, std::size_t num_scenes)
 {
   const fs::path root(o.out);
-  for (const synth::Fragment& f : d.fragments) {
+  for (const synth::Fragment& f : fragments) {
     const std::string rel = fragmentPath(f);
     fs::create_directories((root / rel).parent_path());
     writePly(root / (rel + ".ply"), f.points);
@@ -315,28 +372,34 @@ void writeOutputs(const Options& o, const synth::Dataset& d, const std::string& 
   }
   std::ofstream pairs(root / "pairs.txt"), overlaps(root / "overlaps.txt");
   if (!pairs || !overlaps) throw std::runtime_error("cannot write pairs.txt/overlaps.txt in '" + root.string() + "'");
-  for (const synth::FragmentPair& p : d.pairs) {
-    const std::string s = fragmentPath(d.fragments[p.source]) + ".ply", t = fragmentPath(d.fragments[p.target]) + ".ply";
+  for (const synth::FragmentPair& p : pair_list) {
+    const std::string s = fragmentPath(fragments[p.source]) + ".ply", t = fragmentPath(fragments[p.target]) + ".ply";
     pairs << s << " " << t << " " << matrixRow(p.transform) << "\n";
     overlaps << s << " " << t << " " << std::setprecision(6) << std::fixed << p.overlap << std::defaultfloat << "\n";
   }
   if (!pairs || !overlaps) throw std::runtime_error("write failed in '" + root.string() + "'");
   if (o.unrelated > 0) {
-    if (d.scenes.size() < 2) throw UsageError("--unrelated needs at least two scenes");
+    if (num_scenes < 2) throw UsageError("--unrelated needs at least two scenes");
     std::ofstream unrelated(root / "unrelated.txt");
     for (int k = 0; k < o.unrelated; ++k) {
       pcl_dgr::core::CounterRng rng(o.seed ^ 0xD1FFull, static_cast<std::uint64_t>(k));
       std::size_t a = 0, b = 0;
-      while (d.fragments[a].scene == d.fragments[b].scene) {
-        a = rng.uniformIndex(d.fragments.size());
-        b = rng.uniformIndex(d.fragments.size());
+      while (fragments[a].scene == fragments[b].scene) {
+        a = rng.uniformIndex(fragments.size());
+        b = rng.uniformIndex(fragments.size());
       }
       Eigen::Matrix4d impossible = Eigen::Matrix4d::Identity();
       impossible(0, 3) = 1000.0;
-      unrelated << fragmentPath(d.fragments[a]) << ".ply " << fragmentPath(d.fragments[b]) << ".ply " << matrixRow(impossible) << "\n";
+      unrelated << fragmentPath(fragments[a]) << ".ply " << fragmentPath(fragments[b]) << ".ply " << matrixRow(impossible) << "\n";
     }
     if (!unrelated) throw std::runtime_error("cannot write unrelated.txt in '" + root.string() + "'");
   }
+}
+
+void writeOutputs(const Options& o, const synth::Dataset& d, const std::string& command, double seconds)
+{
+  const fs::path root(o.out);
+  writeFragmentsAndPairs(o, d.fragments, d.pairs, d.scenes.size());
 
   const synth::DatasetParams& p = o.params;
   std::size_t points = 0;
@@ -568,6 +631,136 @@ void printSequenceJson(const Options& o, const std::vector<RoomSummary>& rooms, 
   std::cout << j.str() << std::endl;
 }
 
+/// Points per view: min, median, max.
+struct CountStats {
+  std::size_t min = 0, median = 0, max = 0, total = 0;
+};
+
+CountStats viewCounts(const std::vector<synth::Fragment>& views)
+{
+  CountStats c;
+  std::vector<std::size_t> n;
+  for (const synth::Fragment& f : views) n.push_back(f.points.size());
+  if (n.empty()) return c;
+  std::sort(n.begin(), n.end());
+  c.min = n.front();
+  c.median = n[n.size() / 2];
+  c.max = n.back();
+  for (std::size_t k : n) c.total += k;
+  return c;
+}
+
+void writeObjectProvenance(const Options& o, const synth::ObjectScanDataset& d, const std::string& command, double seconds)
+{
+  const synth::ObjectScanParams& q = o.object_params;
+  const CountStats c = viewCounts(d.views);
+  std::ofstream md(fs::path(o.out) / "PROVENANCE.md");
+  md << "# Synthetic object scans (pcl_dgr_synth --objects)\n\n"
+     << "**What this is.** Small statue-like objects (compounds of ellipsoids, cylinders and boxes: a body with "
+        "attached head, limbs, handles and protrusions, half of them on a plinth or turntable disc), each scanned from a "
+        "ring of views as single-view range scans by a virtual Kinect-v1-like depth camera (ray casting with axial/lateral "
+        "noise, disparity quantisation, projector shadows, dropout). The objects are built and scanned with a largest "
+        "extent of " << q.build_size << " m (the sensor model's working range), then every coordinate is scaled to the "
+        "object's drawn size, so noise and spacing scale along. Nothing here is real sensor data. See "
+        "docs/synthetic_data.md, \"Object scans\".\n\n"
+     << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << ", object scans " << synth::kObjectScanVersion << "\n"
+     << "* command: `" << command << "`\n"
+     << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads)\n"
+     << "* objects: " << d.objects.size() << ", views: " << d.views.size() << ", pairs: " << d.pairs.size()
+     << ", points per view: median " << c.median << " [min " << c.min << ", max " << c.max << "]\n"
+     << "* median point spacing at build scale: " << std::setprecision(4) << d.spacing_build * 1000 << " mm, overlap "
+        "threshold " << d.threshold_build * 1000 << " mm (x the object's scale at output scale)\n" << std::setprecision(6)
+     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s (objects " << d.seconds_objects << ", views "
+     << d.seconds_views << ", pairs " << d.seconds_pairs << ")\n\n" << std::defaultfloat << std::setprecision(6)
+     << "## Parameters\n\n"
+     << "| parameter | value |\n|---|---|\n"
+     << "| objects | " << q.num_objects << " |\n"
+     << "| views per object | " << q.views_per_object << " (every " << 360.0 / q.views_per_object << " deg from a random start yaw) |\n"
+     << "| elevation | " << q.min_elevation_deg << " .. " << q.max_elevation_deg << " deg |\n"
+     << "| image fill (largest extent / image height) | " << q.min_fill << " .. " << q.max_fill << " |\n"
+     << "| object size (largest extent) | " << q.min_size << " .. " << q.max_size << " m, log-uniform |\n"
+     << "| build size | " << q.build_size << " m |\n"
+     << "| frames per view | " << q.frames_per_view << (q.frames_per_view > 1 ? " (voxel-average fusion)" : " (raw range image)") << " |\n"
+     << "| depth image | " << q.camera.width << "x" << q.camera.height << ", fx=" << q.camera.fx << " fy=" << q.camera.fy
+     << " cx=" << q.camera.cx << " cy=" << q.camera.cy << " |\n"
+     << "| noise / dropout | " << (q.noise ? "on" : "off") << " |\n"
+     << "| overlap | [" << q.min_overlap << ", " << q.max_overlap << "], bins of about " << q.bin_width << ", threshold "
+     << q.overlap_threshold_spacings << " x median spacing |\n"
+     << "| minimum points per view | " << q.min_points << " |\n\n"
+     << "## Objects\n\n| object | kind | parts | plinth/disc | size (m) | extent (m) | views (dropped) | spacing (mm) | "
+        "overlap threshold (mm) |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const synth::ScannedObject& ob : d.objects) {
+    char line[512];
+    std::snprintf(line, sizeof(line), "| scene_%03d | %s | %d | %s | %.3f | %.3f x %.3f x %.3f | %d (%d) | %.3f | %.3f |\n",
+                  ob.scene.index, ob.kind.c_str(), ob.parts, ob.plinth ? "yes" : "no", ob.size, ob.extent.x(), ob.extent.y(),
+                  ob.extent.z(), ob.views, ob.dropped_views, ob.spacing * 1000, ob.overlap_threshold * 1000);
+    md << line;
+  }
+  md << "\n## Overlap histogram\n\n| bin | pairs | candidates |\n|---|---|---|\n";
+  for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
+    md << "| [" << std::setprecision(3) << d.bin_edges[b] << ", " << d.bin_edges[b + 1] << ") | " << d.pairs_per_bin[b] << " | "
+       << d.candidates_per_bin[b] << " |\n";
+  md << std::setprecision(6) << "\n## Conventions\n\n"
+     << "* Units: metres, at object scale. `scene_XXX` is an object, `frag_YYY` one view of it, in that view's camera "
+        "frame (x right, y down, z forward); the `.info.txt` pose is camera -> object frame (object centred on the "
+        "origin, z up).\n"
+     << "* `pairs.txt`: `src tgt` then the row-major 4x4 `T` with `p_tgt = T * p_src`, `T = inv(P_tgt) * P_src` from the "
+        "exact view poses `P`.\n"
+     << "* `overlaps.txt`: share of src points within the object's overlap threshold (table above: "
+     << q.overlap_threshold_spacings << " x the median spacing of all views, scaled with the object) of a tgt point after `T`.\n";
+  if (o.unrelated > 0)
+    md << "* `unrelated.txt`: pairs of views of two different objects; `T` is a translation of 1000 m (no pose is right).\n";
+  if (!d.warnings.empty()) {
+    md << "\n## Warnings\n\n";
+    for (const std::string& w : d.warnings) md << "* " << w << "\n";
+  }
+  if (!md) throw std::runtime_error("cannot write PROVENANCE.md in '" + o.out + "'");
+}
+
+void printObjectJson(const Options& o, const synth::ObjectScanDataset& d, double seconds)
+{
+  const CountStats c = viewCounts(d.views);
+  std::ostringstream j;
+  j << std::setprecision(6);
+  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion << "\",\"mode\":\"objects\",\"object_version\":\""
+    << synth::kObjectScanVersion << "\",\"out\":\"" << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"objects\":" << d.objects.size()
+    << ",\"views\":" << d.views.size() << ",\"pairs\":" << d.pairs.size() << ",\"points_total\":" << c.total
+    << ",\"points_per_view\":{\"min\":" << c.min << ",\"median\":" << c.median << ",\"max\":" << c.max
+    << "},\"spacing_build\":" << d.spacing_build << ",\"threshold_build\":" << d.threshold_build << ",\"object_list\":[";
+  for (std::size_t i = 0; i < d.objects.size(); ++i) {
+    const synth::ScannedObject& ob = d.objects[i];
+    j << (i ? "," : "") << "{\"scene\":" << ob.scene.index << ",\"kind\":\"" << ob.kind << "\",\"parts\":" << ob.parts
+      << ",\"size\":" << ob.size << ",\"views\":" << ob.views << ",\"dropped_views\":" << ob.dropped_views
+      << ",\"spacing\":" << ob.spacing << ",\"overlap_threshold\":" << ob.overlap_threshold << "}";
+  }
+  j << "],\"bins\":[";
+  for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
+    j << (b ? "," : "") << "{\"lo\":" << d.bin_edges[b] << ",\"hi\":" << d.bin_edges[b + 1] << ",\"pairs\":" << d.pairs_per_bin[b]
+      << ",\"candidates\":" << d.candidates_per_bin[b] << "}";
+  j << "],\"seconds\":{\"total\":" << seconds << ",\"objects\":" << d.seconds_objects << ",\"views\":" << d.seconds_views
+    << ",\"pairs\":" << d.seconds_pairs << "},\"warnings\":[";
+  for (std::size_t w = 0; w < d.warnings.size(); ++w) j << (w ? "," : "") << "\"" << jsonEscape(d.warnings[w]) << "\"";
+  j << "]}";
+  std::cout << j.str() << std::endl;
+}
+
+/// The --objects mode.
+void runObjects(const Options& o, const std::string& command)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  Progress progress(!o.quiet);
+  const synth::ObjectScanDataset d = synth::generateObjectScans(o.object_params, o.seed, std::ref(progress));
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writeFragmentsAndPairs(o, d.views, d.pairs, d.objects.size());
+  writeObjectProvenance(o, d, command, seconds);
+  for (const std::string& w : d.warnings) std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
+  if (o.json) printObjectJson(o, d, seconds);
+  else
+    std::cerr << "pcl_dgr_synth: " << d.objects.size() << " objects, " << d.views.size() << " views, " << d.pairs.size()
+              << " pairs in " << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
+}
+
 /// The --sequence mode: one room after the other, each written as soon as it is made, so that
 /// only one room's fragments are in memory.
 void runSequences(const Options& o, const std::string& command)
@@ -627,6 +820,10 @@ int main(int argc, char** argv)
     fs::create_directories(o.out);
     if (o.sequence) {
       runSequences(o, command);
+      return 0;
+    }
+    if (o.objects) {
+      runObjects(o, command);
       return 0;
     }
     const auto t0 = std::chrono::steady_clock::now();

@@ -63,4 +63,22 @@ awk 'NR % 5 == 1 && ($1 != $2 || $3 != 5) { exit 1 } NR % 5 != 1 && NF != 4 { ex
 awk 'NR % 5 == 1 && ($1 >= $2 || $3 != 5) { exit 1 } NR % 5 != 1 && NF != 4 { exit 1 }' "$room/gt.log" || fail "gt.log format"
 [ "$(wc -l < "$room/gt_overlap.log")" -eq $(( $(wc -l < "$room/gt.log") / 5 )) ] || fail "gt_overlap.log and gt.log differ"
 awk -F, 'NF != 3 || $3 < 0.3 || $3 > 1 { exit 1 }' "$room/gt_overlap.log" || fail "gt_overlap.log format/range"
+# Object mode: usage errors, then a tiny object-scan dataset in the pair layout.
+"$tool" --objects --out "$out" --voxel 0.01 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--voxel with --objects should exit 2"
+"$tool" --out "$out" --views 4 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--views without --objects should exit 2"
+"$tool" --objects --out "$out" --min-size 0.5 --max-size 0.2 > /dev/null 2>&1; [ $? -eq 2 ] || fail "bad size range should exit 2"
+obj="$out/objects"
+rm -rf "$obj"
+"$tool" --objects --out "$obj" --seed 4 --scenes 2 --views 4 --pairs 3 --unrelated 2 --width 320 --height 240 \
+  --threads 2 --json > "$out.obj.json" || fail "tiny object run failed"
+grep -q '"mode":"objects"' "$out.obj.json" || fail "no object JSON summary"
+[ -f "$obj/PROVENANCE.md" ] || fail "no object PROVENANCE.md"
+[ -f "$obj/fragments/scene_000/frag_000.ply" ] || fail "no object view PLY"
+[ -f "$obj/fragments/scene_001/frag_000.info.txt" ] || fail "no object view pose"
+awk 'NF != 18 { exit 1 }' "$obj/pairs.txt" || fail "object pairs.txt format"
+awk 'NF != 3 || $3 < 0.3 || $3 > 0.95 { exit 1 }' "$obj/overlaps.txt" || fail "object overlaps.txt format/range"
+[ "$(wc -l < "$obj/unrelated.txt")" -eq 2 ] || fail "object unrelated.txt should have 2 lines"
+while read -r src tgt rest; do
+  [ -f "$obj/$src" ] && [ -f "$obj/$tgt" ] || fail "missing file for object pair $src $tgt"
+done < "$obj/pairs.txt"
 echo "cli smoke test passed"

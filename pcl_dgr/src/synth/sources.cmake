@@ -16,4 +16,5 @@ set(PCL_DGR_SYNTH_SOURCES
   src/synth/overlap.cpp
   src/synth/dataset.cpp
   src/synth/sequence.cpp
+  src/synth/object_scan.cpp
 )

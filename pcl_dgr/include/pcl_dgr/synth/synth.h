@@ -1,8 +1,10 @@
 #pragma once
-/// @file Umbrella header of the synthetic indoor scene generator (namespace pcl_dgr::synth).
+/// @file Umbrella header of the synthetic data generator (namespace pcl_dgr::synth): indoor rooms,
+/// scan sequences and object scans.
 
 #include <pcl_dgr/synth/dataset.h>
 #include <pcl_dgr/synth/fusion.h>
+#include <pcl_dgr/synth/object_scan.h>
 #include <pcl_dgr/synth/overlap.h>
 #include <pcl_dgr/synth/random.h>
 #include <pcl_dgr/synth/scene.h>

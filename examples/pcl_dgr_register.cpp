@@ -19,6 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Success in 3DMatch's terms carried to any scale: 0.3 m is 6 voxels of 5 cm.
+constexpr double kSuccessVoxels = 6.0;
+
 const char* kUsage = R"(Usage: pcl_dgr_register SRC TGT [options]
 
 Registers the point cloud SRC onto TGT with Deep Global Registration and prints the 4x4
@@ -26,8 +29,8 @@ transformation T (row-major, p_tgt = T p_src). SRC and TGT are PLY or PCD files,
 with float or double coordinates.
 
 Options:
-  --preset NAME        indoor (5 cm voxels, default), outdoor (30 cm), or automatic (the voxel read
-                       off the clouds: point spacing and size, 5 cm when near it)
+  --preset NAME        automatic (default: the voxel read off the clouds, from their point spacing
+                       and size, 5 cm when near it), indoor (5 cm voxels) or outdoor (30 cm)
   --voxel METRES       voxel size (overrides the preset; every radius scales with it; 0: automatic)
   --weighting NAME     default | none | uniform | oracle (oracle needs a ground truth)
   --safeguard NAME     guided_ransac (default: guided by the network) | correspondence_ransac (the
@@ -79,7 +82,7 @@ int main(int argc, char** argv)
     if (args.has("quiet") || args.has("json"))
       pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
 
-    pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::preset(args.get("preset", "indoor"));
+    pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::preset(args.get("preset", "automatic"));
     params.voxel_size = args.getDouble("voxel", params.voxel_size);
     params.use_safeguard = !args.has("no-safeguard");
     const std::string refinement = args.get("refinement", pcl_dgr::core::toString(params.refinement.solver));
@@ -179,6 +182,7 @@ int main(int argc, char** argv)
       out.num("num_target_points", static_cast<double>(r.num_target_points));
       out.num("voxel_size", r.voxel_size);
       out.num("global_voxel_size", r.global_voxel_size);
+      out.num("automatic_voxel_size", r.automatic_voxel_size).num("voxels_across", r.voxels_across);
       out.num("num_correspondences", static_cast<double>(r.correspondences.size()));
       out.num("weight_sum", r.weight_sum).num("num_valid_weights", r.num_valid_weights);
       out.num("inlier_ratio", r.inlier_ratio).num("fitness", r.fitness).num("confidence", r.confidence);
@@ -193,6 +197,7 @@ int main(int argc, char** argv)
       if (have_gt) {
         out.num("rotation_error_deg", re).num("translation_error_m", te);
         out.boolean("success_3dmatch", re < 15.0 && te < 0.3);
+        out.boolean("success", re < 15.0 && te < kSuccessVoxels * r.voxel_size);
       }
       std::cout << out.dump() << "\n";
     } else {
@@ -201,14 +206,18 @@ int main(int argc, char** argv)
       std::cout << "converged: " << (r.converged ? "yes" : "no") << " (confidence " << std::setprecision(3)
                 << r.confidence << ")\npath: " << pcl_dgr::core::toString(r.path) << " (" << r.message << ")\n"
                 << std::setprecision(6);
-      std::cout << "weighting: " << r.weighting << "\nworking voxel: " << r.voxel_size << " m"
+      std::cout << "weighting: " << r.weighting << "\nworking voxel: " << r.voxel_size << " m (read off the clouds: "
+                << r.automatic_voxel_size << " m; the smaller cloud spans " << std::setprecision(1) << r.voxels_across
+                << std::setprecision(6) << " voxels)"
                 << "\npoints after downsampling: " << r.num_source_points << " / "
                 << r.num_target_points << "\npose found at voxel size: " << r.global_voxel_size << " m"
                 << "\ncorrespondences: " << r.correspondences.size()
                 << "\ninlier ratio: " << std::setprecision(3) << r.inlier_ratio << "  fitness: " << r.fitness << "\n";
       if (have_gt)
         std::cout << "error vs ground truth: RE " << re << " deg, TE " << te << " m ("
-                  << (re < 15.0 && te < 0.3 ? "success" : "failure") << " at 15 deg / 0.3 m)\n";
+                  << (re < 15.0 && te < kSuccessVoxels * r.voxel_size ? "success" : "failure") << " at 15 deg / "
+                  << kSuccessVoxels * r.voxel_size << " m, i.e. " << kSuccessVoxels
+                  << " working voxels: 3DMatch's 0.3 m at 5 cm)\n";
       std::cout << "time per stage (s):";
       for (const auto& s : r.timings.stages)
         std::cout << "  " << s.first << " " << std::setprecision(3) << s.second;

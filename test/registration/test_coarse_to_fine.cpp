@@ -99,6 +99,6 @@ TEST_CASE("The caller's voxel is kept when the coarse clouds are too small or co
   const pcl_dgr::DGRResult& r = dgr.getResult();
   INFO(r.message);
   CHECK(r.global_voxel_size == 0.0125);
-  CHECK(r.message.find("is not used at") != std::string::npos);
+  CHECK(r.message.find("is not used on clouds") != std::string::npos);
   CHECK(r.path == RegistrationPath::Safeguard);
 }

@@ -169,6 +169,8 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   }
   else if (name == "match_approximate_eps") match_approximate_eps = num();
   else if (name == "max_voxel_ratio") max_voxel_ratio = num();
+  else if (name == "network_min_voxels_across") network_min_voxels_across = num();
+  else if (name == "network_max_voxels_across") network_max_voxels_across = num();
   else if (name == "coarse_to_fine") coarse_to_fine = flag();
   else if (name == "coarse_min_points") coarse_min_points = integer();
   else if (name == "policy.weight_threshold") policy.weight_threshold = num();
@@ -240,6 +242,8 @@ std::string DGRParameters::validate() const
     return "the edge-length similarity must lie in [0, 1)";
   if (!(std::isfinite(max_voxel_ratio) && max_voxel_ratio >= 1.0))
     return "max_voxel_ratio must be at least 1";
+  if (!(network_min_voxels_across >= 0.0 && network_max_voxels_across >= network_min_voxels_across))
+    return "network_min_voxels_across must be >= 0 and at most network_max_voxels_across";
   if (!(std::isfinite(fine_icp_min_motion_factor) && fine_icp_min_motion_factor >= 0.0))
     return "fine_icp_min_motion_factor must be a number >= 0";
   if (coarse_min_points < 3)

@@ -59,15 +59,22 @@ struct DGRParameters {
   double match_approximate_eps = 2.0;
 
   // Weights and the safeguard decision
-  /// A learned weighting is used only within this factor of the voxel size it was trained at
-  /// (the shipped model: 5 cm); beyond it the safeguard decides, and getResult().message says so.
+  /// The network sees integer voxel coordinates, so what it knows is not metres but how many
+  /// voxels a cloud spans: it is used when the smaller cloud's size (frontend::CloudScale::size)
+  /// spans between these many voxels, the range its training clouds spanned; outside it the
+  /// safeguard decides unguided, and getResult().message says so.
+  double network_min_voxels_across = 15.0;
+  double network_max_voxels_across = 100.0;
+  /// The automatic voxel (voxel_size = 0) is moved onto the learned weighting's training voxel
+  /// when within this factor of it, and a caller's voxel finer than the automatic one by more
+  /// than this factor is refined from it (coarse_to_fine).
   double max_voxel_ratio = 1.5;
-  /// Below the learned weighting's voxel size / max_voxel_ratio, find the pose at the weighting's
-  /// own voxel size (features, matching, weights, solver, ICP, confidence there) and refine it by
-  /// ICP on the clouds voxelised at voxel_size, halving the voxel from one ICP level to the next,
-  /// instead of an unguided safeguard on the fine voxels (README "Fine voxels"). Needs
-  /// `downsample` and `use_icp`; used only when both clouds keep at least
-  /// `coarse_min_points` voxels at the coarse size (small objects stay at voxel_size).
+  /// Below the automatic voxel / max_voxel_ratio (the voxel read off the clouds: 5 cm for rooms),
+  /// find the pose at the automatic voxel (features, matching, weights, solver, ICP, confidence
+  /// there) and refine it by ICP on the clouds voxelised at voxel_size, halving the voxel from one
+  /// ICP level to the next, instead of an unguided safeguard on the fine voxels (README "Fine
+  /// voxels"). Needs `downsample` and `use_icp`; used only when both clouds keep at least
+  /// `coarse_min_points` voxels at the coarse size.
   bool coarse_to_fine = true;
   int coarse_min_points = 1000;
   core::SafeguardPolicy policy;

@@ -193,9 +193,9 @@ protected:
 
   /** \brief Records a failure: identity, not converged, message and PCL_ERROR. */
   void fail(const std::string& message);
-  /// The learned weighting's voxel size when the pose is to be found there and refined at the
-  /// finer working voxel (DGRParameters::coarse_to_fine), else 0.
-  double coarseVoxelSize(const pcl_dgr::DGRParameters& parameters) const;
+  /// The automatic voxel when the pose is to be found there and refined at the finer working
+  /// voxel (DGRParameters::coarse_to_fine), else 0.
+  double coarseVoxelSize(const pcl_dgr::DGRParameters& parameters, double automatic_voxel) const;
 
   pcl_dgr::DGRParameters parameters_;
   FeatureCloudConstPtr source_features_;

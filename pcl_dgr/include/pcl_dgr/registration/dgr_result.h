@@ -30,6 +30,11 @@ struct DGRResult {
   /// Voxel size at which the pose was found and the correspondences, inliers, fitness and
   /// confidence are measured: voxel_size, or the network's own for finer voxels (coarse_to_fine).
   double global_voxel_size = 0.0;
+  /// The voxel read off the clouds (what voxel_size = 0 would use); 0 when it cannot be read.
+  double automatic_voxel_size = 0.0;
+  /// The smaller cloud's size in voxels of global_voxel_size: the network is used only within
+  /// DGRParameters::network_min_voxels_across .. network_max_voxels_across.
+  double voxels_across = 0.0;
   /// Putative correspondences; index_query/index_match are indices into the *input* clouds and
   /// `weight` holds phi(w) (0 when no weighting ran).
   pcl::Correspondences correspondences;

@@ -303,12 +303,11 @@ void PCL_DGR_CLASS::fail(const std::string& message)
 }
 
 PCL_DGR_TPL
-double PCL_DGR_CLASS::coarseVoxelSize(const pcl_dgr::DGRParameters& P) const
+double PCL_DGR_CLASS::coarseVoxelSize(const pcl_dgr::DGRParameters& P, double automatic_voxel) const
 {
   if (!P.coarse_to_fine || !P.downsample || !P.use_icp || P.icp_max_iterations <= 0 || !weighting_)
     return 0.0;
-  const double trained = weighting_->trainedVoxelSize();
-  return trained > 0.0 && P.voxel_size * P.max_voxel_ratio < trained ? trained : 0.0;
+  return automatic_voxel > 0.0 && P.voxel_size * P.max_voxel_ratio < automatic_voxel ? automatic_voxel : 0.0;
 }
 
 PCL_DGR_TPL
@@ -388,18 +387,26 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
       subset ? PointCloudSourceConstPtr(pcl::make_shared<PointCloudSource>(*input_, *subset)) : input_;
   const auto toInput = [&](pcl::index_t k) { return subset ? (*subset)[static_cast<std::size_t>(k)] : k; };
 
-  // The working voxel: the caller's, or read off the clouds (moved onto the network's voxel when
-  // near it, so that the network can be used).
-  if (P.voxel_size == 0.0) {
+  // The scale of the clouds, read off their points: the working voxel when none is given, the
+  // voxel a finer one is refined from (coarse_to_fine), and how many voxels the network sees.
+  fe::CloudScale source_scale, target_scale;
+  double automatic_voxel = 0.0;
+  {
     ScopedStageTimer t(result_.timings, "scale");
+    source_scale = fe::measureCloudScale(*source_points);
+    target_scale = fe::measureCloudScale(*target_);
     fe::VoxelChoice choice;
     choice.voxels_across = P.automatic_voxels_across;
     choice.preferred_voxel = weighting_ ? weighting_->trainedVoxelSize() : 0.0;
     choice.snap_ratio = P.max_voxel_ratio;
-    P.voxel_size = fe::chooseVoxelSize(fe::measureCloudScale(*source_points), fe::measureCloudScale(*target_), choice);
-    if (!(P.voxel_size > 0.0))
+    automatic_voxel = fe::chooseVoxelSize(source_scale, target_scale, choice);
+  }
+  result_.automatic_voxel_size = automatic_voxel;
+  if (P.voxel_size == 0.0) {
+    if (!(automatic_voxel > 0.0))
       return fail("no voxel size can be read off the clouds (each needs at least 4 distinct finite points): "
                   "set one with setVoxelSize()");
+    P.voxel_size = automatic_voxel;
   }
   const double fine_voxel = P.voxel_size; // the working voxel: the final ICP runs at it
   result_.voxel_size = fine_voxel;
@@ -430,7 +437,7 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   pcl::Indices src_keep, tgt_keep; // src_keep: into source_points
   {
     ScopedStageTimer t(result_.timings, "voxelize");
-    if (const double coarse = coarseVoxelSize(P); coarse > 0.0) {
+    if (const double coarse = coarseVoxelSize(P, automatic_voxel); coarse > 0.0) {
       src_keep = fe::voxelDownsampleIndices(*source_points, coarse);
       tgt_keep = fe::voxelDownsampleIndices(*target_, coarse);
       if (std::min(src_keep.size(), tgt_keep.size()) >= static_cast<std::size_t>(P.coarse_min_points))
@@ -523,27 +530,28 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   const Eigen::Matrix3Xd src_pts = dgr_detail::gatherPoints(*src_voxels, matches.source);
   const Eigen::Matrix3Xd tgt_pts = dgr_detail::gatherPoints(*tgt_voxels, matches.target);
 
-  // 4. Weights. A learned stage far from its training voxel size sees coordinates it never saw:
-  // its weights are not used, and the safeguard decides.
+  // 4. Weights. A learned stage sees integer voxel coordinates: on clouds spanning far more or
+  // far fewer voxels than its training clouds did, it sees shapes it never saw, its weights are
+  // not used, and the safeguard decides.
   std::vector<float> weights;
   result_.weighting = weighting_ ? weighting_->name() : "none";
   std::string weighting_note;
   bool use_weighting = static_cast<bool>(weighting_);
-  if (weighting_ && weighting_->trainedVoxelSize() > 0.0) {
-    const double ratio = voxel / weighting_->trainedVoxelSize();
-    if (ratio > P.max_voxel_ratio || ratio < 1.0 / P.max_voxel_ratio) {
-      std::ostringstream note;
-      note << "the network was trained at " << weighting_->trainedVoxelSize() << " m voxels and is not used at " << voxel
-           << " m (max_voxel_ratio " << P.max_voxel_ratio << "): the safeguard decides; ";
-      weighting_note = note.str();
-      PCL_DEBUG("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), weighting_note.c_str());
-      result_.weighting += " (not used)";
-      use_weighting = false;
-    }
+  result_.voxels_across = std::min(source_scale.size, target_scale.size) / voxel;
+  if (weighting_ && weighting_->trainedVoxelSize() > 0.0 &&
+      !(result_.voxels_across >= P.network_min_voxels_across && result_.voxels_across <= P.network_max_voxels_across)) {
+    std::ostringstream note;
+    note << "the network was trained on clouds " << P.network_min_voxels_across << "-" << P.network_max_voxels_across
+         << " voxels across and is not used on clouds " << result_.voxels_across << " voxels across (at " << voxel
+         << " m): the safeguard decides; ";
+    weighting_note = note.str();
+    PCL_DEBUG("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), weighting_note.c_str());
+    result_.weighting += " (not used)";
+    use_weighting = false;
   }
   if (coarse_to_fine) {
     std::ostringstream note;
-    note << "the pose was found at the network's " << voxel << " m voxels and refined by ICP down to " << fine_voxel
+    note << "the pose was found at the " << voxel << " m voxels read off the clouds and refined by ICP down to " << fine_voxel
          << " m (coarse_to_fine); ";
     weighting_note = note.str();
   }

@@ -7,6 +7,7 @@
 
 #include <pcl_dgr/core/rigid_transform.h>
 #include <pcl_dgr/io/point_cloud_io.h>
+#include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/dgr_parameters.h>
 #include <pcl_dgr/version.h>
 
@@ -49,7 +50,9 @@ Options:
                        o3d_fgr; --list-methods shows all)
   --set K=V[,K=V...]   DGRParameters fields for every DGR variant (e.g. ransac_max_hypotheses=200000)
   --preset NAME        indoor (5 cm voxels, 15 deg / 0.3 m success; default) or outdoor (30 cm, 5 deg / 0.6 m)
-  --voxel METRES       voxel size (every radius follows it)
+  --voxel METRES       voxel size (every radius follows it), or 'auto': each pair at the voxel that
+                       pcl::DGRRegistration reads off its two files when given none (its point
+                       spacing and size; 5 cm near it), and every method at that voxel
   --scale-voxels LIST  run everything at each of these voxel sizes (cost as a function of N)
   --rotations K        add K seeded random rigid motions of each source (ground truth adjusted; default 0)
   --seed S             seed of the motions and of every method (default 0)
@@ -62,6 +65,8 @@ Options:
                        included). Methods: dgr_cli, dgr and, with Open3D, o3d_ransac_100k, o3d_fgr
   --re-threshold DEG   success threshold on the rotation error
   --te-threshold M     success threshold on the translation error
+  --te-threshold-voxels K  success threshold on the translation error in working voxels of the pair
+                       (6: 3DMatch's 0.3 m at 5 cm, for data of any scale)
   --limit N            only the first N problems
   --jobs N             problems run in parallel (results do not change; default 1)
   --threads N          OpenMP threads per method (default: all cores / jobs)
@@ -129,7 +134,7 @@ int main(int argc, char** argv)
   try {
     const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
                     {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
-                     "seed", "max-translation", "re-threshold", "te-threshold", "limit", "jobs", "threads", "out",
+                     "seed", "max-translation", "re-threshold", "te-threshold", "te-threshold-voxels", "limit", "jobs", "threads", "out",
                      "save-aligned", "model", "set", "fit-confidence"});
     if (args.has("help")) {
       std::cout << kUsage;
@@ -167,16 +172,25 @@ int main(int argc, char** argv)
       criteria = {5.0, 0.6};
     criteria.max_rotation_deg = args.getDouble("re-threshold", criteria.max_rotation_deg);
     criteria.max_translation_m = args.getDouble("te-threshold", criteria.max_translation_m);
+    criteria.max_translation_voxels = args.getDouble("te-threshold-voxels", 0.0);
+    if (criteria.max_translation_voxels < 0.0)
+      throw UsageError("--te-threshold-voxels must be >= 0");
+    // --voxel auto: one group (voxel 0 stands for it); each problem carries its own voxel.
+    const bool auto_voxel = args.get("voxel") == "auto";
+    if (auto_voxel && args.has("scale-voxels"))
+      throw UsageError("--voxel auto and --scale-voxels exclude each other");
     std::vector<double> voxels;
-    if (args.has("scale-voxels")) {
+    if (auto_voxel) {
+      voxels.push_back(0.0);
+    } else if (args.has("scale-voxels")) {
       for (const auto& v : split(args.get("scale-voxels"), ','))
         voxels.push_back(std::stod(v));
     } else {
       voxels.push_back(args.getDouble("voxel", preset == "outdoor" ? 0.30 : 0.05));
     }
     for (double v : voxels)
-      if (!(v > 0.0))
-        throw UsageError("voxel sizes must be positive");
+      if (!(v > 0.0) && !auto_voxel)
+        throw UsageError("voxel sizes must be positive (or --voxel auto)");
 
     const int rotations = static_cast<int>(args.getInt("rotations", 0));
     const std::uint64_t seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
@@ -196,6 +210,27 @@ int main(int argc, char** argv)
     if (limit > 0 && static_cast<std::size_t>(limit) < problems.size())
       problems.resize(static_cast<std::size_t>(limit));
 
+    // The voxel DGRRegistration would choose for each pair when given none (on the files as read;
+    // the scale of a cloud does not change under a rigid motion).
+    std::map<std::pair<std::string, std::string>, double> pair_voxel;
+    if (auto_voxel) {
+      pcl_dgr::frontend::FrontEndOptions scale_only;
+      CloudCache scales(scale_only, 1);
+      const pcl_dgr::DGRParameters automatic = pcl_dgr::DGRParameters::automatic();
+      pcl_dgr::frontend::VoxelChoice choice;
+      choice.voxels_across = automatic.automatic_voxels_across;
+      choice.preferred_voxel = pcl_dgr::defaultWeighting()->trainedVoxelSize();
+      choice.snap_ratio = automatic.max_voxel_ratio;
+      for (auto& p : problems) {
+        auto [it, fresh] = pair_voxel.try_emplace({p.source_path, p.target_path}, 0.0);
+        if (fresh)
+          it->second = pcl_dgr::frontend::chooseVoxelSize(scales.scale(p.source_path), scales.scale(p.target_path), choice);
+        if (!(it->second > 0.0))
+          throw std::runtime_error("no voxel size can be read off " + p.source_path + " and " + p.target_path);
+        p.voxel_size = it->second;
+      }
+    }
+
     const bool from_files = args.has("from-files");
     const std::vector<std::string> method_names =
         args.has("methods") ? split(args.get("methods"), ',') : (from_files ? fromFilesMethodNames() : defaultMethodNames());
@@ -207,7 +242,7 @@ int main(int argc, char** argv)
       const std::string out_dir = args.get("out", "benchmark_out");
       fo.scratch_dir = (fs::path(out_dir) / "moved_sources").string();
       fo.threads = static_cast<int>(args.getInt("threads", std::max(1u, std::thread::hardware_concurrency())));
-      fo.voxel_size = voxels.front();
+      fo.voxel_size = voxels.front(); // 0: each problem's own, and pcl_dgr_register is given none
       fo.seed = seed;
       fo.criteria = criteria;
       fs::create_directories(out_dir);
@@ -221,7 +256,8 @@ int main(int argc, char** argv)
       std::ostringstream header;
       header << "pcl_dgr " << pcl_dgr::version() << " benchmark FROM FILES: " << problems.size() << " problems ("
              << pairs.size() << " pairs, " << rotations << " seeded rigid motions each written to a file first, seed "
-             << seed << ") at voxel size " << fo.voxel_size << " m, on " << machineDescription() << ", " << fo.threads
+             << seed << ") at voxel size "
+             << (auto_voxel ? std::string("read off each pair's files") : std::to_string(fo.voxel_size) + " m") << ", on " << machineDescription() << ", " << fo.threads
              << " thread(s), one problem at a time. Times are wall times of the whole pipeline from the two files "
                 "(reading, voxels, features, registration; dgr_cli: the pcl_dgr_register process, start-up included).\n\n";
       std::ostringstream md;
@@ -279,14 +315,19 @@ int main(int argc, char** argv)
     std::vector<std::vector<ResultRow>> results(items.size());
     const bool solver_only = args.has("solver-only");
     std::map<double, std::unique_ptr<CloudCache>> caches;
-    for (double v : voxels) {
-      pcl_dgr::DGRParameters front = pcl_dgr::DGRParameters::forVoxelSize(v);
-      for (const auto& kv : overrides)
-        front.set(kv.first, kv.second);
-      front.voxel_size = v;
-      caches[v] = std::make_unique<CloudCache>(front.frontEndOptions(), threads);
-    }
-
+    std::mutex cache_mutex;
+    auto cacheFor = [&](double v) -> CloudCache& {
+      std::lock_guard<std::mutex> lock(cache_mutex);
+      std::unique_ptr<CloudCache>& c = caches[v];
+      if (!c) {
+        pcl_dgr::DGRParameters front = pcl_dgr::DGRParameters::forVoxelSize(v);
+        for (const auto& kv : overrides)
+          front.set(kv.first, kv.second);
+        front.voxel_size = v;
+        c = std::make_unique<CloudCache>(front.frontEndOptions(), threads);
+      }
+      return *c;
+    };
     std::mutex global_random_mutex, progress_mutex, error_mutex;
     std::atomic<std::size_t> next{0}, done{0};
     std::string first_error;
@@ -298,7 +339,8 @@ int main(int argc, char** argv)
       for (std::size_t i = next++; i < items.size(); i = next++) {
         try {
           const Problem& pr = problems[items[i].problem];
-          CloudCache& cache = *caches[items[i].voxel];
+          const double voxel = auto_voxel ? pr.voxel_size : items[i].voxel;
+          CloudCache& cache = cacheFor(voxel);
           // By default the motion is applied to the file's points, before voxels and features.
           const auto src = solver_only ? cache.get(pr.source_path) : cache.get(pr.source_path, pr.motion);
           const auto tgt = cache.get(pr.target_path);
@@ -308,7 +350,7 @@ int main(int argc, char** argv)
             pcl::transformPointCloud(*src->voxels, *m, pr.motion.cast<float>());
             moved = m;
           }
-          const MethodInput in{*src, *tgt, moved, pr, items[i].voxel, seed};
+          const MethodInput in{*src, *tgt, moved, pr, voxel, seed};
           for (const auto& m : methods) {
             MethodOutput o;
             if (m->usesGlobalRandomState()) {
@@ -321,10 +363,11 @@ int main(int argc, char** argv)
             row.pair = pr.pair_name;
             row.rotation = pr.rotation;
             row.overlap = pr.overlap;
-            row.voxel_size = items[i].voxel;
+            row.voxel_size = voxel;
             row.method = m->name();
             row.converged = o.converged;
             row.path = o.path;
+            row.unguided = o.unguided;
             // Errors of the pose from the source's file frame (estimate after the motion), so that
             // TE keeps the 3DMatch meaning and compares across motions: a translation of the
             // source would otherwise lengthen the lever arm of every rotation error.
@@ -333,7 +376,7 @@ int main(int argc, char** argv)
             row.re_deg = pcl_dgr::core::rotationErrorDeg(estimate.topLeftCorner<3, 3>(),
                                                          pcl_dgr::core::projectToRotation(truth.topLeftCorner<3, 3>()));
             row.te_m = pcl_dgr::core::translationError(estimate.topRightCorner<3, 1>(), truth.topRightCorner<3, 1>());
-            row.success = row.re_deg < criteria.max_rotation_deg && row.te_m < criteria.max_translation_m;
+            row.success = criteria.success(row.re_deg, row.te_m, voxel);
             row.seconds = o.seconds;
             row.feature_seconds = src->feature_seconds + tgt->feature_seconds;
             row.source_points = src->voxels->size();
@@ -376,14 +419,17 @@ int main(int argc, char** argv)
            << (solver_only ? "SOLVER-ONLY: features of the unmoved source, voxels moved afterwards"
                            : "each motion applied to the source before voxelisation and features")
            << ") at voxel size";
-    for (double v : voxels)
-      header << ' ' << v;
-    header << " m, on " << machineDescription() << ", " << jobs << " job(s) x " << threads << " thread(s).\n\n";
+    if (auto_voxel)
+      header << " read off each pair's files (what pcl::DGRRegistration chooses when given none)";
+    else
+      for (double v : voxels)
+        header << ' ' << v;
+    header << (auto_voxel ? "" : " m") << ", on " << machineDescription() << ", " << jobs << " job(s) x " << threads << " thread(s).\n\n";
     std::ostringstream md;
     for (double v : voxels) {
       std::vector<ResultRow> at;
       for (const auto& r : rows)
-        if (r.voxel_size == v)
+        if (auto_voxel || r.voxel_size == v)
           at.push_back(r);
       const auto summaries = summarise(at, method_names, settings);
       std::ostringstream h;

@@ -37,7 +37,9 @@ Training data (any combination; at least one):
   --synthetic-scenes N    rooms for them (default 20)
   --synthetic-seed S      seed of the synthetic data (default 1)
   --pairs FILE            a pair list (pairs.txt format); repeatable
-  --pairs-scale X         multiply the clouds of the following --pairs by X (e.g. 20 for the bunny)
+  --pairs-scale X         multiply the clouds of the --pairs by X (e.g. 20 for the bunny), or 'auto':
+                          each pair by --voxel / the voxel the inference reads off it, so that objects
+                          and streets train as the pipeline will voxelise them
   --3dmatch DIR --gt-log FILE   a 3DMatch-style folder (fragments + gt.log)
   --scan-crops FILE:N     N pairs of overlapping crops of one real scan; repeatable
   --cache FILE            reuse (or create) a cache of the training correspondences
@@ -63,6 +65,7 @@ Training:
   --seed S                seed of initialisation, order and augmentation (default 0)
   --threads N             OpenMP threads (default: all)
   --resume                continue from DIR/checkpoint.*
+  --init MODEL            start from a trained model's weights (fine-tuning; same architecture)
   --json                  print the final summary as JSON
   -h, --help              this help
 Outputs in DIR: model.pdgr (final), checkpoint.pdgr/.state (after every epoch), training_log.csv.
@@ -87,7 +90,7 @@ int main(int argc, char** argv)
 {
   try {
     const Args args(argc, argv, {"help", "json", "resume", "balanced-bce"},
-                    {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "3dmatch",
+                    {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "init", "3dmatch",
                      "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic", "validation-cache",
                      "preset", "architecture", "epochs", "steps-per-epoch", "batch", "optimizer", "lr", "lr-decay", "procrustes-weight",
                      "max-correspondences", "bn-recalibration", "voxel", "seed", "threads"});
@@ -176,11 +179,17 @@ int main(int argc, char** argv)
         sources.push_back("synthetic " + std::to_string(data.pairs.size()) + " pairs / " +
                           std::to_string(sp.num_scenes) + " scenes, seed " + std::to_string(synth_seed));
       }
-      const double scale = args.getDouble("pairs-scale", 1.0);
+      const bool auto_scale = args.get("pairs-scale") == "auto";
+      const double scale = auto_scale ? train::kAutomaticScale : args.getDouble("pairs-scale", 1.0);
+      if (!auto_scale && !(scale > 0.0))
+        throw UsageError("--pairs-scale must be positive or 'auto'");
       for (const auto& f : allValues(argc, argv, "pairs")) {
-        auto sets = train::buildFromPairs(pcl_dgr::io::readPairList(f), fe, scale);
+        const auto list = pcl_dgr::io::readPairList(f);
+        ProgressBar pbar(list.size(), "front end (" + f + ")");
+        auto sets = train::buildFromPairs(list, fe, scale, [&](std::size_t d, std::size_t) { pbar.update(d); });
+        pbar.finish();
         training.insert(training.end(), sets.begin(), sets.end());
-        sources.push_back(f + (scale != 1.0 ? " (x" + fixed(scale, 2) + ")" : ""));
+        sources.push_back(f + (auto_scale ? " (scale read off each pair)" : scale != 1.0 ? " (x" + fixed(scale, 2) + ")" : ""));
       }
       const auto dirs = allValues(argc, argv, "3dmatch"), logs = allValues(argc, argv, "gt-log");
       if (dirs.size() != logs.size())
@@ -235,7 +244,12 @@ int main(int argc, char** argv)
 
     train::Trainer trainer(opt, std::move(training));
     const std::string ckpt = (out_dir / "checkpoint").string();
-    if (args.has("resume")) {
+    if (args.has("resume") && args.has("init"))
+      throw UsageError("use either --resume or --init, not both");
+    if (args.has("init")) {
+      trainer.initialiseFrom(args.get("init"));
+      std::cerr << "starting from the weights of " << args.get("init") << "\n";
+    } else if (args.has("resume")) {
       trainer.resume(ckpt);
       std::cerr << "resumed after epoch " << trainer.completedEpochs() << "\n";
     } else {

@@ -45,6 +45,20 @@ std::shared_ptr<const Cloud> CloudCache::raw(const std::string& path, double* lo
   return raw_.emplace(path, std::move(cloud)).first->second;
 }
 
+pcl_dgr::frontend::CloudScale CloudCache::scale(const std::string& path)
+{
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = scales_.find(path);
+    if (it != scales_.end())
+      return it->second;
+  }
+  double load_seconds = 0.0;
+  const pcl_dgr::frontend::CloudScale s = pcl_dgr::frontend::measureCloudScale(*raw(path, &load_seconds));
+  std::lock_guard<std::mutex> lock(mutex_);
+  return scales_.emplace(path, s).first->second;
+}
+
 std::shared_ptr<const PreparedCloud> CloudCache::get(const std::string& path, const Eigen::Matrix4d& motion)
 {
   const bool moved = !motion.isIdentity();

@@ -1,5 +1,6 @@
 #pragma once
 // Inputs of the benchmark: registration pairs, clouds voxelised and described once, seeded motions.
+#include <pcl_dgr/frontend/cloud_scale.h>
 #include <pcl_dgr/frontend/front_end.h>
 #include <pcl_dgr/io/pair_list.h>
 
@@ -42,6 +43,8 @@ public:
   /// The file under `motion`, applied to the raw points before voxelisation and features. Unmoved
   /// clouds are cached; moved ones are prepared anew on every call.
   std::shared_ptr<const PreparedCloud> get(const std::string& path, const Eigen::Matrix4d& motion = Eigen::Matrix4d::Identity());
+  /// The scale of the file's points as read (frontend::measureCloudScale), cached.
+  pcl_dgr::frontend::CloudScale scale(const std::string& path);
 
 private:
   std::shared_ptr<const Cloud> raw(const std::string& path, double* load_seconds);
@@ -49,6 +52,7 @@ private:
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<const Cloud>> raw_;
   std::map<std::string, std::shared_ptr<const PreparedCloud>> clouds_;
+  std::map<std::string, pcl_dgr::frontend::CloudScale> scales_;
 };
 
 /// One benchmark problem: a pair under one seeded motion of the source.
@@ -59,6 +63,7 @@ struct Problem {
   Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();       ///< applied to the source as read from its file
   Eigen::Matrix4d ground_truth = Eigen::Matrix4d::Identity(); ///< of the moved pair: T M^-1
   double overlap = -1.0;          ///< when known (synthetic data), else -1
+  double voxel_size = 0.0;        ///< with --voxel auto: the pair's voxel read off its two files
 };
 
 /// A seeded rigid motion: rotation uniform over SO(3), translation uniform in a cube of side 2 x

@@ -31,7 +31,8 @@ std::string shellQuoted(const std::string& s)
 }
 
 // The 16 numbers after "transformation": in pcl_dgr_register's JSON.
-bool parseTransformation(const std::string& json, Eigen::Matrix4d& T, bool& converged, double& confidence)
+bool parseTransformation(const std::string& json, Eigen::Matrix4d& T, bool& converged, double& confidence,
+                         std::string& path, bool& unguided)
 {
   const auto at = json.find("\"transformation\": [");
   if (at == std::string::npos)
@@ -48,6 +49,9 @@ bool parseTransformation(const std::string& json, Eigen::Matrix4d& T, bool& conv
   converged = json.find("\"converged\": true") != std::string::npos;
   const auto c = json.find("\"confidence\": ");
   confidence = c == std::string::npos ? -1.0 : std::stod(json.substr(c + 14));
+  const auto p = json.find("\"path\": \"");
+  path = p == std::string::npos ? "cli" : json.substr(p + 9, json.find('"', p + 9) - (p + 9));
+  unguided = json.find("(not used)\"") != std::string::npos || json.find("\"weighting\": \"none\"") != std::string::npos;
   return true;
 }
 
@@ -99,13 +103,16 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
       row.pair = pr.pair_name;
       row.rotation = pr.rotation;
       row.overlap = pr.overlap;
-      row.voxel_size = options.voxel_size;
+      const double voxel = options.voxel_size > 0.0 ? options.voxel_size : pr.voxel_size;
+      row.voxel_size = voxel;
       row.method = method;
       Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
       const auto t0 = Clock::now();
       if (method == "dgr_cli") {
         const std::string cmd = shellQuoted(options.register_tool) + " " + shellQuoted(source_path) + " " + shellQuoted(pr.target_path) +
-                                " --json --voxel " + std::to_string(options.voxel_size) + " --seed " +
+                                " --json" +
+                                (options.voxel_size > 0.0 ? " --voxel " + std::to_string(options.voxel_size) : std::string()) +
+                                " --seed " +
                                 std::to_string(options.seed) + " --threads " + std::to_string(options.threads) +
                                 " 2>/dev/null";
         std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
@@ -118,13 +125,13 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
           json.append(buffer, n);
         pipe.reset();
         row.seconds = since(t0);
-        if (!parseTransformation(json, T, row.converged, row.confidence))
+        if (!parseTransformation(json, T, row.converged, row.confidence, row.path, row.unguided))
           throw std::runtime_error("pcl_dgr_register gave no pose for " + pr.pair_name + ": " + json.substr(0, 200));
-        row.path = "cli";
       } else if (method == "dgr") {
         const auto src = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(source_path);
         const auto tgt = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pr.target_path);
-        pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::forVoxelSize(options.voxel_size);
+        pcl_dgr::DGRParameters params = options.voxel_size > 0.0 ? pcl_dgr::DGRParameters::forVoxelSize(options.voxel_size)
+                                                                 : pcl_dgr::DGRParameters::automatic();
         params.seed = options.seed;
         params.num_threads = options.threads;
         pcl::DGRRegistration<pcl::PointXYZ> dgr(params);
@@ -138,11 +145,12 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
         row.confidence = dgr.getResult().confidence;
         row.confidence_features = dgr.getResult().confidence_features;
         row.path = pcl_dgr::core::toString(dgr.getPath());
+        row.unguided = dgr.getResult().weights.empty();
         for (const auto& s : dgr.getResult().timings.stages)
           if (s.first != "total")
             row.timings.add(s.first, s.second);
       } else if (method.rfind("o3d_", 0) == 0) {
-        row.converged = runOpen3dFromFiles(method, source_path, pr.target_path, options.voxel_size, options.seed,
+        row.converged = runOpen3dFromFiles(method, source_path, pr.target_path, voxel, options.seed,
                                            options.threads, T, row.timings);
         row.seconds = since(t0);
         row.path = method == "o3d_fgr" ? "fgr" : "ransac";
@@ -161,7 +169,7 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
       row.re_deg = pcl_dgr::core::rotationErrorDeg(estimate.topLeftCorner<3, 3>(),
                                                    pcl_dgr::core::projectToRotation(truth.topLeftCorner<3, 3>()));
       row.te_m = pcl_dgr::core::translationError(estimate.topRightCorner<3, 1>(), truth.topRightCorner<3, 1>());
-      row.success = row.re_deg < options.criteria.max_rotation_deg && row.te_m < options.criteria.max_translation_m;
+      row.success = options.criteria.success(row.re_deg, row.te_m, voxel);
       rows.push_back(row);
       if (progress)
         progress(method);

@@ -65,6 +65,7 @@ public:
     out.converged = r.converged;
     out.transform = r.transformation;
     out.path = pcl_dgr::core::toString(r.path);
+    out.unguided = r.weights.empty();
     if (r.path != pcl_dgr::core::RegistrationPath::None) {
       out.confidence = r.confidence;
       out.confidence_features = r.confidence_features;

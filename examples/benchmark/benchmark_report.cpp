@@ -64,6 +64,7 @@ std::vector<MethodSummary> summarise(const std::vector<ResultRow>& rows, const s
       s.wrong_converged += !r.success && r.converged ? 1 : 0;
       s.dgr_path += r.path == "dgr" ? 1 : 0;
       s.safeguard_path += r.path == "safeguard" ? 1 : 0;
+      s.unguided_safeguard += r.path == "safeguard" && r.unguided ? 1 : 0;
       if (r.success) {
         te_ok.push_back(r.te_m);
         re_ok.push_back(r.re_deg);
@@ -110,12 +111,16 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
                    const std::string& header)
 {
   out << header;
-  out << "Success: RE < " << criteria.max_rotation_deg << " deg and TE < " << criteria.max_translation_m
-      << " m. TE and RE are means over successful pairs (the paper's protocol); medians are over all pairs. "
+  out << "Success: RE < " << criteria.max_rotation_deg << " deg and TE < ";
+  if (criteria.max_translation_voxels > 0.0)
+    out << criteria.max_translation_voxels << " working voxels of the pair (3DMatch's 0.3 m at 5 cm)";
+  else
+    out << criteria.max_translation_m << " m";
+  out << ". TE and RE are means over successful pairs (the paper's protocol); medians are over all pairs. "
          "Times exclude the FPFH features, which every method shares and which are timed once per cloud; "
          "'incl. features' adds both clouds' feature time.\n\n";
   out << "| method | pairs | recall | TE (cm) | RE (deg) | median TE (cm) | median RE (deg) | median time (s) | mean time (s) "
-         "| median time incl. features (s) | DGR / safeguard path |\n";
+         "| median time incl. features (s) | DGR / safeguard path (of which unguided) |\n";
   out << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   out << std::fixed;
   for (const auto& s : summaries) {
@@ -124,7 +129,7 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
         << " | " << s.median_re_deg << " | " << std::setprecision(3) << s.median_seconds << " | " << s.mean_seconds
         << " | " << s.median_total_seconds << " | ";
     if (s.dgr_path + s.safeguard_path > 0)
-      out << s.dgr_path << " / " << s.safeguard_path;
+      out << s.dgr_path << " / " << s.safeguard_path << " (" << s.unguided_safeguard << ")";
     else
       out << "-";
     out << " |\n";
@@ -176,7 +181,7 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
     for (const auto& st : r.timings.stages)
       if (std::find(stage_names.begin(), stage_names.end(), st.first) == stage_names.end())
         stage_names.push_back(st.first);
-  out << "pair,rotation,overlap,voxel_size,method,converged,success,path,re_deg,te_m,time_s,feature_time_s,"
+  out << "pair,rotation,overlap,voxel_size,method,converged,success,path,unguided,re_deg,te_m,time_s,feature_time_s,"
          "total_time_s,source_points,target_points,confidence";
   for (const char* n : pcl_dgr::core::ConfidenceFeatures::names())
     out << ",conf_" << n;
@@ -185,7 +190,7 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
   out << "\n" << std::setprecision(9);
   for (const auto& r : rows) {
     out << r.pair << ',' << r.rotation << ',' << r.overlap << ',' << r.voxel_size << ',' << r.method << ','
-        << (r.converged ? 1 : 0) << ',' << (r.success ? 1 : 0) << ',' << r.path << ',' << r.re_deg << ',' << r.te_m
+        << (r.converged ? 1 : 0) << ',' << (r.success ? 1 : 0) << ',' << r.path << ',' << (r.unguided ? 1 : 0) << ',' << r.re_deg << ',' << r.te_m
         << ',' << r.seconds << ',' << r.feature_seconds << ',' << r.seconds + r.feature_seconds << ','
         << r.source_points << ',' << r.target_points << ',' << r.confidence;
     for (double v : r.confidence_features.values())

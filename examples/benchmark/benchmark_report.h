@@ -13,6 +13,18 @@ namespace pcl_dgr_bench {
 struct SuccessCriteria {
   double max_rotation_deg = 15.0;
   double max_translation_m = 0.3;
+  /// When > 0, TE below this many working voxels of the problem replaces max_translation_m: the
+  /// 3DMatch rule (0.3 m = 6 voxels of 5 cm) carried to data of any scale.
+  double max_translation_voxels = 0.0;
+
+  double maxTranslation(double voxel_size) const
+  {
+    return max_translation_voxels > 0.0 ? max_translation_voxels * voxel_size : max_translation_m;
+  }
+  bool success(double re_deg, double te_m, double voxel_size) const
+  {
+    return re_deg < max_rotation_deg && te_m < maxTranslation(voxel_size);
+  }
 };
 
 struct ResultRow {
@@ -24,6 +36,7 @@ struct ResultRow {
   bool converged = false;
   bool success = false;
   std::string path;
+  bool unguided = false;         ///< DGR's safeguard ran without the network's weights
   double re_deg = 0.0, te_m = 0.0;
   double seconds = 0.0;          ///< the method alone
   double feature_seconds = 0.0;  ///< FPFH of both clouds (shared by all methods)
@@ -51,6 +64,7 @@ struct MethodSummary {
   std::string method;
   std::string settings;
   int problems = 0, successes = 0, dgr_path = 0, safeguard_path = 0;
+  int unguided_safeguard = 0;        ///< safeguard poses found without the network's weights
   int converged = 0;                 ///< problems the method reported as converged
   int correct_not_converged = 0;     ///< right poses the method did not trust
   int wrong_converged = 0;           ///< wrong poses reported as converged (the worst outcome)

@@ -1,5 +1,7 @@
 #include <pcl_dgr/train/correspondence_dataset.h>
 
+#include <pcl_dgr/frontend/cloud_scale.h>
+
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/synth/dataset.h>
@@ -86,26 +88,42 @@ std::vector<CorrespondenceSet> buildFromPairs(const std::vector<io::Registration
                                               const frontend::FrontEndOptions& front_end, double scale,
                                               const DatasetProgress& progress)
 {
-  std::map<std::string, std::shared_ptr<Prepared>> prepared;
-  auto prepare = [&](const std::string& path) {
-    auto it = prepared.find(path);
+  std::map<std::string, Cloud::Ptr> raw;
+  auto load = [&](const std::string& path) {
+    auto it = raw.find(path);
+    if (it == raw.end())
+      it = raw.emplace(path, io::loadPointCloud<pcl::PointXYZ>(path)).first;
+    return it->second;
+  };
+  std::map<std::pair<std::string, double>, std::shared_ptr<Prepared>> prepared;
+  auto prepare = [&](const std::string& path, double s) {
+    auto it = prepared.find({path, s});
     if (it != prepared.end())
       return it->second;
-    Cloud::Ptr c = io::loadPointCloud<pcl::PointXYZ>(path);
-    if (scale != 1.0)
+    Cloud::Ptr c = pcl::make_shared<Cloud>(*load(path));
+    if (s != 1.0)
       for (auto& p : c->points)
-        p.getVector3fMap() *= static_cast<float>(scale);
+        p.getVector3fMap() *= static_cast<float>(s);
     auto pc = std::make_shared<Prepared>(frontend::prepareCloud<pcl::PointXYZ>(c, front_end));
-    prepared.emplace(path, pc);
+    prepared.emplace(std::make_pair(path, s), pc);
     return pc;
   };
   std::vector<CorrespondenceSet> sets;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const auto& p = pairs[i];
-    CorrespondenceSet set = matchPrepared(*prepare(p.source_path), *prepare(p.target_path), front_end);
+    double s = scale;
+    if (scale == kAutomaticScale) {
+      const double voxel = frontend::chooseVoxelSize(frontend::measureCloudScale(*load(p.source_path)),
+                                                     frontend::measureCloudScale(*load(p.target_path)));
+      if (!(voxel > 0.0))
+        throw std::runtime_error("no voxel size can be read off " + p.source_path + " and " + p.target_path);
+      // Rounded to 1 % so that the views of one object share their prepared clouds.
+      s = std::exp(std::round(std::log(front_end.voxel_size / voxel) * 100.0) / 100.0);
+    }
+    CorrespondenceSet set = matchPrepared(*prepare(p.source_path, s), *prepare(p.target_path, s), front_end);
     set.name = p.name;
     set.ground_truth = p.ground_truth;
-    set.ground_truth.topRightCorner<3, 1>() *= scale;
+    set.ground_truth.topRightCorner<3, 1>() *= s;
     sets.push_back(std::move(set));
     if (progress)
       progress(i + 1, pairs.size());

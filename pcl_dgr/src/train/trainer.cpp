@@ -94,6 +94,17 @@ void Trainer::initialise()
   completed_epochs_ = 0;
 }
 
+void Trainer::initialiseFrom(const std::string& model_path)
+{
+  sparse::LoadOptions lo;
+  lo.use_mmap = false;
+  lo.expected_architecture = options_.architecture;
+  network_ = sparse::ModelFile::load(model_path, lo).network();
+  network_->setBatchNormMomentum(options_.architecture.bn_momentum);
+  makeOptimizer();
+  completed_epochs_ = 0;
+}
+
 void Trainer::resume(const std::string& prefix)
 {
   sparse::LoadOptions lo;

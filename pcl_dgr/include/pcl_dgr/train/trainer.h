@@ -81,6 +81,9 @@ public:
 
   /// @brief Starts from a seeded initialisation.
   void initialise();
+  /// @brief Starts from the weights of a trained model (fine-tuning): a fresh optimiser, epoch 0.
+  /// @throws sparse::ModelFileError when its architecture is not the options'.
+  void initialiseFrom(const std::string& model_path);
   /// @brief Continues from a checkpoint written by saveCheckpoint() (network, optimiser, epoch).
   /// @throws std::runtime_error / sparse::ModelFileError when it does not match the options.
   void resume(const std::string& checkpoint_prefix);

@@ -321,8 +321,26 @@ std::string validate(const ObjectScanParams& p)
   if (p.frames_per_view > 1 && !(p.fusion_voxel >= 1e-4 && p.fusion_voxel <= 0.05)) e << "fusion_voxel must be in [1e-4, 0.05] m; ";
   if (p.camera.width < 8 || p.camera.height < 8 || !(p.camera.fx > 0) || !(p.camera.fy > 0)) e << "bad camera intrinsics; ";
   if (p.threads < 0) e << "threads must be >= 0; ";
+  if (!(p.min_noise_scale >= 0 && p.min_noise_scale <= p.max_noise_scale && p.max_noise_scale <= 10))
+    e << "need 0 <= min_noise_scale <= max_noise_scale <= 10; ";
+  if (!(p.min_relief >= 0 && p.min_relief <= p.max_relief && p.max_relief <= 500))
+    e << "need 0 <= min_relief <= max_relief <= 500; ";
   std::string s = e.str();
   if (s.size() >= 2) s.resize(s.size() - 2);
+  return s;
+}
+
+/// The Kinect model with its noise scaled: object scanners (desktop structured light, laser
+/// triangulation) measure a statue several times more precisely, relative to its size, than a
+/// Kinect measures a room.
+SensorParams objectSensor(const SensorParams& base, double noise_scale)
+{
+  SensorParams s = base;
+  s.sigma_a *= noise_scale;
+  s.sigma_b *= noise_scale;
+  s.sigma_angle *= noise_scale;
+  s.lateral_sigma_px *= noise_scale;
+  s.static_distortion_px *= noise_scale;
   return s;
 }
 
@@ -333,6 +351,7 @@ ScannedObject makeObject(const ObjectScanParams& p, std::uint64_t seed, int inde
   // Size first, so that it does not depend on how many draws the shape takes.
   obj.size = std::exp(rng.uniform(std::log(p.min_size), std::log(p.max_size)));
   obj.scale = obj.size / p.build_size;
+  obj.noise_scale = std::exp(rng.uniform(std::log(p.min_noise_scale), std::log(p.max_noise_scale)));
   const double kind = rng.uniform();
   const bool plinth = rng.bernoulli(0.5);
   const bool disc = !plinth && rng.bernoulli(0.3); // about 15 % stand on a thin turntable disc
@@ -349,8 +368,23 @@ ScannedObject makeObject(const ObjectScanParams& p, std::uint64_t seed, int inde
     obj.kind = "gadget";
     buildGadget(rng, target, prims);
   }
+  obj.parts = static_cast<int>(prims.size()) + extra;
   Eigen::AlignedBox3d b = compoundBounds(prims);
   const Vec3 ext = b.sizes();
+  // Relief: real statues curve at every scale, while a compound of a few quadrics is smooth
+  // between its seams, and FPFH (5 working voxels, about a tenth of the object) then sees the
+  // same sphere or cylinder patch everywhere. Small half-sunk ellipsoids on the parts give the
+  // curvature detail at the scale the descriptors see.
+  const int main_parts = static_cast<int>(prims.size());
+  const int relief = rng.uniformInt(p.min_relief, p.max_relief);
+  const double extent = ext.maxCoeff();
+  for (int k = 0; k < relief; ++k) {
+    const Primitive& base = prims[static_cast<std::size_t>(rng.uniformInt(0, main_parts - 1))];
+    const double r = extent * rng.uniform(0.015, 0.06);
+    prims.push_back(attach(base, randomDirection(rng), Shape::Ellipsoid, r, r * rng.uniform(0.5, 1.0),
+                           r * rng.uniform(0.5, 1.2), 0.5, rng.uniform(0, 2 * kPi)));
+  }
+  obj.relief = relief;
   if (plinth) {
     // Under the body (prims[0]): its top sinks 1 cm into the body's lowest point.
     const Primitive& body = prims.front();
@@ -378,7 +412,6 @@ ScannedObject makeObject(const ObjectScanParams& p, std::uint64_t seed, int inde
     q.half_size *= k;
   }
   obj.extent = compoundBounds(prims).sizes() * obj.scale;
-  obj.parts = static_cast<int>(prims.size());
   obj.scene.primitives = std::move(prims);
   obj.scene.num_objects = 1;
   obj.scene.index = index;
@@ -443,10 +476,10 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
   // 2. Views: render (and fuse) in parallel over views; every draw is keyed by (seed, object,
   // view, frame), so the result does not depend on the schedule.
   t0 = std::chrono::steady_clock::now();
-  SensorParams sensor = p.sensor;
-  sensor.enable_noise = sensor.enable_noise && p.noise;
-  sensor.enable_dropout = sensor.enable_dropout && p.noise;
-  sensor.sensor_seed = hashKey(p.sensor.sensor_seed, seed, kObjectDomain); // one physical sensor per dataset
+  SensorParams base_sensor = p.sensor;
+  base_sensor.enable_noise = base_sensor.enable_noise && p.noise;
+  base_sensor.enable_dropout = base_sensor.enable_dropout && p.noise;
+  base_sensor.sensor_seed = hashKey(p.sensor.sensor_seed, seed, kObjectDomain); // one physical sensor per dataset
   std::vector<std::pair<int, int>> jobs;
   for (int o = 0; o < p.num_objects; ++o)
     for (int v = 0; v < p.views_per_object; ++v) jobs.push_back({o, v});
@@ -463,6 +496,7 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
     f.pose = pose;
     f.start_kind = "ring";
     const std::uint64_t key = hashKey(seed, kObjectDomain, static_cast<std::uint64_t>(o), static_cast<std::uint64_t>(v));
+    const SensorParams sensor = objectSensor(base_sensor, d.objects[o].noise_scale);
     if (p.frames_per_view == 1) {
       const DepthFrame frame = renderDepth(d.objects[o].scene, pose, p.camera, sensor, hashKey(key, 0));
       f.frame_poses = {pose};
@@ -492,7 +526,7 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
       FusionParams fusion;
       fusion.method = FusionMethod::VoxelAverage;
       fusion.voxel_size = p.fusion_voxel;
-      fusion.max_depth = sensor.max_range;
+      fusion.max_depth = base_sensor.max_range;
       f.points = fuseFrames(frames, to_ref, p.camera, fusion);
     }
     spacing[j] = medianSpacing(f.points);

@@ -38,7 +38,7 @@ namespace pcl_dgr {
 namespace synth {
 
 /// @brief Version of the object-scan generator; bump when the output for a given seed changes.
-inline constexpr const char* kObjectScanVersion = "1.0.0";
+inline constexpr const char* kObjectScanVersion = "1.1.0";
 
 /// @brief Everything that defines an object-scan dataset (together with the seed).
 struct ObjectScanParams {
@@ -68,6 +68,15 @@ struct ObjectScanParams {
   /// roughly one scan's density and its points average 2-3 measurements.
   double fusion_voxel = 0.003;
   std::size_t min_points = 1000;    ///< views with fewer points are dropped
+  /// Relief bumps per object (half-sunk ellipsoids 1.5-6 % of its extent): curvature detail at
+  /// the scale of the descriptors, as real statues have.
+  int min_relief = 15;
+  int max_relief = 50;
+  /// The Kinect model's noise (axial, lateral, static distortion) times a factor drawn per object,
+  /// log-uniform in [min, max]: object scanners are several times more precise relative to the
+  /// object than a Kinect relative to a room (1 = the Kinect's).
+  double min_noise_scale = 0.15;
+  double max_noise_scale = 0.6;
   bool noise = true;                ///< sensor noise and missing data (false: exact depth)
   int threads = 0;                  ///< OpenMP threads; 0 = the OpenMP default
   /// 640x480, the full Kinect resolution: 20k-40k points per view, like a bunny scan.
@@ -82,7 +91,9 @@ std::string validate(const ObjectScanParams& params);
 struct ScannedObject {
   Scene scene;            ///< analytic geometry at BUILD scale, centred on the origin, z up
   std::string kind;       ///< "statue", "vessel" or "gadget"
-  int parts = 0;          ///< primitives
+  int parts = 0;          ///< primitives of the shape (with the plinth or disc), relief excluded
+  double noise_scale = 1; ///< the sensor noise factor of its views (ObjectScanParams::min_noise_scale)
+  int relief = 0;         ///< small ellipsoids on the parts' surfaces (ObjectScanParams::min_relief)
   bool plinth = false;    ///< stands on a plinth (or a thin turntable disc)
   double size = 0;        ///< drawn largest extent (m): the output scale
   double scale = 1;       ///< size / build_size; multiply build-scale lengths by this

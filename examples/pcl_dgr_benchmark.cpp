@@ -42,12 +42,14 @@ Inputs (at least one, repeatable):
   --pairs FILE         a pair list: 'src tgt' + 16 numbers (4x4, p_tgt = T p_src) or 12 (3x4, KITTI style)
   --3dmatch DIR        3DMatch-style fragments folder (cloud_bin_K.ply) ...
   --gt-log FILE        ... with its gt.log (entry (i, j): source cloud_bin_j, target cloud_bin_i)
-  --overlaps FILE      'src tgt overlap' lines (the synthetic generator's overlaps.txt), for recall vs overlap
+  --overlaps FILE      'src tgt overlap' lines (the synthetic generator's overlaps.txt), for recall vs
+                       overlap (repeatable)
 
 Options:
   --methods LIST       comma-separated (default: dgr, dgr_no_safeguard, dgr_uniform, dgr_no_icp,
                        pcl_prerejective, pcl_ransac and, with Open3D, o3d_ransac_100k, o3d_ransac_1m,
                        o3d_fgr; --list-methods shows all)
+  --model FILE         the 6D inlier network of the DGR variants (default: the shipped model)
   --set K=V[,K=V...]   DGRParameters fields for every DGR variant (e.g. ransac_max_hypotheses=200000)
   --preset NAME        indoor (5 cm voxels, 15 deg / 0.3 m success; default) or outdoor (30 cm, 5 deg / 0.6 m)
   --voxel METRES       voxel size (every radius follows it), or 'auto': each pair at the voxel that
@@ -198,8 +200,8 @@ int main(int argc, char** argv)
       throw UsageError("--rotations must be >= 0");
     std::vector<Problem> problems =
         makeProblems(pairs, rotations, seed, args.getDouble("max-translation", 5.0), !args.has("no-unrotated"));
-    if (args.has("overlaps")) {
-      const auto overlaps = readOverlaps(args.get("overlaps"));
+    for (const auto& file : allValues(argc, argv, "overlaps")) {
+      const auto overlaps = readOverlaps(file);
       for (auto& p : problems) {
         const auto it = overlaps.find({p.source_path, p.target_path});
         if (it != overlaps.end())

@@ -1,5 +1,6 @@
 #include "benchmark/benchmark_methods.h"
 
+#include <pcl_dgr/core/inlier_network.h>
 #include <pcl_dgr/frontend/feature_matching.h>
 #include <pcl_dgr/registration/dgr_registration.h>
 
@@ -25,6 +26,8 @@ public:
   DgrMethod(std::string name, DgrVariant variant, std::string model_path, ParameterOverrides overrides)
       : name_(std::move(name)), variant_(variant), model_path_(std::move(model_path)), overrides_(std::move(overrides))
   {
+    if (!model_path_.empty())
+      network_ = pcl_dgr::core::InlierNetwork::load(model_path_);
     parameters(0.05); // reject bad overrides now, not in the middle of a run
   }
   std::string name() const override { return name_; }
@@ -32,7 +35,7 @@ public:
   {
     const pcl_dgr::DGRParameters p = parameters(0.05);
     std::ostringstream s;
-    s << "pcl::DGRRegistration, weighting " << weightingName() << ", safeguard "
+    s << "pcl::DGRRegistration, weighting " << weightingName() << (model_path_.empty() ? "" : " (" + model_path_ + ")") << ", safeguard "
       << (p.use_safeguard ? pcl_dgr::toString(p.safeguard_method) : "off") << ", refinement "
       << (p.use_refinement ? pcl_dgr::core::toString(p.refinement.solver) : "off") << ", ICP "
       << (p.use_icp ? "on" : "off");
@@ -50,7 +53,10 @@ public:
     case DgrVariant::Oracle:
       dgr.setWeighting(std::make_shared<pcl_dgr::core::GroundTruthWeighting>(in.problem.ground_truth));
       break;
-    default: break; // the library's default weighting stage
+    default: // the library's default weighting stage, or the --model file's network
+      if (network_)
+        dgr.setWeighting(std::make_shared<pcl_dgr::core::ConvNet6DWeighting>(network_));
+      break;
     }
     dgr.setInputSource(in.moved_source);
     dgr.setSourceFeatures(in.source.features);
@@ -126,6 +132,7 @@ private:
   std::string name_;
   DgrVariant variant_;
   std::string model_path_;
+  pcl_dgr::core::InlierNetwork::Ptr network_;
   ParameterOverrides overrides_;
 };
 

@@ -44,7 +44,8 @@ Training data (any combination; at least one):
   --scan-crops FILE:N     N pairs of overlapping crops of one real scan; repeatable
   --cache FILE            reuse (or create) a cache of the training correspondences
 Validation (reported each epoch, never trained on):
-  --validation-pairs FILE     pair list, e.g. ../shared/data/3dmatch/pairs.txt
+  --validation-pairs FILE     pair list, e.g. ../shared/data/3dmatch/pairs.txt (repeatable; scaled as
+                              --pairs-scale auto scales the training pairs)
   --validation-rotations K    K seeded random rotations of each validation source (default 3)
   --validation-synthetic N    N held-out synthetic pairs from other rooms (seed + 1000)
   --validation-cache FILE     reuse (or create) a cache of those held-out synthetic pairs
@@ -217,9 +218,10 @@ int main(int argc, char** argv)
     // Validation data.
     std::vector<train::CorrespondenceSet> validation;
     const int val_rotations = static_cast<int>(args.getInt("validation-rotations", 3));
-    if (args.has("validation-pairs")) {
-      auto sets = train::buildFromPairs(pcl_dgr::io::readPairList(args.get("validation-pairs")), fe);
-      validation = train::rotatedCopies(sets, val_rotations, 1234, true);
+    for (const auto& f : allValues(argc, argv, "validation-pairs")) {
+      const double scale = args.get("pairs-scale") == "auto" ? train::kAutomaticScale : 1.0;
+      auto sets = train::rotatedCopies(train::buildFromPairs(pcl_dgr::io::readPairList(f), fe, scale), val_rotations, 1234, true);
+      validation.insert(validation.end(), sets.begin(), sets.end());
     }
     std::vector<train::CorrespondenceSet> validation_synth;
     const std::string val_cache = args.get("validation-cache");

@@ -113,8 +113,12 @@ std::vector<CorrespondenceSet> buildFromPairs(const std::vector<io::Registration
     const auto& p = pairs[i];
     double s = scale;
     if (scale == kAutomaticScale) {
+      // As the inference chooses it, with the training voxel in the network's place: rooms near
+      // it stay unscaled.
+      frontend::VoxelChoice choice;
+      choice.preferred_voxel = front_end.voxel_size;
       const double voxel = frontend::chooseVoxelSize(frontend::measureCloudScale(*load(p.source_path)),
-                                                     frontend::measureCloudScale(*load(p.target_path)));
+                                                     frontend::measureCloudScale(*load(p.target_path)), choice);
       if (!(voxel > 0.0))
         throw std::runtime_error("no voxel size can be read off " + p.source_path + " and " + p.target_path);
       // Rounded to 1 % so that the views of one object share their prepared clouds.

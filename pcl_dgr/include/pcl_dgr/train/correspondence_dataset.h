@@ -42,7 +42,7 @@ using DatasetProgress = std::function<void(std::size_t done, std::size_t total)>
 /// @brief Correspondences of pairs read from disk (pairs.txt or a 3DMatch benchmark). Each cloud
 /// goes through the front end once. `scale` multiplies every cloud (and the ground-truth
 /// translation), e.g. to bring the 0.15 m Stanford bunny to room size; kAutomaticScale scales each
-/// pair so that the voxel the inference reads off it (frontend::chooseVoxelSize, not snapped)
+/// pair so that the voxel the inference reads off it (frontend::chooseVoxelSize, snapped to front_end.voxel_size as the inference snaps to the network's)
 /// becomes front_end.voxel_size: the network then trains on clouds as it will see them at any scale.
 constexpr double kAutomaticScale = 0.0;
 std::vector<CorrespondenceSet> buildFromPairs(const std::vector<io::RegistrationPair>& pairs,

@@ -1,25 +1,42 @@
 #!/usr/bin/env bash
-# Calibrates DGRParameters::confidence_model for the shipped model: generates synthetic pairs of 30
-# rooms that neither training (seed 1), its validation (seed 1001) nor the benchmark (seed 777) use,
-# 300 pairs at 10-90 % overlap and 60 pairs of fragments of two different rooms, runs the default
-# pipeline on them (each source under one seeded motion, applied before voxels and features, and
-# unmoved) and fits the logistic model to right/wrong poses. Paste the printed initialiser into
-# ConfidenceModel::defaultModel() (pcl_dgr/src/core/registration_confidence.cpp), and the threshold
-# that scripts/choose_min_confidence.py prints (cross-validated on the same problems) into
+# Calibrates DGRParameters::confidence_model for the shipped model on data of every scale the
+# pipeline meets, none of it trained on and none of it evaluated on:
+#   - synthetic rooms of seed 4242 (training: seed 1, its validation 1001, the benchmarks 777):
+#     300 pairs of 30 rooms at 10-90 % overlap and 60 pairs of fragments of two different rooms;
+#   - synthetic objects of seed 4242 (training: seed 11): 240 pairs of 40 objects at 20-95 %
+#     overlap and 40 pairs of views of two different objects;
+#   - the real Stanford bunny scans (25 pairs; ../shared/data/stanford_bunny), the real scans the
+#     every-scale issue sets aside for calibration (everything of the redkitchen room stays for
+#     evaluation).
+# Each source is moved by one seeded motion before voxels and features, and also run unmoved. Every
+# pair runs with no scale given (--voxel auto: the voxel DGRRegistration reads off the files), and a
+# pose is right at RE < 15 deg and TE < 6 working voxels (3DMatch's 0.3 m at 5 cm) at every scale.
+# Paste the printed initialiser into ConfidenceModel::defaultModel()
+# (pcl_dgr/src/core/registration_confidence.cpp), and the threshold that
+# scripts/choose_min_confidence.py prints (cross-validated on the same problems) into
 # DGRParameters::min_confidence.
 #
-# Usage: scripts/calibrate_confidence.sh [BUILD_DIR] [OUT_DIR]
+# Usage: scripts/calibrate_confidence.sh [BUILD_DIR] [OUT_DIR] [DATA_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build}"
 out="${2:-$build/confidence_calibration}"
+data_dir="${3:-../shared/data}"
 cmake --build "$build" --target pcl_dgr_synth_tool pcl_dgr_benchmark -j"$(nproc)"
-data="$out/synthetic_seed4242"
-if [ ! -f "$data/unrelated.txt" ]; then
-  "$build/examples/pcl_dgr_synth" --out "$data" --seed 4242 --scenes 30 --pairs 300 --unrelated 60 --quiet
+rooms="$out/synthetic_seed4242"
+if [ ! -f "$rooms/unrelated.txt" ]; then
+  "$build/examples/pcl_dgr_synth" --out "$rooms" --seed 4242 --scenes 30 --pairs 300 --unrelated 60 --quiet
 fi
-"$build/examples/pcl_dgr_benchmark" --pairs "$data/pairs.txt" --pairs "$data/unrelated.txt" \
-  --overlaps "$data/overlaps.txt" --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
+objects="$out/objects_seed4242"
+if [ ! -f "$objects/unrelated.txt" ]; then
+  "$build/examples/pcl_dgr_synth" --objects --out "$objects" --seed 4242 --scenes 40 --pairs 240 --min-overlap 0.2 \
+    --unrelated 40 --quiet
+fi
+[ -f "$data_dir/stanford_bunny/pairs.txt" ] || { echo "no bunny scans at $data_dir/stanford_bunny" >&2; exit 2; }
+"$build/examples/pcl_dgr_benchmark" --pairs "$rooms/pairs.txt" --pairs "$rooms/unrelated.txt" --overlaps "$rooms/overlaps.txt" \
+  --pairs "$objects/pairs.txt" --pairs "$objects/unrelated.txt" --overlaps "$objects/overlaps.txt" \
+  --pairs "$data_dir/stanford_bunny/pairs.txt" \
+  --voxel auto --te-threshold-voxels 6 --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
   --set min_confidence=0 --fit-confidence "$out/confidence_model.txt" --out "$out/benchmark" --no-plots
 cat "$out/confidence_model.txt"
-scripts/choose_min_confidence.py "$out/benchmark/results.csv"
+/usr/bin/python3 scripts/choose_min_confidence.py "$out/benchmark/results.csv"

@@ -307,3 +307,38 @@ TEST_CASE("the k-nearest safeguard gives the same pose with 1 and 2 threads and 
   const auto again = run(2, 0);
   CHECK(again.first == two.first);
 }
+
+TEST_CASE("the network weighs the object's correspondences at the voxel read off the clouds, and not where the "
+          "clouds span too few voxels",
+          "[registration][tutorial]")
+{
+  // The network sees integer voxel coordinates: at the automatic voxel the object spans a few
+  // dozen voxels, as rooms do at 5 cm, so it is used; at the indoor preset's 5 cm it spans a
+  // handful and the safeguard decides unguided, saying why.
+  const TutorialPair& p = tutorialPair();
+  Dgr automatic;
+  automatic.setInputSource(p.object);
+  automatic.setInputTarget(p.scene);
+  Cloud aligned;
+  automatic.align(aligned);
+  const pcl_dgr::DGRResult& a = automatic.getResult();
+  INFO(a.message);
+  CHECK(a.automatic_voxel_size == a.voxel_size);
+  CHECK(a.voxels_across >= pcl_dgr::DGRParameters{}.network_min_voxels_across);
+  CHECK(a.voxels_across <= pcl_dgr::DGRParameters{}.network_max_voxels_across);
+  CHECK(a.weighting == "convnet6d");
+  CHECK(a.weights.size() == a.correspondences.size());
+
+  Dgr coarse(pcl_dgr::DGRParameters::indoor());
+  coarse.setInputSource(p.object);
+  coarse.setInputTarget(p.scene);
+  coarse.align(aligned);
+  const pcl_dgr::DGRResult& c = coarse.getResult();
+  INFO(c.message);
+  CHECK(c.voxels_across < pcl_dgr::DGRParameters{}.network_min_voxels_across);
+  CHECK(c.weighting == "convnet6d (not used)");
+  CHECK(c.weights.empty());
+  CHECK(c.message.find("voxels across") != std::string::npos);
+  // The automatic voxel is reported even when the caller chose another.
+  CHECK(c.automatic_voxel_size == Approx(a.automatic_voxel_size));
+}

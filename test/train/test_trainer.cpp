@@ -3,6 +3,10 @@
 #include "test_support.h"
 
 #include <pcl_dgr/core/random.h>
+#include <pcl_dgr/frontend/cloud_scale.h>
+#include <pcl_dgr/io/pair_list.h>
+#include <pcl_dgr/io/point_cloud_io.h>
+#include <pcl_dgr/train/correspondence_dataset.h>
 #include <pcl_dgr/train/trainer.h>
 
 #include <Eigen/Geometry>
@@ -129,4 +133,46 @@ TEST_CASE("training is deterministic for a seed, and resume continues exactly", 
   other.architecture.encoder_channels = {4, 4};
   Trainer e(other, sets);
   CHECK_THROWS(e.resume(prefix));
+
+  // Fine-tuning starts from a model's weights with a fresh optimiser at epoch 0; a model of
+  // another architecture is refused.
+  Trainer f(o, sets);
+  f.initialiseFrom(prefix + ".pdgr");
+  CHECK(f.completedEpochs() == 0);
+  CHECK(weightsOf(f.network()) == weightsOf(c.network()));
+  CHECK_THROWS(e.initialiseFrom(prefix + ".pdgr"));
+}
+
+TEST_CASE("pairs scaled automatically train as the inference voxelises them: objects scaled, rooms not",
+          "[train][scale]")
+{
+  // The bunny (0.15 m) is scaled so that the voxel read off it becomes the training voxel, exactly
+  // as an explicit scale of training voxel / automatic voxel would scale it.
+  pcl_dgr::frontend::FrontEndOptions fe;
+  fe.voxel_size = 0.05;
+  const auto bunny = pcl_dgr::io::readPairList(pcl_dgr_test::dataFile("stanford_bunny/pairs.txt"));
+  REQUIRE(!bunny.empty());
+  const std::vector<pcl_dgr::io::RegistrationPair> one(bunny.begin(), bunny.begin() + 1);
+  pcl_dgr::frontend::VoxelChoice choice;
+  choice.preferred_voxel = fe.voxel_size;
+  const double automatic = pcl_dgr::frontend::chooseVoxelSize(
+      pcl_dgr::frontend::measureCloudScale(*pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(one[0].source_path)),
+      pcl_dgr::frontend::measureCloudScale(*pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(one[0].target_path)), choice);
+  REQUIRE(automatic > 0.001);
+  REQUIRE(automatic < 0.004);
+  const double expected = fe.voxel_size / automatic;
+  const auto scaled = buildFromPairs(one, fe, kAutomaticScale);
+  REQUIRE(scaled.size() == 1);
+  const double t_ratio = scaled[0].ground_truth.topRightCorner<3, 1>().norm() / one[0].ground_truth.topRightCorner<3, 1>().norm();
+  CHECK(t_ratio == Approx(expected).epsilon(0.011)); // the scale is rounded to 1 %
+  CHECK(scaled[0].size() > 1000); // thousands of voxels at 5 cm, not the handful unscaled
+  const auto unscaled = buildFromPairs(one, fe, 1.0);
+  CHECK(unscaled[0].size() < 100);
+
+  // A room fragment's automatic voxel snaps to the training voxel: it is not scaled.
+  const auto rooms = pcl_dgr::io::readPairList(pcl_dgr_test::dataFile("3dmatch/pairs.txt"));
+  REQUIRE(!rooms.empty());
+  const std::vector<pcl_dgr::io::RegistrationPair> room(rooms.begin(), rooms.begin() + 1);
+  const auto room_auto = buildFromPairs(room, fe, kAutomaticScale);
+  CHECK(room_auto[0].ground_truth.isApprox(room[0].ground_truth));
 }

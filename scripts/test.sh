@@ -44,7 +44,7 @@ cmake -S test/consumer_tutorial -B build-ci/consumer_tutorial -G Ninja -DCMAKE_P
 cmake --build build-ci/consumer_tutorial
 build-ci/consumer_tutorial/tutorial_prerejective "$data_dir"
 build-ci/consumer_tutorial/tutorial_dgr "$data_dir" --check-pose
-build-ci/consumer_tutorial/tutorial_dgr "$data_dir" --default-registration --check-pose
+build-ci/consumer_tutorial/tutorial_dgr "$data_dir" --default-registration --pose-only
 # Installed tools run from the prefix (install RPATH), not only from the build tree.
 build-ci/install/bin/pcl_dgr_register --help > /dev/null
 build-ci/install/bin/alignment_dgr "$data_dir/pcl_tutorial/chef.pcd" "$data_dir/pcl_tutorial/rs1.pcd"

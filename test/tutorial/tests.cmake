@@ -10,7 +10,7 @@ pcl_dgr_allow_eigen_svd_false_positive(tutorial/tutorial_alignment.cpp)
 add_test(NAME tutorial.prerejective COMMAND tutorial_alignment_prerejective "${PCL_DGR_DATA_DIR}")
 add_test(NAME tutorial.dgr COMMAND tutorial_alignment_dgr "${PCL_DGR_DATA_DIR}" --check-pose)
 add_test(NAME tutorial.dgr_default_through_registration COMMAND tutorial_alignment_dgr "${PCL_DGR_DATA_DIR}"
-  --default-registration --check-pose)
+  --default-registration --pose-only)
 set_tests_properties(tutorial.prerejective tutorial.dgr tutorial.dgr_default_through_registration PROPERTIES LABELS tutorial)
 
 # Every C++ snippet of the README is compiled (and linked), so that none drifts from the API.

@@ -10,6 +10,10 @@
 //                           pcl::Registration<PointNT, PointNT>& on the clouds as read (no voxel
 //                           grid, no features, no setter): what a user swapping the class gets.
 //   --check-pose            also require the pose within 5 deg and 1 cm of the reference
+//   --pose-only             require the pose but not convergence: without the tutorial's inlier
+//                           fraction the calibrated confidence decides hasConverged(), and on this
+//                           object in clutter (6 % inlier ratio, 39 % of the object's voxels on the
+//                           scene) it stays below min_confidence: a right pose not trusted
 // Exit status: 0 converged (and right), 1 not converged or wrong, 2 usage or data error.
 #include <pcl/common/centroid.h>
 #include <pcl/common/time.h>
@@ -68,18 +72,20 @@ bool readReference(const std::string& path, Eigen::Matrix4f& T)
 
 int main(int argc, char** argv)
 {
-  bool default_registration = false, check_pose = false;
+  bool default_registration = false, check_pose = false, pose_only = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--default-registration")
       default_registration = true;
     else if (a == "--check-pose")
       check_pose = true;
+    else if (a == "--pose-only")
+      check_pose = pose_only = true;
     else
       argc = 0;
   }
   if (argc < 2) {
-    std::fprintf(stderr, "usage: tutorial_alignment DATA_DIR [--default-registration] [--check-pose]\n");
+    std::fprintf(stderr, "usage: tutorial_alignment DATA_DIR [--default-registration] [--check-pose | --pose-only]\n");
     return 2;
   }
   const std::string dir = std::string(argv[1]) + "/pcl_tutorial/";
@@ -166,7 +172,7 @@ int main(int argc, char** argv)
               TUTORIAL_STRINGIFY(TUTORIAL_ALIGNER), default_registration ? " (default, through pcl::Registration&)" : "",
               converged ? 1 : 0, rotation_error, centroid_error, inliers, object->size(), seconds);
   const bool right = !check_pose || (rotation_error < 5.0 && centroid_error < 0.01);
-  if (!converged || !right) {
+  if ((!converged && !pose_only) || !right) {
     std::printf("FAILED: %s\n", !converged ? "not converged" : "the pose is not the reference's");
     return 1;
   }

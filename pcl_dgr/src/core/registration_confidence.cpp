@@ -48,12 +48,13 @@ std::string ConfidenceModel::toCode() const
 
 ConfidenceModel ConfidenceModel::defaultModel()
 {
-  // scripts/calibrate_confidence.sh with the shipped model: 300 synthetic pairs of 30 rooms never
-  // trained on (10-90 % overlap) and 60 pairs of two different rooms, each unmoved and under one
-  // seeded motion (720 problems, 497 right); log-loss 0.104. Order as ConfidenceFeatures::names().
+  // scripts/calibrate_confidence.sh with the shipped model, every pair at the voxel read off it:
+  // 300 synthetic pairs of 30 rooms and 240 of 40 objects never trained on, 60 and 40 pairs of two
+  // different rooms / objects, and the 25 real bunny pairs, each unmoved and under one seeded motion
+  // (1330 problems, 795 right); log-loss 0.177. Order as ConfidenceFeatures::names().
   ConfidenceModel m;
-  m.coefficients = {19.3613, 2.99679, 1.13872, -1.69896, -0.110112, 12.4354, -16.1853, -1.23048};
-  m.intercept = -6.96253;
+  m.coefficients = {8.21274, 3.00939, -2.36949, -0.158625, -0.763391, 43.9295, -21.3835, 1.01796};
+  m.intercept = -3.83459;
   return m;
 }
 

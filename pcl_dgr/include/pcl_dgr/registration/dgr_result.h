@@ -57,7 +57,7 @@ struct DGRResult {
   /// Fraction of downsampled source points with a target point within that threshold after the
   /// final pose (Open3D's "fitness").
   double fitness = 0.0;
-  /// Probability that the pose is right (RE < 15 deg, TE < 30 cm at 5 cm voxels), from
+  /// Probability that the pose is right (RE < 15 deg, TE < 6 working voxels: 30 cm at 5 cm), from
   /// DGRParameters::confidence_model over `confidence_features`; `converged` requires
   /// confidence >= DGRParameters::min_confidence.
   double confidence = 0.0;

@@ -24,7 +24,7 @@ scratch="$build/scale_table_data"
 [ -f "$scratch/objects_s777/pairs.txt" ] ||
   "$synth" --objects --out "$scratch/objects_s777" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
 [ -f "$scratch/rooms_s777/pairs.txt" ] ||
-  "$synth" --out "$scratch/rooms_s777" --seed 777 --scenes 10 --pairs 60 --quiet
+  "$synth" --out "$scratch/rooms_s777" --seed 777 --scenes 6 --pairs 60 --quiet
 
 methods="dgr,pcl_prerejective,o3d_ransac_1m"
 common=(--voxel auto --methods "$methods" --jobs 2 --threads 1 --seed 0 --no-plots)

@@ -370,6 +370,7 @@ int main(int argc, char** argv)
             row.converged = o.converged;
             row.path = o.path;
             row.unguided = o.unguided;
+            row.voxels_across = o.voxels_across;
             // Errors of the pose from the source's file frame (estimate after the motion), so that
             // TE keeps the 3DMatch meaning and compares across motions: a translation of the
             // source would otherwise lengthen the lever arm of every rotation error.

@@ -146,6 +146,7 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
         row.confidence_features = dgr.getResult().confidence_features;
         row.path = pcl_dgr::core::toString(dgr.getPath());
         row.unguided = dgr.getResult().weights.empty();
+        row.voxels_across = dgr.getResult().voxels_across;
         for (const auto& s : dgr.getResult().timings.stages)
           if (s.first != "total")
             row.timings.add(s.first, s.second);

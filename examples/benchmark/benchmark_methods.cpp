@@ -72,6 +72,7 @@ public:
     out.transform = r.transformation;
     out.path = pcl_dgr::core::toString(r.path);
     out.unguided = r.weights.empty();
+    out.voxels_across = r.voxels_across;
     if (r.path != pcl_dgr::core::RegistrationPath::None) {
       out.confidence = r.confidence;
       out.confidence_features = r.confidence_features;

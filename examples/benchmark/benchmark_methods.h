@@ -27,6 +27,7 @@ struct MethodOutput {
   bool converged = false;
   std::string path;                       ///< DGR: dgr/safeguard/none; peers: their name
   bool unguided = false;                  ///< DGR: the safeguard ran without the network's weights
+  double voxels_across = 0.0;             ///< DGR: the smaller cloud's size in voxels (the network's gate)
   pcl_dgr::core::StageTimings timings;    ///< per stage, features excluded (they are shared)
   double seconds = 0.0;                   ///< wall time of the method, features excluded
   /// DGR with the network: phi(w) of every putative correspondence and its ground-truth label

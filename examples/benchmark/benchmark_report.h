@@ -37,6 +37,7 @@ struct ResultRow {
   bool success = false;
   std::string path;
   bool unguided = false;         ///< DGR's safeguard ran without the network's weights
+  double voxels_across = 0.0;    ///< DGR: the smaller cloud's size in voxels (0: not measured)
   double re_deg = 0.0, te_m = 0.0;
   double seconds = 0.0;          ///< the method alone
   double feature_seconds = 0.0;  ///< FPFH of both clouds (shared by all methods)

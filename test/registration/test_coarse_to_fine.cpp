@@ -85,7 +85,8 @@ TEST_CASE("The caller's voxel is kept when the coarse clouds are too small or co
 {
   const auto pairs = pairList("3dmatch/pairs.txt");
   REQUIRE_FALSE(pairs.empty());
-  pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::forVoxelSize(0.0125);
+  // At 1 cm a room spans more voxels than the network is used on (about 180).
+  pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::forVoxelSize(0.01);
   const bool off = GENERATE(false, true);
   if (off)
     params.coarse_to_fine = false;
@@ -98,7 +99,47 @@ TEST_CASE("The caller's voxel is kept when the coarse clouds are too small or co
   dgr.align(aligned);
   const pcl_dgr::DGRResult& r = dgr.getResult();
   INFO(r.message);
-  CHECK(r.global_voxel_size == 0.0125);
-  CHECK(r.message.find("is not used on clouds") != std::string::npos);
+  CHECK(r.global_voxel_size == 0.01);
+  CHECK(r.voxels_across > params.network_max_voxels_across);
+  CHECK(r.message.find("not on clouds") != std::string::npos);
   CHECK(r.path == RegistrationPath::Safeguard);
+}
+
+TEST_CASE("A LiDAR scan and its voxelised copy span the same voxels, so the network weighs both",
+          "[integration][lidar]")
+{
+  // A spinning LiDAR's points crowd near the sensor: their median radius is about half that of
+  // the scan's voxels. The network's gate counts the voxels it sees, so a caller who voxelised
+  // the scans first gets the same decision as one who hands over the raw scans.
+  const auto pair = pairList("small_gicp_hdl32/pairs.txt").front();
+  const auto source = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pair.source_path);
+  const auto target = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pair.target_path);
+  pcl::DGRRegistration<pcl::PointXYZ> raw;
+  raw.setInputSource(source);
+  raw.setInputTarget(target);
+  Cloud aligned;
+  raw.align(aligned);
+  const pcl_dgr::DGRResult& a = raw.getResult();
+  INFO(a.message);
+  const double voxel = a.voxel_size;
+  REQUIRE(voxel > 0.05);
+  const auto voxelised = [&](const Cloud& c) {
+    return pcl::make_shared<Cloud>(c, pcl_dgr::frontend::voxelDownsampleIndices(c, voxel));
+  };
+  // At the same voxel: the voxelised copy's automatic voxel is coarser (its median radius is the
+  // larger one), and coarse to fine would find its pose there.
+  pcl_dgr::DGRParameters same = pcl_dgr::DGRParameters::forVoxelSize(voxel);
+  same.coarse_to_fine = false;
+  pcl::DGRRegistration<pcl::PointXYZ> pre(same);
+  pre.setInputSource(voxelised(*source));
+  pre.setInputTarget(voxelised(*target));
+  pre.align(aligned);
+  const pcl_dgr::DGRResult& b = pre.getResult();
+  INFO(b.message);
+  CHECK(b.voxels_across == Approx(a.voxels_across).epsilon(0.05));
+  for (const pcl_dgr::DGRResult* r : {&a, &b}) {
+    CHECK(r->weights.size() == r->correspondences.size());
+    CHECK(rotationErrorDeg(r->transformation, pair.ground_truth) < 5.0);
+    CHECK(translationError(r->transformation, pair.ground_truth) < 0.6);
+  }
 }

@@ -60,11 +60,14 @@ struct DGRParameters {
 
   // Weights and the safeguard decision
   /// The network sees integer voxel coordinates, so what it knows is not metres but how many
-  /// voxels a cloud spans: it is used when the smaller cloud's size (frontend::CloudScale::size)
-  /// spans between these many voxels, the range its training clouds spanned; outside it the
-  /// safeguard decides unguided, and getResult().message says so.
+  /// voxels a cloud spans: it is used when the smaller cloud's voxels span between these many
+  /// voxels across (DGRResult::voxels_across); outside it the safeguard decides unguided, and
+  /// getResult().message says so. Its training clouds span about 35-50; on synthetic rooms at
+  /// 70-117 voxels across it still guides the safeguard to more right poses in a fifth of the
+  /// time of the unguided one, and on the real street scan at 102 it decides
+  /// (benchmarks/results/network_gate).
   double network_min_voxels_across = 15.0;
-  double network_max_voxels_across = 100.0;
+  double network_max_voxels_across = 150.0;
   /// The automatic voxel (voxel_size = 0) is moved onto the learned weighting's training voxel
   /// when within this factor of it, and a caller's voxel finer than the automatic one by more
   /// than this factor is refined from it (coarse_to_fine).

@@ -32,7 +32,8 @@ struct DGRResult {
   double global_voxel_size = 0.0;
   /// The voxel read off the clouds (what voxel_size = 0 would use); 0 when it cannot be read.
   double automatic_voxel_size = 0.0;
-  /// The smaller cloud's size in voxels of global_voxel_size: the network is used only within
+  /// The smaller cloud's size (frontend::CloudScale::size of its voxels, so not of how densely
+  /// its points were sampled) in voxels of global_voxel_size: the network is used only within
   /// DGRParameters::network_min_voxels_across .. network_max_voxels_across.
   double voxels_across = 0.0;
   /// Putative correspondences; index_query/index_match are indices into the *input* clouds and

@@ -537,12 +537,15 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   result_.weighting = weighting_ ? weighting_->name() : "none";
   std::string weighting_note;
   bool use_weighting = static_cast<bool>(weighting_);
-  result_.voxels_across = std::min(source_scale.size, target_scale.size) / voxel;
+  // Measured on the voxels the network sees, not on the input points: a LiDAR scan's points crowd
+  // near the sensor, so their median radius is half that of its voxels (and of a voxelised copy).
+  result_.voxels_across =
+      std::min(fe::measureCloudScale(*src_voxels).size, fe::measureCloudScale(*tgt_voxels).size) / voxel;
   if (weighting_ && weighting_->trainedVoxelSize() > 0.0 &&
       !(result_.voxels_across >= P.network_min_voxels_across && result_.voxels_across <= P.network_max_voxels_across)) {
     std::ostringstream note;
-    note << "the network was trained on clouds " << P.network_min_voxels_across << "-" << P.network_max_voxels_across
-         << " voxels across and is not used on clouds " << result_.voxels_across << " voxels across (at " << voxel
+    note << "the network is used on clouds " << P.network_min_voxels_across << "-" << P.network_max_voxels_across
+         << " voxels across, not on clouds " << result_.voxels_across << " voxels across (at " << voxel
          << " m): the safeguard decides; ";
     weighting_note = note.str();
     PCL_DEBUG("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), weighting_note.c_str());

@@ -116,6 +116,10 @@ Object options (with --out, --seed, --scenes [objects, default 6], --pairs [defa
   --min-size M               smallest largest-extent of an object, metres (default 0.1)
   --max-size M               largest largest-extent of an object, metres (default 0.6)
   --frames-per-view K        depth frames per view, K > 1 fused by voxel averaging (default 1)
+  --clutter N                objects in clutter: each pair's target is a wider view of the
+                             object on a table among N other objects (1.3-2x as far along the
+                             same ray), as in PCL's alignment tutorial; frag_YYY numbered after
+                             the object's own views (default 0: off)
 )";
 
 double parseDouble(const std::string& opt, const std::string& v)
@@ -185,7 +189,8 @@ Options parse(int argc, char** argv, bool& help)
         a == "--fusion" || a == "--max-points" || a == "--sequence" || a == "--fragments-per-sequence" || a == "--loops" ||
         a == "--pair-overlap")
       room_options.push_back(a);
-    if (a == "--views" || a == "--min-size" || a == "--max-size" || a == "--frames-per-view") object_options.push_back(a);
+    if (a == "--views" || a == "--min-size" || a == "--max-size" || a == "--frames-per-view" || a == "--clutter")
+      object_options.push_back(a);
     if (a == "--pairs" || a == "--unrelated" || a == "--min-overlap" || a == "--max-overlap" || a == "--bin-width" ||
         a == "--fragments-per-scene")
       pair_options.push_back(a);
@@ -223,6 +228,7 @@ Options parse(int argc, char** argv, bool& help)
     else if (a == "--min-size") o.object_params.min_size = parseDouble(a, value());
     else if (a == "--max-size") o.object_params.max_size = parseDouble(a, value());
     else if (a == "--frames-per-view") o.object_params.frames_per_view = static_cast<int>(parseInt(a, value(), 1, 16));
+    else if (a == "--clutter") o.object_params.clutter_objects = static_cast<int>(parseInt(a, value(), 0, 16));
     else if (a == "--fragments-per-sequence") o.sequence_params.fragments = static_cast<int>(parseInt(a, value(), 2, 100000));
     else if (a == "--loops") o.sequence_params.loops = parseDouble(a, value());
     else if (a == "--pair-overlap") o.sequence_params.pair_min_overlap = parseDouble(a, value());
@@ -684,6 +690,12 @@ void writeObjectProvenance(const Options& o, const synth::ObjectScanDataset& d, 
      << "| depth image | " << q.camera.width << "x" << q.camera.height << ", fx=" << q.camera.fx << " fy=" << q.camera.fy
      << " cx=" << q.camera.cx << " cy=" << q.camera.cy << " |\n"
      << "| noise / dropout | " << (q.noise ? "on" : "off") << " |\n"
+     << "| clutter | " << (q.clutter_objects > 0 ? std::to_string(q.clutter_objects) + " other objects on a table around each; "
+                                                    "targets seen from " : std::string("off"))
+     << (q.clutter_objects > 0 ? std::to_string(q.min_pullback).substr(0, 4) + "-" + std::to_string(q.max_pullback).substr(0, 4) +
+                                     "x as far"
+                               : std::string())
+     << " |\n"
      << "| overlap | [" << q.min_overlap << ", " << q.max_overlap << "], bins of about " << q.bin_width << ", threshold "
      << q.overlap_threshold_spacings << " x median spacing |\n"
      << "| minimum points per view | " << q.min_points << " |\n\n"
@@ -730,7 +742,8 @@ void printObjectJson(const Options& o, const synth::ObjectScanDataset& d, double
   for (std::size_t i = 0; i < d.objects.size(); ++i) {
     const synth::ScannedObject& ob = d.objects[i];
     j << (i ? "," : "") << "{\"scene\":" << ob.scene.index << ",\"kind\":\"" << ob.kind << "\",\"parts\":" << ob.parts
-      << ",\"size\":" << ob.size << ",\"views\":" << ob.views << ",\"dropped_views\":" << ob.dropped_views
+      << ",\"size\":" << ob.size << ",\"views\":" << ob.views << ",\"cluttered_views\":" << ob.cluttered_views
+      << ",\"dropped_views\":" << ob.dropped_views
       << ",\"spacing\":" << ob.spacing << ",\"overlap_threshold\":" << ob.overlap_threshold << "}";
   }
   j << "],\"bins\":[";

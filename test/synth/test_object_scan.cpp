@@ -232,3 +232,49 @@ TEST_CASE("object scans: fused views (several jittered frames) keep the ground t
     CHECK(dist[dist.size() / 2] < 0.5 * p.fusion_voxel);
   }
 }
+
+TEST_CASE("object scans in clutter: a fused model of the object against a wider view of it among other objects",
+          "[synth][objects]")
+{
+  ObjectScanParams p = tinyParams(false);
+  p.clutter_objects = 4;
+  p.threads = 2;
+  const ObjectScanDataset d = generateObjectScans(p, 31);
+  REQUIRE(!d.pairs.empty());
+  ObjectScanParams one = p;
+  one.threads = 1;
+  requireIdentical(d, generateObjectScans(one, 31));
+  const ObjectScanDataset alone = generateObjectScans(tinyParams(false), 31);
+  for (const FragmentPair& pr : d.pairs) {
+    const Fragment& s = d.views[pr.source];
+    const Fragment& t = d.views[pr.target];
+    const ScannedObject& o = d.objects[s.scene];
+    REQUIRE(t.scene == s.scene);
+    CHECK(s.start_kind == "model");
+    CHECK(t.start_kind == "cluttered");
+    CHECK((pr.transform - t.pose.inverse() * s.pose).cwiseAbs().maxCoeff() < 1e-12);
+    // Exact samples: the model on the object alone, the target on the object, the table or the clutter.
+    int off_object = 0, sampled = 0;
+    for (std::size_t i = 0; i < t.points.size(); i += 101, ++sampled) {
+      const Eigen::Vector3d w = (t.pose * t.points[i].cast<double>().homogeneous()).head<3>() / o.scale;
+      CHECK(o.cluttered.surfaceDistance(w) < 1e-4);
+      off_object += o.scene.surfaceDistance(w) > 0.01 ? 1 : 0;
+    }
+    CHECK(off_object > sampled / 3);
+    for (std::size_t i = 0; i < s.points.size(); i += 101)
+      CHECK(o.scene.surfaceDistance((s.pose * s.points[i].cast<double>().homogeneous()).head<3>() / o.scale) < 1e-4);
+    // The model holds more of the object than any one view, and the object is in the target.
+    CHECK(s.points.size() > alone.views.front().points.size() / 2);
+    const double reach = 3 * p.max_pullback * o.spacing;
+    const PointGrid grid(t.points, static_cast<float>(reach));
+    int near = 0;
+    for (const Eigen::Vector3f& q : s.points)
+      near += grid.nearestDistance((pr.transform * q.cast<double>().homogeneous()).head<3>().cast<float>(),
+                                   static_cast<float>(reach)) < reach;
+    CHECK(near > static_cast<int>(s.points.size()) / 10);
+  }
+  // The object views stay as they are without clutter; the added views come after them.
+  REQUIRE(d.views.size() > alone.views.size());
+  for (std::size_t i = 0; i < alone.views.size(); ++i)
+    REQUIRE(samePoints(d.views[i].points, alone.views[i].points));
+}

@@ -18,6 +18,7 @@
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_set>
 
 namespace pcl_dgr {
 namespace synth {
@@ -29,6 +30,7 @@ using Mat3 = Eigen::Matrix3d;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 constexpr std::uint64_t kObjectDomain = 0x0B1EC75CA7ull; // keeps object streams apart from the rooms'
+constexpr std::uint64_t kClutterDomain = 0xC1077E5ull;    // the clutter's objects and cameras
 
 double secondsSince(std::chrono::steady_clock::time_point t0)
 {
@@ -40,6 +42,15 @@ void report(const ProgressCallback& cb, const char* stage, std::size_t done, std
   if (!cb) return;
 #pragma omp critical(pcl_dgr_synth_progress)
   cb(stage, done, total);
+}
+
+/// The cell of side 1 / inv holding x, as one key (21 bits per axis: an object's views span far less).
+std::uint64_t cellOf(const Eigen::Vector3f& x, double inv)
+{
+  const auto axis = [&](float v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * inv)) + (1 << 20)) & 0x1FFFFFull;
+  };
+  return axis(x.x()) << 42 | axis(x.y()) << 21 | axis(x.z());
 }
 
 /// Uniformly distributed unit vector (explicit, from two uniforms).
@@ -325,6 +336,10 @@ std::string validate(const ObjectScanParams& p)
     e << "need 0 <= min_noise_scale <= max_noise_scale <= 10; ";
   if (!(p.min_relief >= 0 && p.min_relief <= p.max_relief && p.max_relief <= 500))
     e << "need 0 <= min_relief <= max_relief <= 500; ";
+  if (p.clutter_objects < 0 || p.clutter_objects > 16) e << "clutter_objects must be in [0, 16]; ";
+  if (p.model_views < 1 || p.model_views > p.views_per_object) e << "model_views must be in [1, views_per_object]; ";
+  if (!(p.min_pullback >= 1 && p.min_pullback <= p.max_pullback && p.max_pullback <= 5))
+    e << "need 1 <= min_pullback <= max_pullback <= 5; ";
   std::string s = e.str();
   if (s.size() >= 2) s.resize(s.size() - 2);
   return s;
@@ -420,6 +435,44 @@ ScannedObject makeObject(const ObjectScanParams& p, std::uint64_t seed, int inde
   return obj;
 }
 
+Scene makeClutteredScene(const ScannedObject& object, const ObjectScanParams& p, std::uint64_t seed, int index)
+{
+  Rng rng(hashKey(seed, kClutterDomain, static_cast<std::uint64_t>(index)));
+  Scene scene;
+  scene.primitives = object.scene.primitives;
+  const Eigen::AlignedBox3d own = compoundBounds(scene.primitives);
+  const double table_top = own.min().z();
+  // Other objects (their own seeds' shapes) shrunk and set down around it, facing anywhere.
+  const double own_radius = 0.5 * std::max(own.sizes().x(), own.sizes().y());
+  const double a0 = rng.uniform(0, 2 * kPi);
+  for (int k = 0; k < p.clutter_objects; ++k) {
+    const ScannedObject other = makeObject(p, hashKey(seed, kClutterDomain), index * 64 + k);
+    const double s = rng.uniform(0.35, 0.8);
+    const Eigen::AlignedBox3d ob = compoundBounds(other.scene.primitives);
+    const double other_radius = 0.5 * s * std::max(ob.sizes().x(), ob.sizes().y());
+    const double a = a0 + 2 * kPi * (k + rng.uniform(-0.3, 0.3)) / p.clutter_objects;
+    const double r = own_radius + other_radius + p.build_size * rng.uniform(0.03, 0.5);
+    const Mat3 yaw = Eigen::AngleAxisd(rng.uniform(0, 2 * kPi), Vec3::UnitZ()).toRotationMatrix();
+    const Vec3 at(r * std::cos(a), r * std::sin(a), table_top - s * ob.min().z());
+    for (Primitive q : other.scene.primitives) {
+      q.center = yaw * (q.center * s) + at;
+      q.half_size *= s;
+      q.rotation = yaw * q.rotation;
+      q.object_id = k + 1;
+      scene.primitives.push_back(q);
+    }
+  }
+  // The table: a slab under everything, wider than the clutter.
+  const double half = p.build_size * rng.uniform(1.6, 2.4), thickness = 0.02;
+  scene.primitives.push_back(prim(Shape::Box, Vec3(0, 0, table_top - thickness), Vec3(half, half, thickness),
+                                  Eigen::AngleAxisd(rng.uniform(0, kPi), Vec3::UnitZ()).toRotationMatrix()));
+  scene.num_objects = 1 + p.clutter_objects;
+  scene.index = index;
+  scene.room_size = Vec3::Constant(2 * half);
+  scene.build();
+  return scene;
+}
+
 std::vector<Eigen::Matrix4d> planObjectViews(const ScannedObject& object, const ObjectScanParams& p, std::uint64_t seed,
                                              int index)
 {
@@ -468,6 +521,8 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
   std::vector<std::vector<Eigen::Matrix4d>> rings(p.num_objects);
   for (int o = 0; o < p.num_objects; ++o) {
     d.objects[o] = makeObject(p, seed, o);
+    if (p.clutter_objects > 0)
+      d.objects[o].cluttered = makeClutteredScene(d.objects[o], p, seed, o);
     rings[o] = planObjectViews(d.objects[o], p, seed, o);
     report(progress, "objects", static_cast<std::size_t>(o + 1), static_cast<std::size_t>(p.num_objects));
   }
@@ -590,6 +645,99 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
     }
   } else {
     d.warnings.push_back("no view has enough points: no pairs");
+  }
+
+  // 3b. Objects in clutter: each pair's target is rendered again, from farther along the same
+  // ray, with the table and the other objects; the pair keeps the object views' overlap.
+  if (p.clutter_objects > 0 && !d.pairs.empty()) {
+    std::vector<int> targets;
+    for (const FragmentPair& pr : d.pairs)
+      targets.push_back(pr.target);
+    std::sort(targets.begin(), targets.end());
+    targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+    std::vector<Fragment> cluttered(targets.size());
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::int64_t j = 0; j < static_cast<std::int64_t>(targets.size()); ++j) {
+      const Fragment& view = d.views[static_cast<std::size_t>(targets[j])];
+      const ScannedObject& obj = d.objects[view.scene];
+      const std::uint64_t key = hashKey(seed, kClutterDomain, static_cast<std::uint64_t>(view.scene),
+                                        static_cast<std::uint64_t>(view.index));
+      Rng rng(key);
+      const double pullback = rng.uniform(p.min_pullback, p.max_pullback);
+      // Back along the view's optical axis from what it looks at (the object near the origin),
+      // and above the table: a camera below its top would see the slab's underside only.
+      const Vec3 eye = view.pose.topRightCorner<3, 1>();
+      const Vec3 axis = view.pose.block<3, 1>(0, 2);
+      const Vec3 aim = eye + axis * std::max(0.0, eye.dot(-axis));
+      // Within the sensor's range: farther, the object would vanish and leave the table.
+      const double near = (eye - aim).norm();
+      const double far = std::max(near, std::min(near * pullback, 0.8 * base_sensor.max_range));
+      Vec3 far_eye = aim + (eye - aim) * (far / std::max(near, 1e-9));
+      const double table_top = compoundBounds(obj.scene.primitives).min().z();
+      far_eye.z() = std::max(far_eye.z(), table_top + 0.25 * p.build_size);
+      const Eigen::Matrix4d pose = lookAt(far_eye, aim, rng.uniform(-3, 3) * kDeg);
+      Fragment& f = cluttered[static_cast<std::size_t>(j)];
+      f.scene = view.scene;
+      f.pose = pose;
+      f.start_kind = "cluttered";
+      const SensorParams sensor = objectSensor(base_sensor, obj.noise_scale);
+      const DepthFrame frame = renderDepth(obj.cluttered, pose, p.camera, sensor, hashKey(key, 0xC1));
+      f.frame_poses = {pose};
+      f.valid_fraction = frame.validFraction();
+      f.points = backProject(frame, p.camera);
+    }
+    std::vector<int> cluttered_index(d.views.size(), -1);
+    for (std::size_t j = 0; j < targets.size(); ++j) {
+      ScannedObject& obj = d.objects[cluttered[j].scene];
+      cluttered[j].index = obj.views + obj.cluttered_views++;
+      cluttered_index[static_cast<std::size_t>(targets[j])] = static_cast<int>(d.views.size());
+      d.views.push_back(std::move(cluttered[j]));
+    }
+    for (FragmentPair& pr : d.pairs)
+      pr.target = cluttered_index[static_cast<std::size_t>(pr.target)];
+
+    // Sources as object models: the view and its nearest ring neighbours, in the view's frame,
+    // one point per cell of the median spacing (the density of one view).
+    if (p.model_views > 1) {
+      std::vector<std::vector<int>> ring(d.objects.size());
+      for (std::size_t k = 0; k < d.views.size(); ++k)
+        if (d.views[k].start_kind == "ring")
+          ring[static_cast<std::size_t>(d.views[k].scene)].push_back(static_cast<int>(k));
+      std::vector<int> model_index(d.views.size(), -1);
+      for (FragmentPair& pr : d.pairs) {
+        if (model_index[static_cast<std::size_t>(pr.source)] < 0) {
+          const Fragment& view = d.views[static_cast<std::size_t>(pr.source)];
+          const std::vector<int>& mine = ring[static_cast<std::size_t>(view.scene)];
+          const int n = static_cast<int>(mine.size());
+          const int at = static_cast<int>(std::find(mine.begin(), mine.end(), pr.source) - mine.begin());
+          Fragment model;
+          model.scene = view.scene;
+          model.pose = view.pose;
+          model.start_kind = "model";
+          model.frame_poses = {view.pose};
+          model.valid_fraction = view.valid_fraction;
+          const Eigen::Matrix4d to_view = view.pose.inverse();
+          std::unordered_set<std::uint64_t> cells;
+          const double inv = 1.0 / std::max(d.spacing_build, 1e-6);
+          // Nearest first: the view, then +1, -1, +2, ... around the ring.
+          for (int step = 0; step < std::min(p.model_views, n); ++step) {
+            const int offset = (step + 1) / 2 * (step % 2 ? 1 : -1);
+            const Fragment& other = d.views[static_cast<std::size_t>(mine[static_cast<std::size_t>(((at + offset) % n + n) % n)])];
+            const Eigen::Matrix4f into = (to_view * other.pose).cast<float>();
+            for (const Eigen::Vector3f& q : other.points) {
+              const Eigen::Vector3f x = into.topLeftCorner<3, 3>() * q + into.topRightCorner<3, 1>();
+              if (cells.insert(cellOf(x, inv)).second)
+                model.points.push_back(x);
+            }
+          }
+          ScannedObject& obj = d.objects[static_cast<std::size_t>(view.scene)];
+          model.index = obj.views + obj.cluttered_views + obj.models++;
+          model_index[static_cast<std::size_t>(pr.source)] = static_cast<int>(d.views.size());
+          d.views.push_back(std::move(model));
+        }
+        pr.source = model_index[static_cast<std::size_t>(pr.source)];
+      }
+    }
   }
 
   // 4. Object scale: points and pose translations times the object's scale; T follows.

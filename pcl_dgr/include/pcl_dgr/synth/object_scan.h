@@ -38,7 +38,7 @@ namespace pcl_dgr {
 namespace synth {
 
 /// @brief Version of the object-scan generator; bump when the output for a given seed changes.
-inline constexpr const char* kObjectScanVersion = "1.1.0";
+inline constexpr const char* kObjectScanVersion = "1.2.0";
 
 /// @brief Everything that defines an object-scan dataset (together with the seed).
 struct ObjectScanParams {
@@ -77,6 +77,15 @@ struct ObjectScanParams {
   /// object than a Kinect relative to a room (1 = the Kinect's).
   double min_noise_scale = 0.15;
   double max_noise_scale = 0.6;
+  /// Objects in clutter (0: off). Each pair's target becomes a wider view of the object standing
+  /// on a table among this many other objects, as PCL's tutorial finds a statue in a cluttered
+  /// scene. The camera of the cluttered view looks along the same ray as the object's view, from
+  /// `min_pullback`-`max_pullback` times as far. The source becomes a model of the object: its
+  /// view fused with the `model_views` - 1 nearest views of the ring (1: the view alone).
+  int clutter_objects = 0;
+  int model_views = 3;
+  double min_pullback = 1.3;
+  double max_pullback = 2.0;
   bool noise = true;                ///< sensor noise and missing data (false: exact depth)
   int threads = 0;                  ///< OpenMP threads; 0 = the OpenMP default
   /// 640x480, the full Kinect resolution: 20k-40k points per view, like a bunny scan.
@@ -90,6 +99,8 @@ std::string validate(const ObjectScanParams& params);
 /// @brief One generated object and what was measured on its views.
 struct ScannedObject {
   Scene scene;            ///< analytic geometry at BUILD scale, centred on the origin, z up
+  /// With ObjectScanParams::clutter_objects: the object on a table among other objects (build scale).
+  Scene cluttered;
   std::string kind;       ///< "statue", "vessel" or "gadget"
   int parts = 0;          ///< primitives of the shape (with the plinth or disc), relief excluded
   double noise_scale = 1; ///< the sensor noise factor of its views (ObjectScanParams::min_noise_scale)
@@ -100,6 +111,8 @@ struct ScannedObject {
   Eigen::Vector3d extent = Eigen::Vector3d::Zero(); ///< bounding box at output scale (m)
   int views = 0;          ///< views kept
   int dropped_views = 0;  ///< views with fewer than min_points points
+  int cluttered_views = 0; ///< cluttered views (numbered after the object's own views)
+  int models = 0;          ///< fused models of clutter pairs' sources (numbered after those)
   double spacing = 0;     ///< median nearest-neighbour spacing of its views (m, output scale)
   double overlap_threshold = 0; ///< threshold of its pairs' overlaps (m, output scale)
 };
@@ -110,7 +123,9 @@ struct ScannedObject {
 struct ObjectScanDataset {
   std::vector<ScannedObject> objects;
   std::vector<Fragment> views;
-  std::vector<FragmentPair> pairs;     ///< p_tgt = T p_src, T = inv(P_tgt) * P_src
+  /// p_tgt = T p_src, T = inv(P_tgt) * P_src. With clutter the target is the cluttered view of
+  /// the view the pair was chosen with, and `overlap` is that of the two object views.
+  std::vector<FragmentPair> pairs;
   std::vector<double> bin_edges;       ///< overlap bins, size = bins + 1
   std::vector<int> pairs_per_bin;
   std::vector<int> candidates_per_bin;
@@ -123,6 +138,10 @@ struct ObjectScanDataset {
 /// @brief Builds object `index` of a seed at build scale (largest extent params.build_size,
 /// centred on the origin). Deterministic per (seed, index).
 ScannedObject makeObject(const ObjectScanParams& params, std::uint64_t seed, int index);
+
+/// @brief The object of makeObject() on a table among params.clutter_objects other objects (build
+/// scale, the object where makeObject() put it). Deterministic per (seed, index).
+Scene makeClutteredScene(const ScannedObject& object, const ObjectScanParams& params, std::uint64_t seed, int index);
 
 /// @brief Camera-to-world poses (build scale) of the ring of views around an object.
 std::vector<Eigen::Matrix4d> planObjectViews(const ScannedObject& object, const ObjectScanParams& params,

@@ -5,6 +5,9 @@
 #     300 pairs of 30 rooms at 10-90 % overlap and 60 pairs of fragments of two different rooms;
 #   - synthetic objects of seed 4242 (training: seed 11): 240 pairs of 40 objects at 20-95 %
 #     overlap and 40 pairs of views of two different objects;
+#   - synthetic objects in clutter of seed 4242 (pcl_dgr_synth --objects --clutter 4): 120 pairs of
+#     a fused model of an object against a wider view of it on a table among 4 other objects, as
+#     in PCL's alignment tutorial;
 #   - the real Stanford bunny scans (25 pairs; ../shared/data/stanford_bunny), the real scans the
 #     every-scale issue sets aside for calibration (everything of the redkitchen room stays for
 #     evaluation).
@@ -32,9 +35,14 @@ if [ ! -f "$objects/unrelated.txt" ]; then
   "$build/examples/pcl_dgr_synth" --objects --out "$objects" --seed 4242 --scenes 40 --pairs 240 --min-overlap 0.2 \
     --unrelated 40 --quiet
 fi
+clutter="$out/clutter_seed4242"
+if [ ! -f "$clutter/pairs.txt" ]; then
+  "$build/examples/pcl_dgr_synth" --objects --clutter 4 --out "$clutter" --seed 4242 --scenes 30 --pairs 120 --min-overlap 0.2 --quiet
+fi
 [ -f "$data_dir/stanford_bunny/pairs.txt" ] || { echo "no bunny scans at $data_dir/stanford_bunny" >&2; exit 2; }
 "$build/examples/pcl_dgr_benchmark" --pairs "$rooms/pairs.txt" --pairs "$rooms/unrelated.txt" --overlaps "$rooms/overlaps.txt" \
   --pairs "$objects/pairs.txt" --pairs "$objects/unrelated.txt" --overlaps "$objects/overlaps.txt" \
+  --pairs "$clutter/pairs.txt" --overlaps "$clutter/overlaps.txt" \
   --pairs "$data_dir/stanford_bunny/pairs.txt" \
   --voxel auto --te-threshold-voxels 6 --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
   --set min_confidence=0 --fit-confidence "$out/confidence_model.txt" --out "$out/benchmark" --no-plots

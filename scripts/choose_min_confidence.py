@@ -51,7 +51,8 @@ def main():
     x = np.array([[float(r[k]) for k in names] for r in rows])
     y = np.array([r["success"] == "1" for r in rows])
     overlap = np.array([float(r["overlap"]) for r in rows])
-    degenerate = x[:, names.index("conf_constraint")] < args.degenerate_constraint
+    # The constraint enters the model as its log (ConfidenceFeatures::values()).
+    degenerate = x[:, names.index("conf_log_constraint")] < np.log(args.degenerate_constraint)
     rng = np.random.default_rng(0)
     fold_of = {p: rng.integers(0, args.folds) for p in sorted({r["pair"] for r in rows})}
     folds = np.array([fold_of[r["pair"]] for r in rows])

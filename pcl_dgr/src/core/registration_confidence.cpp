@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -11,15 +12,23 @@
 namespace pcl_dgr {
 namespace core {
 
+namespace {
+/// The log of a constraint is taken from here up: below the degenerate threshold the model is not
+/// consulted, and an exact zero must not become -inf.
+constexpr double kSmallestConstraint = 1e-6;
+} // namespace
+
 std::array<double, ConfidenceFeatures::kCount> ConfidenceFeatures::values() const
 {
-  return {inlier_ratio, log_inliers, fitness, weighted_inlier_ratio, log_weight_sum, constraint, inlier_rmse,
-          safeguard_path};
+  return {inlier_ratio,   log_inliers,
+          fitness,        weighted_inlier_ratio,
+          log_weight_sum, std::log(std::max(constraint, kSmallestConstraint)),
+          inlier_rmse,    safeguard_path};
 }
 
 std::array<const char*, ConfidenceFeatures::kCount> ConfidenceFeatures::names()
 {
-  return {"inlier_ratio", "log_inliers", "fitness", "weighted_inlier_ratio", "log_weight_sum", "constraint",
+  return {"inlier_ratio", "log_inliers", "fitness", "weighted_inlier_ratio", "log_weight_sum", "log_constraint",
           "inlier_rmse", "safeguard_path"};
 }
 
@@ -49,12 +58,13 @@ std::string ConfidenceModel::toCode() const
 ConfidenceModel ConfidenceModel::defaultModel()
 {
   // scripts/calibrate_confidence.sh with the shipped model, every pair at the voxel read off it:
-  // 300 synthetic pairs of 30 rooms and 240 of 40 objects never trained on, 60 and 40 pairs of two
-  // different rooms / objects, and the 25 real bunny pairs, each unmoved and under one seeded motion
-  // (1330 problems, 795 right); log-loss 0.177. Order as ConfidenceFeatures::names().
+  // 300 synthetic pairs of 30 rooms, 240 of 40 objects and 120 of 30 objects in clutter never
+  // trained on, 60 and 40 pairs of two different rooms / objects, and the 25 real bunny pairs,
+  // each unmoved and under one seeded motion (1570 problems, 874 right); log-loss 0.156. Order as
+  // ConfidenceFeatures::names().
   ConfidenceModel m;
-  m.coefficients = {8.21274, 3.00939, -2.36949, -0.158625, -0.763391, 43.9295, -21.3835, 1.01796};
-  m.intercept = -3.83459;
+  m.coefficients = {10.2951, 2.76005, -1.57289, -1.32922, -0.716778, 1.64453, -23.7541, 0.949644};
+  m.intercept = 5.51001;
   return m;
 }
 

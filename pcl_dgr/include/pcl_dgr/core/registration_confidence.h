@@ -31,6 +31,10 @@ struct ConfidenceFeatures {
   double inlier_rmse = 1.0;         ///< RMSE of the overlap's distances / threshold
   double safeguard_path = 0.0;      ///< 1 when the safeguard produced the pose
 
+  /// @brief The model's inputs, in the order of names(): the fields, with `constraint` as its log.
+  /// The constraint spans orders of magnitude (1e-3 when a near-symmetric object turns almost
+  /// freely about its axis, 0.1 on a well-pinned overlap), and what tells a pose that slides from
+  /// one that holds is its ratio, not its difference.
   std::array<double, kCount> values() const;
   static std::array<const char*, kCount> names();
 };

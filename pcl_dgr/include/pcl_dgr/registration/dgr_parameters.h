@@ -145,11 +145,11 @@ struct DGRParameters {
 
   // Confidence: hasConverged() only when confidence_model says the pose is likely right.
   core::ConfidenceModel confidence_model = core::ConfidenceModel::defaultModel();
-  /// 0.85: the lowest threshold at which the calibration set's converged poses at 10-50 % overlap
-  /// are at least 97 % right (cross-validated over rooms, objects and the bunny scans, each at the
-  /// voxel read off it; scripts/calibrate_confidence.sh, README "Every scale"). A wrong
-  /// pose reported as converged corrupts a map silently; a right one not trusted costs a retry.
-  double min_confidence = 0.85;
+  /// 0.80: the lowest threshold at which the calibration set's converged poses at 10-50 % overlap
+  /// are at least 97 % right (cross-validated over rooms, objects, objects in clutter and the bunny
+  /// scans, each at the voxel read off it; scripts/calibrate_confidence.sh, README "Every scale"). A
+  /// wrong pose reported as converged corrupts a map silently; a right one not trusted costs a retry.
+  double min_confidence = 0.80;
 
   /// Seed of every random choice (RANSAC samples, prerejective's rand()).
   std::uint64_t seed = 0;

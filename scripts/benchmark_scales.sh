@@ -23,6 +23,8 @@ scratch="$build/scale_table_data"
 # Unseen seeds: training uses 1 (rooms) and 11 (objects), validation 1001, calibration 4242.
 [ -f "$scratch/objects_s777/pairs.txt" ] ||
   "$synth" --objects --out "$scratch/objects_s777" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
+[ -f "$scratch/clutter_s777/pairs.txt" ] ||
+  "$synth" --objects --clutter 4 --out "$scratch/clutter_s777" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
 [ -f "$scratch/rooms_s777/pairs.txt" ] ||
   "$synth" --out "$scratch/rooms_s777" --seed 777 --scenes 6 --pairs 60 --quiet
 
@@ -39,6 +41,7 @@ run bunny --pairs "$data/stanford_bunny/pairs.txt" --rotations 2 "${objects[@]}"
 run pcl_tutorial --pairs "$data/pcl_tutorial/pairs.txt" --rotations 7 "${objects[@]}"
 run redkitchen --pairs "$data/3dmatch/pairs.txt" --rotations 3 "${objects[@]}"
 run synthetic_objects --pairs "$scratch/objects_s777/pairs.txt" --rotations 1 --no-unrotated "${objects[@]}"
+run synthetic_clutter --pairs "$scratch/clutter_s777/pairs.txt" --rotations 1 --no-unrotated "${objects[@]}"
 run synthetic_rooms --pairs "$scratch/rooms_s777/pairs.txt" --rotations 1 --no-unrotated "${objects[@]}"
 run velodyne --pairs "$data/small_gicp_hdl32/pairs.txt" --rotations 7 --re-threshold 5 --te-threshold 0.6
-scripts/summarize_scales.py "$out" bunny pcl_tutorial redkitchen synthetic_objects synthetic_rooms velodyne | tee "$out/results.md"
+scripts/summarize_scales.py "$out" bunny pcl_tutorial redkitchen synthetic_objects synthetic_clutter synthetic_rooms velodyne | tee "$out/results.md"

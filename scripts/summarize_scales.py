@@ -15,6 +15,7 @@ LABELS = {
     "pcl_tutorial": "PCL tutorial pair chef/rs1 (real)",
     "redkitchen": "3DMatch redkitchen pairs (real room)",
     "synthetic_objects": "synthetic objects 0.1-0.6 m (seed 777)",
+    "synthetic_clutter": "synthetic objects in clutter (seed 777)",
     "synthetic_rooms": "synthetic rooms (seed 777)",
     "velodyne": "Velodyne HDL-32 pair (real street)",
 }

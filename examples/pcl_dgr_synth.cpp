@@ -720,6 +720,11 @@ void writeObjectProvenance(const Options& o, const synth::ObjectScanDataset& d, 
         "exact view poses `P`.\n"
      << "* `overlaps.txt`: share of src points within the object's overlap threshold (table above: "
      << q.overlap_threshold_spacings << " x the median spacing of all views, scaled with the object) of a tgt point after `T`.\n";
+  if (q.clutter_objects > 0)
+    md << "* Objects in clutter: after an object's own views come its cluttered views (the object on a table among "
+       << q.clutter_objects << " others, seen from farther along a view's ray) and then its models (a view fused with its "
+       << q.model_views - 1 << " nearest ring neighbours, in that view's frame); every pair is a model -> a cluttered view, "
+          "and its overlap is that of the two object views it was chosen with.\n";
   if (o.unrelated > 0)
     md << "* `unrelated.txt`: pairs of views of two different objects; `T` is a translation of 1000 m (no pose is right).\n";
   if (!d.warnings.empty()) {

@@ -690,12 +690,13 @@ void writeObjectProvenance(const Options& o, const synth::ObjectScanDataset& d, 
      << "| depth image | " << q.camera.width << "x" << q.camera.height << ", fx=" << q.camera.fx << " fy=" << q.camera.fy
      << " cx=" << q.camera.cx << " cy=" << q.camera.cy << " |\n"
      << "| noise / dropout | " << (q.noise ? "on" : "off") << " |\n"
-     << "| clutter | " << (q.clutter_objects > 0 ? std::to_string(q.clutter_objects) + " other objects on a table around each; "
-                                                    "targets seen from " : std::string("off"))
-     << (q.clutter_objects > 0 ? std::to_string(q.min_pullback).substr(0, 4) + "-" + std::to_string(q.max_pullback).substr(0, 4) +
-                                     "x as far"
-                               : std::string())
-     << " |\n"
+     << "| clutter | ";
+  if (q.clutter_objects > 0)
+    md << q.clutter_objects << " other objects on a table around each; targets seen from " << q.min_pullback << "-"
+       << q.max_pullback << "x as far";
+  else
+    md << "off";
+  md << " |\n"
      << "| overlap | [" << q.min_overlap << ", " << q.max_overlap << "], bins of about " << q.bin_width << ", threshold "
      << q.overlap_threshold_spacings << " x median spacing |\n"
      << "| minimum points per view | " << q.min_points << " |\n\n"

@@ -3,11 +3,14 @@
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/core/weighted_procrustes.h>
 
+#include "../cpu_features.h"
+
 #include <algorithm>
 #include <memory>
 #include <numeric>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace pcl_dgr {
@@ -15,12 +18,26 @@ namespace core {
 
 namespace {
 
-// Points in structure-of-arrays float form: scoring is the hot loop and vectorises this way.
+// Eight float lanes (GCC's vector extension): two SSE registers on baseline x86-64, one AVX2
+// register where the CPU has it. The lane arithmetic is the same on both (no FMA), so a pose
+// scores bit-identically whichever path runs it.
+constexpr int kLanes = 8;
+typedef float Lanes __attribute__((vector_size(kLanes * sizeof(float))));
+typedef int IntLanes __attribute__((vector_size(kLanes * sizeof(int))));
+
+
+// Points in structure-of-arrays float form, padded to whole lanes with points that are never
+// inliers (far away, weight 0): scoring is the hot loop and runs eight correspondences at a time.
 struct PointsSoA {
   std::vector<float> x, y, z;
-  explicit PointsSoA(const Eigen::Matrix3Xd& m)
-      : x(static_cast<size_t>(m.cols())), y(static_cast<size_t>(m.cols())), z(static_cast<size_t>(m.cols()))
+  int size = 0;    ///< real points
+  int padded = 0;  ///< size rounded up to whole lanes
+  PointsSoA(const Eigen::Matrix3Xd& m, float pad)
+      : size(static_cast<int>(m.cols())), padded((static_cast<int>(m.cols()) + kLanes - 1) / kLanes * kLanes)
   {
+    x.assign(static_cast<size_t>(padded), pad);
+    y.assign(static_cast<size_t>(padded), pad);
+    z.assign(static_cast<size_t>(padded), pad);
     for (Eigen::Index i = 0; i < m.cols(); ++i) {
       x[static_cast<size_t>(i)] = static_cast<float>(m(0, i));
       y[static_cast<size_t>(i)] = static_cast<float>(m(1, i));
@@ -28,6 +45,10 @@ struct PointsSoA {
     }
   }
 };
+
+// Sources pad with the origin and targets with a point 1e15 away, so a padded correspondence's
+// squared residual (about 1e30) is finite and above any threshold.
+constexpr float kSourcePad = 0.0f, kTargetPad = 1e15f;
 
 struct Score {
   double score = -1.0;
@@ -57,38 +78,89 @@ void raiseTo(std::atomic<double>& target, double value)
   }
 }
 
+// The sums over [begin, end) (whole lanes) of a pose's inliers, their squared residuals and
+// weights, each lane summing its own correspondences and the lanes added in a fixed order.
+struct ChunkSums {
+  int count = 0;
+  double sse = 0.0, weight = 0.0;
+};
+
+inline ChunkSums sumChunk(const PointsSoA& src, const PointsSoA& tgt, const float* r, const float* t, float threshold_sq,
+                          const float* weights, int begin, int end)
+{
+  IntLanes count = {};
+  Lanes sse = {}, weight = {};
+  // No helper functions of vector type here: passing one by value changes the ABI between the
+  // baseline and AVX2 builds of this body (-Wpsabi).
+  Lanes sx, sy, sz, tx, ty, tz, w;
+  for (int i = begin; i < end; i += kLanes) {
+    const std::size_t at = static_cast<std::size_t>(i);
+    std::memcpy(&sx, &src.x[at], sizeof sx);
+    std::memcpy(&sy, &src.y[at], sizeof sy);
+    std::memcpy(&sz, &src.z[at], sizeof sz);
+    std::memcpy(&tx, &tgt.x[at], sizeof tx);
+    std::memcpy(&ty, &tgt.y[at], sizeof ty);
+    std::memcpy(&tz, &tgt.z[at], sizeof tz);
+    const Lanes ex = r[0] * sx + r[1] * sy + r[2] * sz + t[0] - tx;
+    const Lanes ey = r[3] * sx + r[4] * sy + r[5] * sz + t[1] - ty;
+    const Lanes ez = r[6] * sx + r[7] * sy + r[8] * sz + t[2] - tz;
+    const Lanes d2 = ex * ex + ey * ey + ez * ez;
+    const IntLanes in = d2 < threshold_sq;  // all bits set where an inlier
+    count -= in;
+    sse += (Lanes)((IntLanes)d2 & in);  // a vector cast reinterprets the bits: d2 or +0
+    if (weights) {
+      std::memcpy(&w, weights + i, sizeof w);
+      weight += (Lanes)((IntLanes)w & in);
+    }
+  }
+  ChunkSums out;
+  for (int l = 0; l < kLanes; ++l) {
+    out.count += count[l];
+    out.sse += static_cast<double>(sse[l]);
+    out.weight += static_cast<double>(weight[l]);
+  }
+  return out;
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+__attribute__((target("avx2"))) ChunkSums sumChunkAvx2(const PointsSoA& src, const PointsSoA& tgt, const float* r,
+                                                       const float* t, float threshold_sq, const float* weights,
+                                                       int begin, int end)
+{
+  return sumChunk(src, tgt, r, t, threshold_sq, weights, begin, end);
+}
+ChunkSums sumChunkBaseline(const PointsSoA& src, const PointsSoA& tgt, const float* r, const float* t,
+                           float threshold_sq, const float* weights, int begin, int end)
+{
+  return sumChunk(src, tgt, r, t, threshold_sq, weights, begin, end);
+}
+using SumChunkFunction = ChunkSums (*)(const PointsSoA&, const PointsSoA&, const float*, const float*, float,
+                                       const float*, int, int);
+const SumChunkFunction sum_chunk = pcl_dgr::detail::cpuHasAvx2Fma() ? sumChunkAvx2 : sumChunkBaseline;
+#else
+ChunkSums (*const sum_chunk)(const PointsSoA&, const PointsSoA&, const float*, const float*, float, const float*,
+                             int, int) = sumChunk;
+#endif
+
 // Scores a hypothesis: inliers, plus weight_score x their weights when weighted. Gives up (returns
 // false) as soon as it cannot reach `must_reach`, which never changes the winner because
 // `must_reach` only grows. `remaining[c]` bounds what the chunks from c on can still add.
+// `weights`, when given, is padded like the points.
 bool scoreHypothesis(const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
                      float threshold_sq, const float* weights, float weight_score, const std::vector<double>& remaining,
                      const std::atomic<double>& must_reach, Score& out)
 {
-  const int n = static_cast<int>(src.x.size());
-  const float r00 = static_cast<float>(R(0, 0)), r01 = static_cast<float>(R(0, 1)), r02 = static_cast<float>(R(0, 2));
-  const float r10 = static_cast<float>(R(1, 0)), r11 = static_cast<float>(R(1, 1)), r12 = static_cast<float>(R(1, 2));
-  const float r20 = static_cast<float>(R(2, 0)), r21 = static_cast<float>(R(2, 1)), r22 = static_cast<float>(R(2, 2));
-  const float t0 = static_cast<float>(t[0]), t1 = static_cast<float>(t[1]), t2 = static_cast<float>(t[2]);
+  const float r[9] = {static_cast<float>(R(0, 0)), static_cast<float>(R(0, 1)), static_cast<float>(R(0, 2)),
+                      static_cast<float>(R(1, 0)), static_cast<float>(R(1, 1)), static_cast<float>(R(1, 2)),
+                      static_cast<float>(R(2, 0)), static_cast<float>(R(2, 1)), static_cast<float>(R(2, 2))};
+  const float tf[3] = {static_cast<float>(t[0]), static_cast<float>(t[1]), static_cast<float>(t[2])};
   int count = 0;
   double sse = 0.0, weight = 0.0;
-  for (int begin = 0, c = 0; begin < n; begin += kChunk, ++c) {
-    const int end = std::min(n, begin + kChunk);
-    int chunk_count = 0;
-    float chunk_sse = 0.0f, chunk_weight = 0.0f;
-    for (int i = begin; i < end; ++i) {
-      const float ex = r00 * src.x[i] + r01 * src.y[i] + r02 * src.z[i] + t0 - tgt.x[i];
-      const float ey = r10 * src.x[i] + r11 * src.y[i] + r12 * src.z[i] + t1 - tgt.y[i];
-      const float ez = r20 * src.x[i] + r21 * src.y[i] + r22 * src.z[i] + t2 - tgt.z[i];
-      const float d2 = ex * ex + ey * ey + ez * ez;
-      const bool in = d2 < threshold_sq;
-      chunk_count += in ? 1 : 0;
-      chunk_sse += in ? d2 : 0.0f;
-      if (weights)
-        chunk_weight += in ? weights[i] : 0.0f;
-    }
-    count += chunk_count;
-    sse += chunk_sse;
-    weight += chunk_weight;
+  for (int begin = 0, c = 0; begin < src.padded; begin += kChunk, ++c) {
+    const ChunkSums chunk = sum_chunk(src, tgt, r, tf, threshold_sq, weights, begin, std::min(src.padded, begin + kChunk));
+    count += chunk.count;
+    sse += chunk.sse;
+    weight += chunk.weight;
     if (count + weight_score * weight + remaining[static_cast<std::size_t>(c) + 1] < must_reach.load(std::memory_order_relaxed))
       return false;
   }
@@ -166,7 +238,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   const float weight_score = guided ? static_cast<float>(std::max(0.0, options.weight_score)) : 0.0f;
   std::vector<float> clean_weights;
   if (guided) {
-    clean_weights.resize(static_cast<std::size_t>(n));
+    clean_weights.assign(static_cast<std::size_t>((n + kLanes - 1) / kLanes * kLanes), 0.0f);
     for (int i = 0; i < n; ++i) {
       const float w = (*weights)[static_cast<std::size_t>(i)];
       clean_weights[static_cast<std::size_t>(i)] = std::isfinite(w) && w > 0.0f ? std::min(w, 1.0f) : 0.0f;
@@ -195,7 +267,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
     }
   };
 
-  const PointsSoA src(source), tgt(target);
+  const PointsSoA src(source, kSourcePad), tgt(target, kTargetPad);
   // The pre-test subsets: prefixes of one fixed, well-spread order of the correspondences (a
   // multiplicative stride), so the test is deterministic and any prefix samples the whole set.
   const bool pretest = options.pretest_min_correspondences > 0 && n >= options.pretest_min_correspondences &&
@@ -245,8 +317,8 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
         const int m = static_cast<int>(wanted);
         if (m != pretest_m) {
           pretestSubset(m, pretest_source, pretest_target);
-          pre_src = std::make_unique<PointsSoA>(pretest_source);
-          pre_tgt = std::make_unique<PointsSoA>(pretest_target);
+          pre_src = std::make_unique<PointsSoA>(pretest_source, kSourcePad);
+          pre_tgt = std::make_unique<PointsSoA>(pretest_target, kTargetPad);
           pre_remaining.assign(static_cast<std::size_t>((m + kChunk - 1) / kChunk) + 1, 0.0);
           pretest_m = m;
         }
@@ -396,7 +468,7 @@ WeightedConsensusResult weightedConsensus(const Eigen::Matrix3Xd& source, const 
   }
   if (!(total > 0.0))
     return best;
-  const PointsSoA src(source), tgt(target);
+  const PointsSoA src(source, kSourcePad), tgt(target, kTargetPad);
   const float thr2 = static_cast<float>(threshold * threshold);
   std::vector<double> support(static_cast<std::size_t>(hypotheses), -1.0);
   std::vector<RigidTransform> models(static_cast<std::size_t>(hypotheses));

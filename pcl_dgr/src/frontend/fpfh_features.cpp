@@ -2,7 +2,7 @@
 
 #include <pcl_dgr/frontend/surface_normals.h>
 
-#include "cpu_features.h"
+#include "../cpu_features.h"
 
 #include <algorithm>
 #include <cmath>
@@ -328,7 +328,7 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
   // SPFH of every point with a normal (a point without one contributes nothing).
   std::vector<float> spfh(n * kStride, 0.0f);
 #if defined(__x86_64__) && defined(__GNUC__)
-  const auto bin_pairs = detail::cpuHasAvx2Fma() ? binPairsAvx2 : binPairsGeneric;
+  const auto bin_pairs = pcl_dgr::detail::cpuHasAvx2Fma() ? binPairsAvx2 : binPairsGeneric;
 #else
   const auto bin_pairs = binPairsGeneric;
 #endif
@@ -370,7 +370,7 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
 
   const float nan = std::numeric_limits<float>::quiet_NaN();
 #if defined(__x86_64__) && defined(__GNUC__)
-  const auto weighted_sum = detail::cpuHasAvx2Fma() ? weightedSpfhSumAvx2 : weightedSpfhSumGeneric;
+  const auto weighted_sum = pcl_dgr::detail::cpuHasAvx2Fma() ? weightedSpfhSumAvx2 : weightedSpfhSumGeneric;
 #else
   const auto weighted_sum = weightedSpfhSumGeneric;
 #endif

@@ -1,6 +1,6 @@
 #include <pcl_dgr/frontend/nearest_descriptor.h>
 
-#include "cpu_features.h"
+#include "../cpu_features.h"
 
 #include <algorithm>
 #include <cmath>
@@ -277,7 +277,7 @@ void searchRowBlock(const float* const* rows, int n_rows, const double* q, const
 
 } // namespace
 
-const char* nearestDescriptorIsa() { return detail::cpuHasAvx2Fma() ? "avx2+fma" : "generic"; }
+const char* nearestDescriptorIsa() { return pcl_dgr::detail::cpuHasAvx2Fma() ? "avx2+fma" : "generic"; }
 
 void nearestDescriptorRows(const float* A, std::int64_t na, const float* B, std::int64_t nb, int dims, int* nearest,
                            bool allow_simd, bool prune)
@@ -301,7 +301,7 @@ void nearestDescriptorRows(const float* A, std::int64_t na, const float* B, std:
   }
   std::sort(rows.begin(), rows.end());
 #ifdef PCL_DGR_X86
-  const BlockFunction block = allow_simd && detail::cpuHasAvx2Fma() ? blockAvx2 : blockGeneric;
+  const BlockFunction block = allow_simd && pcl_dgr::detail::cpuHasAvx2Fma() ? blockAvx2 : blockGeneric;
 #else
   (void)allow_simd;
   const BlockFunction block = blockGeneric;

@@ -1,6 +1,6 @@
 #include <pcl_dgr/frontend/radius_neighbourhoods.h>
 
-#include "cpu_features.h"
+#include "../cpu_features.h"
 
 #include <algorithm>
 #include <limits>
@@ -255,7 +255,7 @@ RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& p
   cell_first.push_back(static_cast<std::uint32_t>(order.size()));
 
 #ifdef PCL_DGR_RADIUS_AVX2
-  const KeepFunction keep = detail::cpuHasAvx2Fma() ? keepAvx2 : keepGeneric;
+  const KeepFunction keep = pcl_dgr::detail::cpuHasAvx2Fma() ? keepAvx2 : keepGeneric;
 #else
   const KeepFunction keep = keepGeneric;
 #endif

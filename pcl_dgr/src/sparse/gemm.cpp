@@ -5,6 +5,8 @@
 // copying, and keeps per-row arithmetic independent of batch size (determinism across threads).
 #include <pcl_dgr/sparse/gemm.h>
 
+#include "../cpu_features.h"
+
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -404,20 +406,10 @@ __attribute__((target("avx512f"))) void wgaAvx512(int64_t n, const int32_t* src,
   }
 }
 
-bool cpuHasAvx2Fma()
-{
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-}
-bool cpuHasAvx512()
-{
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f");
-}
-#else
-bool cpuHasAvx2Fma() { return false; }
-bool cpuHasAvx512() { return false; }
 #endif
+
+using pcl_dgr::detail::cpuHasAvx2Fma;
+using pcl_dgr::detail::cpuHasAvx512;
 
 KernelIsa bestIsa(KernelIsa limit)
 {

@@ -16,8 +16,8 @@
 # pose is right at RE < 15 deg and TE < 6 working voxels (3DMatch's 0.3 m at 5 cm) at every scale.
 # Paste the printed initialiser into ConfidenceModel::defaultModel()
 # (pcl_dgr/src/core/registration_confidence.cpp), and the threshold that
-# scripts/choose_min_confidence.py prints (cross-validated on the same problems) into
-# DGRParameters::min_confidence.
+# scripts/choose_min_confidence.py prints (cross-validated on the same problems; 97 % right among
+# converged at 10-50 % overlap, and 95 % for each kind of data) into DGRParameters::min_confidence.
 #
 # Usage: scripts/calibrate_confidence.sh [BUILD_DIR] [OUT_DIR] [DATA_DIR]
 set -euo pipefail
@@ -47,4 +47,9 @@ fi
   --voxel auto --te-threshold-voxels 6 --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
   --set min_confidence=0 --fit-confidence "$out/confidence_model.txt" --out "$out/benchmark" --no-plots
 cat "$out/confidence_model.txt"
-/usr/bin/python3 scripts/choose_min_confidence.py "$out/benchmark/results.csv"
+# Each pair is one unmoved and one moved problem, in the order of the --pairs above.
+problems() { echo $(( 2 * $(cat "$@" | grep -cv '^[[:space:]]*\(#\|$\)') )); }
+/usr/bin/python3 scripts/choose_min_confidence.py "$out/benchmark/results.csv" \
+  --kind "rooms:$(problems "$rooms/pairs.txt" "$rooms/unrelated.txt")" \
+  --kind "objects:$(problems "$objects/pairs.txt" "$objects/unrelated.txt")" \
+  --kind "clutter:$(problems "$clutter/pairs.txt")" --kind "bunny:$(problems "$data_dir/stanford_bunny/pairs.txt")"

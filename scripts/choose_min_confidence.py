@@ -7,7 +7,9 @@ Refits the logistic confidence model (the same fit as pcl_dgr_benchmark --fit-co
 standardised features, L2 1.0 on them, Newton's method) in 10 folds grouped by pair, so that every
 problem gets a confidence from a model that never saw it or its moved copy. Prints precision among
 converged and right poses not trusted per threshold, overall and at 10-30 % / 10-50 % overlap, and
-the lowest threshold at which the 10-50 % problems reach the target precision (--target, 0.97).
+the lowest threshold at which the 10-50 % problems reach the target precision (--target, 0.97) and,
+with --kind, every kind of data (rooms, objects, ...) reaches --kind-target (0.95) over all its
+problems: one threshold serves every scale, so no kind may pay for the others.
 """
 import argparse
 import csv
@@ -42,6 +44,9 @@ def main():
     ap.add_argument("--target", type=float, default=0.97, help="precision wanted at 10-50 %% overlap")
     ap.add_argument("--folds", type=int, default=10)
     ap.add_argument("--degenerate-constraint", type=float, default=1e-3)
+    ap.add_argument("--kind", action="append", default=[], metavar="NAME:PROBLEMS",
+                    help="the next PROBLEMS rows of the CSV (in its order) are of kind NAME; repeat per kind")
+    ap.add_argument("--kind-target", type=float, default=0.95, help="precision every kind must reach")
     args = ap.parse_args()
     with open(args.csv, newline="") as f:
         rows = [r for r in csv.DictReader(f) if r["method"] == "dgr"]
@@ -63,6 +68,24 @@ def main():
         conf[~train] = 1.0 / (1.0 + np.exp(-(x[~train] @ coef + icpt)))
     conf[degenerate] = 0.0
 
+    kinds = []
+    start = 0
+    for spec in args.kind:
+        name, count = spec.rsplit(":", 1)
+        m = np.zeros(len(rows), bool)
+        m[start:start + int(count)] = True
+        kinds.append((name, m))
+        start += int(count)
+    if kinds and start != len(rows):
+        sys.exit("choose_min_confidence.py: --kind counts sum to %d, the CSV has %d dgr rows" % (start, len(rows)))
+
+    def kinds_reach(t):
+        for _, m in kinds:
+            c = (conf >= t) & m
+            if c.any() and y[c].mean() < args.kind_target:
+                return False
+        return True
+
     subsets = [("all", np.ones(len(rows), bool)), ("10-30 %", (overlap >= 0.1) & (overlap < 0.3)),
                ("10-50 %", (overlap >= 0.1) & (overlap < 0.5))]
     print("%d problems, %d right; %d-fold cross-validated confidence" % (len(rows), y.sum(), args.folds))
@@ -75,13 +98,22 @@ def main():
             c = (conf >= t) & m
             prec = y[c].mean() if c.any() else float("nan")
             cells.append("%.1f %% (%d) / %d" % (100 * prec, (c & ~y).sum(), (m & y & ~c).sum()))
-            if name == "10-50 %" and chosen is None and prec >= args.target:
+            if name == "10-50 %" and chosen is None and prec >= args.target and kinds_reach(t):
                 chosen = t
         print("| %.2f | %s |" % (t, " | ".join(cells)))
     if chosen is None:
-        sys.exit("no threshold up to 0.95 reaches %.1f %% at 10-50 %% overlap" % (100 * args.target))
-    print("\nmin_confidence = %.2f (lowest threshold with >= %.1f %% right among converged at 10-50 %% overlap)"
-          % (chosen, 100 * args.target))
+        sys.exit("no threshold up to 0.95 reaches %.1f %% at 10-50 %% overlap%s" %
+                 (100 * args.target, " with every kind at %.1f %%" % (100 * args.kind_target) if kinds else ""))
+    if kinds:
+        print("\n| kind at %.2f | problems | right | converged | precision among converged | right poses converged |" % chosen)
+        print("|---|---|---|---|---|---|")
+        for name, m in kinds:
+            c = (conf >= chosen) & m
+            print("| %s | %d | %d | %d | %.1f %% | %.1f %% |" % (name, m.sum(), (m & y).sum(), c.sum(),
+                  100 * y[c].mean() if c.any() else float("nan"), 100 * (c & y).sum() / max(1, (m & y).sum())))
+    print("\nmin_confidence = %.2f (lowest threshold with >= %.1f %% right among converged at 10-50 %% overlap%s)"
+          % (chosen, 100 * args.target,
+             " and >= %.1f %% for every kind" % (100 * args.kind_target) if kinds else ""))
 
 
 if __name__ == "__main__":

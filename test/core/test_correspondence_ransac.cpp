@@ -3,6 +3,8 @@
 
 #include <pcl_dgr/core/correspondence_ransac.h>
 
+#include <cstdlib>
+
 using namespace pcl_dgr::core;
 
 TEST_CASE("correspondence RANSAC finds the pose among 90% outliers", "[ransac]")
@@ -184,5 +186,36 @@ TEST_CASE("guided RANSAC is deterministic per seed and independent of thread cou
     CHECK(r.inliers == runs[0].inliers);
     CHECK(r.hypotheses_generated == runs[0].hypotheses_generated);
     CHECK(r.score == runs[0].score);
+  }
+}
+
+TEST_CASE("RANSAC scores bit-identically on the baseline and the AVX2 build of its scoring loop",
+          "[ransac][guided][determinism]")
+{
+  // 3001 and 60003 correspondences: not whole lanes of eight, and the second large enough for the
+  // pre-test. PCL_DGR_RANSAC_ISA=generic forces the baseline build; without AVX2 both runs use it.
+  CounterRng rng(67, 0);
+  const RigidTransform truth = pcl_dgr_test::randomTransform(rng, M_PI, 2.0);
+  for (int n : {3001, 60003}) {
+    const auto p = pcl_dgr_test::makeProblem(n, truth, 0.01, 0.85, 31, 3.0);
+    const std::vector<float> w = noisyWeights(p, 0.2, 13);
+    RansacOptions o;
+    o.inlier_threshold = 0.05;
+    o.max_hypotheses = 4000;
+    o.seed = 3;
+    for (const bool guided : {false, true}) {
+      const auto run = [&] { return correspondenceRansac(p.source, p.target, o, guided ? &w : nullptr); };
+      const RansacResult native = run();
+      REQUIRE(setenv("PCL_DGR_RANSAC_ISA", "generic", 1) == 0);
+      const RansacResult generic = run();
+      unsetenv("PCL_DGR_RANSAC_ISA");
+      INFO(n << " correspondences, guided " << guided);
+      REQUIRE(native.ok);
+      CHECK(native.transform.matrix() == generic.transform.matrix());
+      CHECK(native.score == generic.score);
+      CHECK(native.inliers == generic.inliers);
+      CHECK(native.hypotheses_scored == generic.hypotheses_scored);
+      CHECK(rotationErrorDeg(native.transform.rotation, truth.rotation) < 2.0);
+    }
   }
 }

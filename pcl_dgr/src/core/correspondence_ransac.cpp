@@ -10,6 +10,7 @@
 #include <numeric>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -122,6 +123,15 @@ inline ChunkSums sumChunk(const PointsSoA& src, const PointsSoA& tgt, const floa
   return out;
 }
 
+using SumChunkFunction = ChunkSums (*)(const PointsSoA&, const PointsSoA&, const float*, const float*, float,
+                                       const float*, int, int);
+
+ChunkSums sumChunkBaseline(const PointsSoA& src, const PointsSoA& tgt, const float* r, const float* t,
+                           float threshold_sq, const float* weights, int begin, int end)
+{
+  return sumChunk(src, tgt, r, t, threshold_sq, weights, begin, end);
+}
+
 #if defined(__GNUC__) && defined(__x86_64__)
 __attribute__((target("avx2"))) ChunkSums sumChunkAvx2(const PointsSoA& src, const PointsSoA& tgt, const float* r,
                                                        const float* t, float threshold_sq, const float* weights,
@@ -129,25 +139,28 @@ __attribute__((target("avx2"))) ChunkSums sumChunkAvx2(const PointsSoA& src, con
 {
   return sumChunk(src, tgt, r, t, threshold_sq, weights, begin, end);
 }
-ChunkSums sumChunkBaseline(const PointsSoA& src, const PointsSoA& tgt, const float* r, const float* t,
-                           float threshold_sq, const float* weights, int begin, int end)
-{
-  return sumChunk(src, tgt, r, t, threshold_sq, weights, begin, end);
-}
-using SumChunkFunction = ChunkSums (*)(const PointsSoA&, const PointsSoA&, const float*, const float*, float,
-                                       const float*, int, int);
-const SumChunkFunction sum_chunk = pcl_dgr::detail::cpuHasAvx2Fma() ? sumChunkAvx2 : sumChunkBaseline;
-#else
-ChunkSums (*const sum_chunk)(const PointsSoA&, const PointsSoA&, const float*, const float*, float, const float*,
-                             int, int) = sumChunk;
 #endif
+
+// AVX2 where the CPU has it; PCL_DGR_RANSAC_ISA=generic keeps the baseline build (the tests compare
+// the two, which must agree bit for bit).
+SumChunkFunction chooseSumChunk()
+{
+  const char* env = std::getenv("PCL_DGR_RANSAC_ISA");
+  if (env && std::strcmp(env, "generic") == 0)
+    return sumChunkBaseline;
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (pcl_dgr::detail::cpuHasAvx2Fma())
+    return sumChunkAvx2;
+#endif
+  return sumChunkBaseline;
+}
 
 // Scores a hypothesis: inliers, plus weight_score x their weights when weighted. Gives up (returns
 // false) as soon as it cannot reach `must_reach`, which never changes the winner because
 // `must_reach` only grows. `remaining[c]` bounds what the chunks from c on can still add.
 // `weights`, when given, is padded like the points.
-bool scoreHypothesis(const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
-                     float threshold_sq, const float* weights, float weight_score, const std::vector<double>& remaining,
+bool scoreHypothesis(SumChunkFunction sum_chunk, const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix3d& R,
+                     const Eigen::Vector3d& t, float threshold_sq, const float* weights, float weight_score, const std::vector<double>& remaining,
                      const std::atomic<double>& must_reach, Score& out)
 {
   const float r[9] = {static_cast<float>(R(0, 0)), static_cast<float>(R(0, 1)), static_cast<float>(R(0, 2)),
@@ -268,6 +281,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
   };
 
   const PointsSoA src(source, kSourcePad), tgt(target, kTargetPad);
+  const SumChunkFunction sum_chunk = chooseSumChunk();
   // The pre-test subsets: prefixes of one fixed, well-spread order of the correspondences (a
   // multiplicative stride), so the test is deterministic and any prefix samples the whole set.
   const bool pretest = options.pretest_min_correspondences > 0 && n >= options.pretest_min_correspondences &&
@@ -354,7 +368,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
         }
         if (pretest_needed > 0.0) {
           Score pre;
-          scoreHypothesis(*pre_src, *pre_tgt, fit.transform.rotation, fit.transform.translation, thr2, nullptr, 0.0f,
+          scoreHypothesis(sum_chunk, *pre_src, *pre_tgt, fit.transform.rotation, fit.transform.translation, thr2, nullptr, 0.0f,
                           pre_remaining, pre_no_bound, pre);
           if (pre.inliers < pretest_needed)
             continue;
@@ -362,7 +376,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
         ++local_scored;
         Score s;
         s.index = h;
-        if (!scoreHypothesis(src, tgt, fit.transform.rotation, fit.transform.translation, thr2, score_weights, weight_score,
+        if (!scoreHypothesis(sum_chunk, src, tgt, fit.transform.rotation, fit.transform.translation, thr2, score_weights, weight_score,
                              remaining, must_reach, s))
           continue;
         if (s.betterThan(local)) {

@@ -1,5 +1,6 @@
 #include <pcl_dgr/frontend/cloud_scale.h>
 #include <pcl_dgr/frontend/voxel_key.h>
+#include <pcl_dgr/splitmix64.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -10,14 +11,6 @@ namespace frontend {
 namespace {
 
 constexpr std::size_t kScaleSubsetSize = 20000;
-
-std::uint64_t mixIndex(std::uint64_t x)
-{
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 std::size_t occupiedCells(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& origin, double cell)
 {
@@ -46,7 +39,7 @@ CloudScale measureCloudScale(const std::vector<Eigen::Vector3f>& all_points)
     const auto threshold = static_cast<std::uint64_t>(keep * 18446744073709551615.0);
     subset.reserve(kScaleSubsetSize + kScaleSubsetSize / 8);
     for (std::size_t i = 0; i < all_points.size(); ++i)
-      if (mixIndex(i) < threshold)
+      if (splitMix64(i) < threshold)
         subset.push_back(all_points[i]);
     used = &subset;
   }

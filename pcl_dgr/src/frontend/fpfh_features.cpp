@@ -1,5 +1,7 @@
 #include <pcl_dgr/frontend/fpfh_features.h>
 
+#include <pcl_dgr/omp_threads.h>
+
 #include <pcl_dgr/frontend/surface_normals.h>
 
 #include "../cpu_features.h"
@@ -9,9 +11,6 @@
 #include <limits>
 #include <stdexcept>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace pcl_dgr {
 namespace frontend {
@@ -254,30 +253,7 @@ void orientTowardNeighbourhood(const std::vector<Eigen::Vector3f>& points, std::
 
 namespace {
 
-class ThreadCount {
-public:
-  explicit ThreadCount(unsigned threads)
-  {
-#ifdef _OPENMP
-    saved_ = omp_get_max_threads();
-    if (threads > 0)
-      omp_set_num_threads(static_cast<int>(threads));
-#else
-    (void)threads;
-#endif
-  }
-  ~ThreadCount()
-  {
-#ifdef _OPENMP
-    omp_set_num_threads(saved_);
-#endif
-  }
-  ThreadCount(const ThreadCount&) = delete;
-  ThreadCount& operator=(const ThreadCount&) = delete;
 
-private:
-  int saved_ = 1;
-};
 
 } // namespace
 
@@ -438,7 +414,7 @@ pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::Point
   if (!(options.normal_radius > 0.0) || !(options.feature_radius > 0.0) || !std::isfinite(options.normal_radius) ||
       !std::isfinite(options.feature_radius))
     throw std::invalid_argument("computeFpfh: radii must be positive");
-  const ThreadCount threads(options.threads);
+  const ScopedOmpThreads threads(static_cast<int>(options.threads));
   std::vector<Eigen::Vector3f> points(cloud->size());
   for (std::size_t i = 0; i < cloud->size(); ++i)
     points[i] = (*cloud)[i].getVector3fMap();

@@ -1,5 +1,6 @@
 #include <pcl_dgr/sparse/activation.h>
 #include <pcl_dgr/sparse/resunet.h>
+#include <pcl_dgr/splitmix64.h>
 
 #include <cmath>
 #include <cstdio>
@@ -412,16 +413,6 @@ void ResUNet::setBatchNormMomentum(float momentum)
       }
 }
 
-namespace {
-uint64_t splitmix64(uint64_t& s)
-{
-  uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-} // namespace
-
 void ResUNet::initialize(uint64_t seed)
 {
   std::vector<Parameter*> all = stateTensors();
@@ -446,7 +437,7 @@ void ResUNet::initialize(uint64_t seed)
       const double bound = std::sqrt(6.0 / static_cast<double>(std::max<int64_t>(1, fan_in)));
       uint64_t state = seed ^ (0xD1B54A32D192ED03ull * static_cast<uint64_t>(i + 1));
       for (int64_t j = 0; j < p.numel(); ++j) {
-        const double u = static_cast<double>(splitmix64(state) >> 11) * (1.0 / 9007199254740992.0);
+        const double u = static_cast<double>(splitMix64Next(state) >> 11) * (1.0 / 9007199254740992.0);
         d[j] = static_cast<float>((2.0 * u - 1.0) * bound);
       }
     } else if (ends(".bn.weight") || ends(".bn.running_var")) {

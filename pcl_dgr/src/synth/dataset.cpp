@@ -1,4 +1,5 @@
 // Dataset pipeline: clip planning, rendering + fusion of fragments, overlap-controlled pairs.
+#include <pcl_dgr/omp_threads.h>
 #include <pcl_dgr/synth/parallel.h>
 
 #include <pcl_dgr/synth/dataset.h>
@@ -425,7 +426,7 @@ Dataset generateDataset(const DatasetParams& p, std::uint64_t seed, const Progre
 {
   const std::string problem = validate(p);
   if (!problem.empty()) throw std::invalid_argument("synth: " + problem);
-  detail::ThreadGuard guard(p.threads);
+  const ScopedOmpThreads guard(p.threads);
   Dataset d;
   auto t0 = std::chrono::steady_clock::now();
   const SceneGenerator gen(p.scene, seed);

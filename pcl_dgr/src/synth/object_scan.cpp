@@ -1,6 +1,7 @@
 // Synthetic object scans: statue-like compounds of primitives, a ring of single-view range
 // scans around each, view pairs with controlled overlap; built at sensor scale, output at object
 // scale (see object_scan.h and docs/synthetic_data.md, "Object scans").
+#include <pcl_dgr/omp_threads.h>
 #include <pcl_dgr/synth/parallel.h>
 
 #include <pcl_dgr/synth/fusion.h>
@@ -512,7 +513,7 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
 {
   const std::string problem = validate(p);
   if (!problem.empty()) throw std::invalid_argument("synth: " + problem);
-  detail::ThreadGuard guard(p.threads);
+  const ScopedOmpThreads guard(p.threads);
   ObjectScanDataset d;
 
   // 1. Objects and their rings of views (sequential draws per object: cheap).

@@ -1,4 +1,5 @@
 // Scan sequences: one continuous hand-held loop trajectory per room, cut into fragments.
+#include <pcl_dgr/omp_threads.h>
 #include <pcl_dgr/synth/parallel.h>
 
 #include <pcl_dgr/synth/overlap.h>
@@ -659,7 +660,7 @@ Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int 
   const std::string problem = validate(params);
   if (!problem.empty()) throw std::invalid_argument("synth: " + problem);
   if (scene_index < 0) throw std::invalid_argument("synth: scene_index must be >= 0");
-  detail::ThreadGuard guard(params.base.threads);
+  const ScopedOmpThreads guard(params.base.threads);
   Sequence seq;
   auto t0 = std::chrono::steady_clock::now();
   report(progress, "trajectory", 0, 1);

@@ -2,6 +2,8 @@
 /// @file Counter-based random numbers: a stream per (seed, counter), so parallel loops draw the
 /// same numbers whatever the thread count and schedule.
 
+#include <pcl_dgr/splitmix64.h>
+
 #include <cstdint>
 #include <pcl_dgr/export.h>
 
@@ -10,14 +12,7 @@ PCL_DGR_API_BEGIN
 namespace pcl_dgr {
 namespace core {
 
-/// @brief SplitMix64 finaliser: a bijective 64-bit mix with good avalanche.
-inline std::uint64_t splitMix64(std::uint64_t x)
-{
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using pcl_dgr::splitMix64;
 
 /// @brief A small generator whose stream is fixed by (seed, counter). Deterministic on every
 /// platform, unlike the standard distributions.

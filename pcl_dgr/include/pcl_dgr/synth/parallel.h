@@ -1,12 +1,13 @@
 #pragma once
 /// @file OpenMP helpers of the synth room (internal: namespace detail). The room also builds
-/// without OpenMP.
+/// without OpenMP; the scoped team size is pcl_dgr::ScopedOmpThreads (omp_threads.h).
 #ifdef _OPENMP
 #include <omp.h>
+#endif
+
 #include <pcl_dgr/export.h>
 
 PCL_DGR_API_BEGIN
-#endif
 
 namespace pcl_dgr {
 namespace synth {
@@ -22,31 +23,6 @@ inline bool inParallel()
   return false;
 #endif
 }
-
-/// Sets the default team size for the lifetime of the guard (0 = leave as is).
-class ThreadGuard {
-public:
-  explicit ThreadGuard(int threads)
-  {
-#ifdef _OPENMP
-    old_ = omp_get_max_threads();
-    if (threads > 0) omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
-  }
-  ~ThreadGuard()
-  {
-#ifdef _OPENMP
-    omp_set_num_threads(old_);
-#endif
-  }
-  ThreadGuard(const ThreadGuard&) = delete;
-  ThreadGuard& operator=(const ThreadGuard&) = delete;
-
-private:
-  int old_ = 1;
-};
 
 } // namespace detail
 } // namespace synth

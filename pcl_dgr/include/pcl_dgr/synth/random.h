@@ -22,6 +22,7 @@ namespace synth {
 
 // The SplitMix64 finaliser is core's (core/random.h, header-only), shared so there is one mixer.
 using core::splitMix64;
+using pcl_dgr::splitMix64Next;
 
 /// @brief Hash of up to four 64-bit words; used to derive independent keys such as
 /// (dataset seed, scene, fragment, frame). Order matters: hashKey(a, b) != hashKey(b, a).
@@ -93,11 +94,7 @@ public:
   /// @brief Next raw 64-bit value.
   std::uint64_t next()
   {
-    state_ += 0x9E3779B97F4A7C15ull;
-    std::uint64_t z = state_;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
+    return splitMix64Next(state_);
   }
 
   /// @brief Uniform double in [0, 1).

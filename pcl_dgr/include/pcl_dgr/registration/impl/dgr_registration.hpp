@@ -4,6 +4,7 @@
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
 #include <pcl_dgr/frontend/front_end.h>
+#include <pcl_dgr/omp_threads.h>
 #include <pcl_dgr/registration/default_weighting.h>
 #include <pcl_dgr/registration/dgr_registration.h>
 
@@ -23,37 +24,10 @@
 #include <sstream>
 #include <type_traits>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace pcl {
 
 namespace dgr_detail {
-
-/// Sets the OpenMP thread count for a scope and restores it afterwards.
-class ScopedOmpThreads {
-public:
-  explicit ScopedOmpThreads(int threads)
-  {
-#ifdef _OPENMP
-    saved_ = omp_get_max_threads();
-    if (threads > 0)
-      omp_set_num_threads(threads);
-#else
-    (void)threads;
-#endif
-  }
-  ~ScopedOmpThreads()
-  {
-#ifdef _OPENMP
-    omp_set_num_threads(saved_);
-#endif
-  }
-
-private:
-  int saved_ = 1;
-};
 
 /// The target search tree pcl::Registration::initCompute() builds on every align(): DGR never
 /// searches it, so the k-d tree is built only if someone does (getFitnessScore()).
@@ -345,7 +319,7 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   nr_iterations_ = 0;
   ScopedStageTimer total_timer(result_.timings, "total");
   pcl_dgr::DGRParameters P = getParameters(); // the global stage's parameters
-  const dgr_detail::ScopedOmpThreads threads(P.num_threads);
+  const pcl_dgr::ScopedOmpThreads threads(P.num_threads);
 
   if (const std::string problem = P.validate(); !problem.empty())
     return fail("invalid parameters: " + problem);

@@ -1,6 +1,7 @@
 // Dataset pipeline: clip planning, rendering + fusion of fragments, overlap-controlled pairs.
 #include <pcl_dgr/omp_threads.h>
 #include <pcl_dgr/synth/parallel.h>
+#include "progress.h"
 
 #include <pcl_dgr/synth/dataset.h>
 #include <pcl_dgr/synth/overlap.h>
@@ -22,24 +23,14 @@ namespace synth {
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+using detail::report;
+using detail::secondsSince;
 
-double secondsSince(std::chrono::steady_clock::time_point t0)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 int fragmentsPerScene(const DatasetParams& p)
 {
   return p.fragments_per_scene > 0 ? p.fragments_per_scene : autoFragmentsPerScene(p);
-}
-
-/// Serialises progress reports coming from worker threads.
-void report(const ProgressCallback& cb, const char* stage, std::size_t done, std::size_t total)
-{
-  if (!cb) return;
-#pragma omp critical(pcl_dgr_synth_progress)
-  cb(stage, done, total);
 }
 
 Eigen::AlignedBox3d worldBounds(const Fragment& f)

@@ -3,6 +3,7 @@
 // scale (see object_scan.h and docs/synthetic_data.md, "Object scans").
 #include <pcl_dgr/omp_threads.h>
 #include <pcl_dgr/synth/parallel.h>
+#include "progress.h"
 
 #include <pcl_dgr/synth/fusion.h>
 #include <pcl_dgr/synth/object_scan.h>
@@ -26,6 +27,9 @@ namespace synth {
 
 namespace {
 
+using detail::report;
+using detail::secondsSince;
+
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 constexpr double kPi = 3.14159265358979323846;
@@ -33,17 +37,6 @@ constexpr double kDeg = kPi / 180.0;
 constexpr std::uint64_t kObjectDomain = 0x0B1EC75CA7ull; // keeps object streams apart from the rooms'
 constexpr std::uint64_t kClutterDomain = 0xC1077E5ull;    // the clutter's objects and cameras
 
-double secondsSince(std::chrono::steady_clock::time_point t0)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-void report(const ProgressCallback& cb, const char* stage, std::size_t done, std::size_t total)
-{
-  if (!cb) return;
-#pragma omp critical(pcl_dgr_synth_progress)
-  cb(stage, done, total);
-}
 
 /// The cell of side 1 / inv holding x, as one key (21 bits per axis: an object's views span far less).
 std::uint64_t cellOf(const Eigen::Vector3f& x, double inv)

@@ -1,6 +1,7 @@
 // Scan sequences: one continuous hand-held loop trajectory per room, cut into fragments.
 #include <pcl_dgr/omp_threads.h>
 #include <pcl_dgr/synth/parallel.h>
+#include "progress.h"
 
 #include <pcl_dgr/synth/overlap.h>
 #include <pcl_dgr/synth/random.h>
@@ -23,23 +24,14 @@ namespace synth {
 
 namespace {
 
+using detail::report;
+using detail::secondsSince;
+
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 /// Keys the sequence streams apart from the dataset streams of the same seed, so that a sequence
 /// and a dataset of one seed share rooms but no camera path or sensor noise.
 constexpr std::uint64_t kSequenceStream = 0x5E9C0E11ull;
-
-double secondsSince(std::chrono::steady_clock::time_point t0)
-{
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-void report(const ProgressCallback& cb, const char* stage, std::size_t done, std::size_t total)
-{
-  if (!cb) return;
-#pragma omp critical(pcl_dgr_synth_progress)
-  cb(stage, done, total);
-}
 
 double wrapAngle(double a)
 {

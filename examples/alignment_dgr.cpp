@@ -40,7 +40,7 @@ Exit status: 0 aligned, 3 alignment failed, 1 runtime error, 2 usage error.
 int main(int argc, char** argv)
 {
   using namespace pcl_dgr_cli;
-  try {
+  return runMain("alignment_dgr", [&]() -> int {
     const Args args(argc, argv, {"help"}, {"save-aligned", "leaf"});
     if (args.has("help")) {
       std::cout << kUsage;
@@ -127,11 +127,5 @@ int main(int argc, char** argv)
     if (args.has("save-aligned"))
       pcl_dgr::io::savePointCloud(args.get("save-aligned"), *object_aligned);
     return kOk;
-  } catch (const UsageError& e) {
-    std::cerr << "alignment_dgr: " << e.what() << "\nTry 'alignment_dgr --help'.\n";
-    return kUsageError;
-  } catch (const std::exception& e) {
-    std::cerr << "alignment_dgr: " << e.what() << "\n";
-    return kRuntimeError;
-  }
+  });
 }

@@ -49,7 +49,7 @@ Exit status: 0 every fragment placed, 3 some not placed (drawn without them), 1 
 
 int main(int argc, char** argv)
 {
-  try {
+  return runMain("multiway_reconstruction", [&]() -> int {
     const Args args(argc, argv, {"help"}, {"scene", "png", "fused", "voxel", "size", "threads"});
     if (args.has("help")) {
       std::cout << kUsage;
@@ -158,11 +158,5 @@ int main(int argc, char** argv)
     writePng(args.get("png"), image);
     std::cerr << "wrote " << args.get("png") << " (" << width << "x" << height << ")\n";
     return placed_all ? kOk : kNotConverged;
-  } catch (const UsageError& e) {
-    std::cerr << "multiway_reconstruction: " << e.what() << "\nTry 'multiway_reconstruction --help'.\n";
-    return kUsageError;
-  } catch (const std::exception& e) {
-    std::cerr << "multiway_reconstruction: " << e.what() << "\n";
-    return kRuntimeError;
-  }
+  });
 }

@@ -133,7 +133,7 @@ void plotResults(const std::string& out_dir, const SuccessCriteria& criteria)
 
 int main(int argc, char** argv)
 {
-  try {
+  return runMain("pcl_dgr_benchmark", [&]() -> int {
     const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
                     {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
                      "seed", "max-translation", "re-threshold", "te-threshold", "te-threshold-voxels", "limit", "jobs", "threads", "out",
@@ -490,11 +490,5 @@ int main(int argc, char** argv)
       std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
     }
     return kOk;
-  } catch (const UsageError& e) {
-    std::cerr << "pcl_dgr_benchmark: " << e.what() << "\nTry 'pcl_dgr_benchmark --help'.\n";
-    return kUsageError;
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_benchmark: " << e.what() << "\n";
-    return kRuntimeError;
-  }
+  });
 }

@@ -54,7 +54,7 @@ Exit status: 0 every fragment placed, 3 some fragments could not be placed (thei
 
 int main(int argc, char** argv)
 {
-  try {
+  return runMain("pcl_dgr_multiway", [&]() -> int {
     const Args args(argc, argv, {"help", "json", "quiet", "version"},
                     {"list", "preset", "voxel", "optimizer", "all-pairs-up-to", "window", "loop-candidates", "seed",
                      "threads", "trajectory", "save-fused", "gt-log", "gt-trajectory"});
@@ -235,11 +235,5 @@ int main(int argc, char** argv)
                 << "  total " << seconds_total << "\n";
     }
     return placed_all ? kOk : kNotConverged;
-  } catch (const UsageError& e) {
-    std::cerr << "pcl_dgr_multiway: " << e.what() << "\nTry 'pcl_dgr_multiway --help'.\n";
-    return kUsageError;
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_multiway: " << e.what() << "\n";
-    return kRuntimeError;
-  }
+  });
 }

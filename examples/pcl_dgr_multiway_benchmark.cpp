@@ -198,7 +198,7 @@ std::vector<std::string> split(const std::string& s)
 
 int main(int argc, char** argv)
 {
-  try {
+  return runMain("pcl_dgr_multiway_benchmark", [&]() -> int {
     const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet"},
                     {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out", "all-pairs-up-to", "window",
                      "loop-candidates"});
@@ -363,11 +363,5 @@ int main(int argc, char** argv)
       std::cout << table.str();
     }
     return kOk;
-  } catch (const UsageError& e) {
-    std::cerr << "pcl_dgr_multiway_benchmark: " << e.what() << "\nTry 'pcl_dgr_multiway_benchmark --help'.\n";
-    return kUsageError;
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_multiway_benchmark: " << e.what() << "\n";
-    return kRuntimeError;
-  }
+  });
 }

@@ -62,7 +62,7 @@ bool samePath(const std::string& a, const std::string& b)
 
 int main(int argc, char** argv)
 {
-  try {
+  return runMain("pcl_dgr_register", [&]() -> int {
     const Args args(argc, argv, {"help", "json", "no-safeguard", "no-icp", "mutual", "quiet", "version"},
                     {"preset", "voxel", "weighting", "safeguard", "refinement", "seed", "threads", "gt", "gt-pairs",
                      "save-aligned"});
@@ -224,11 +224,5 @@ int main(int argc, char** argv)
       std::cout << "\n";
     }
     return r.converged ? kOk : kNotConverged;
-  } catch (const UsageError& e) {
-    std::cerr << "pcl_dgr_register: " << e.what() << "\nTry 'pcl_dgr_register --help'.\n";
-    return kUsageError;
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_register: " << e.what() << "\n";
-    return kRuntimeError;
-  }
+  });
 }

@@ -89,7 +89,7 @@ std::string fixed(double v, int digits)
 
 int main(int argc, char** argv)
 {
-  try {
+  return runMain("pcl_dgr_train", [&]() -> int {
     const Args args(argc, argv, {"help", "json", "resume", "balanced-bce"},
                     {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "init", "3dmatch",
                      "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic", "validation-cache",
@@ -323,11 +323,5 @@ int main(int argc, char** argv)
       std::cout << "wrote " << model_path << " after " << fixed(total / 60.0, 1) << " min\n";
     }
     return kOk;
-  } catch (const UsageError& e) {
-    std::cerr << "pcl_dgr_train: " << e.what() << "\nTry 'pcl_dgr_train --help'.\n";
-    return kUsageError;
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_train: " << e.what() << "\n";
-    return kRuntimeError;
-  }
+  });
 }

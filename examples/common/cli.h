@@ -22,10 +22,27 @@ namespace pcl_dgr_cli {
 
 enum ExitCode { kOk = 0, kRuntimeError = 1, kUsageError = 2, kNotConverged = 3 };
 
-/// Thrown for bad command lines; main() prints it with a hint and exits with kUsageError.
+/// Thrown for bad command lines; runMain() prints it with a hint and exits with kUsageError.
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+/// @brief Runs a tool's body under the one error policy of every tool: a UsageError prints
+/// "TOOL: message" and a hint to --help and exits with kUsageError, any other exception prints
+/// "TOOL: message" and exits with kRuntimeError. `body` returns the tool's exit code.
+template <typename Body>
+int runMain(const char* tool, Body&& body)
+{
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    std::cerr << tool << ": " << e.what() << "\nTry '" << tool << " --help'.\n";
+    return kUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << tool << ": " << e.what() << "\n";
+    return kRuntimeError;
+  }
+}
 
 /// GNU-style parser: `--name value`, `--name=value`, `--flag`, positionals.
 class Args {

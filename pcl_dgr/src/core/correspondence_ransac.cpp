@@ -26,15 +26,13 @@ constexpr int kLanes = 8;
 typedef float Lanes __attribute__((vector_size(kLanes * sizeof(float))));
 typedef int IntLanes __attribute__((vector_size(kLanes * sizeof(int))));
 
-
 // Points in structure-of-arrays float form, padded to whole lanes with points that are never
 // inliers (far away, weight 0): scoring is the hot loop and runs eight correspondences at a time.
 struct PointsSoA {
   std::vector<float> x, y, z;
-  int size = 0;    ///< real points
-  int padded = 0;  ///< size rounded up to whole lanes
+  int padded = 0;  ///< the number of points rounded up to whole lanes
   PointsSoA(const Eigen::Matrix3Xd& m, float pad)
-      : size(static_cast<int>(m.cols())), padded((static_cast<int>(m.cols()) + kLanes - 1) / kLanes * kLanes)
+      : padded((static_cast<int>(m.cols()) + kLanes - 1) / kLanes * kLanes)
   {
     x.assign(static_cast<size_t>(padded), pad);
     y.assign(static_cast<size_t>(padded), pad);

@@ -12,8 +12,6 @@ PCL_DGR_API_BEGIN
 namespace pcl_dgr {
 namespace core {
 
-using pcl_dgr::splitMix64;
-
 /// @brief A small generator whose stream is fixed by (seed, counter). Deterministic on every
 /// platform, unlike the standard distributions.
 class CounterRng {

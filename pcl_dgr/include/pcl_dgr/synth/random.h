@@ -20,9 +20,8 @@ PCL_DGR_API_BEGIN
 namespace pcl_dgr {
 namespace synth {
 
-// The SplitMix64 finaliser is core's (core/random.h, header-only), shared so there is one mixer.
-using core::splitMix64;
-using pcl_dgr::splitMix64Next;
+// splitMix64() and splitMix64Next() are pcl_dgr's one mixer (pcl_dgr/splitmix64.h, included by
+// core/random.h).
 
 /// @brief Hash of up to four 64-bit words; used to derive independent keys such as
 /// (dataset seed, scene, fragment, frame). Order matters: hashKey(a, b) != hashKey(b, a).

@@ -371,6 +371,9 @@ int main(int argc, char** argv)
             row.path = o.path;
             row.unguided = o.unguided;
             row.voxels_across = o.voxels_across;
+            row.correspondences = o.correspondences;
+            row.gt_inliers = o.gt_inliers;
+            row.pose_inliers = o.pose_inliers;
             // Errors of the pose from the source's file frame (estimate after the motion), so that
             // TE keeps the 3DMatch meaning and compares across motions: a translation of the
             // source would otherwise lengthen the lever arm of every rotation error.

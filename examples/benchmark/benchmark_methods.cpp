@@ -80,6 +80,20 @@ public:
     for (const auto& s : r.timings.stages)
       if (s.first != "total")
         out.timings.add(s.first, s.second);
+    {
+      const double threshold = 2.0 * in.voxel_size;
+      const auto within = [&](const Eigen::Matrix4d& T, const pcl::Correspondence& c) {
+        const Eigen::Vector3d x = (*in.moved_source)[c.index_query].getVector3fMap().cast<double>();
+        const Eigen::Vector3d y = (*in.target.voxels)[c.index_match].getVector3fMap().cast<double>();
+        return (T.topLeftCorner<3, 3>() * x + T.topRightCorner<3, 1>() - y).norm() < threshold;
+      };
+      out.correspondences = static_cast<int>(r.correspondences.size());
+      out.gt_inliers = out.pose_inliers = 0;
+      for (const auto& c : r.correspondences) {
+        out.gt_inliers += within(in.problem.ground_truth, c);
+        out.pose_inliers += within(r.transformation, c);
+      }
+    }
     if (r.weighting == "convnet6d" && r.weights.size() == r.correspondences.size()) {
       const Eigen::Matrix3d R = in.problem.ground_truth.topLeftCorner<3, 3>();
       const Eigen::Vector3d t = in.problem.ground_truth.topRightCorner<3, 1>();

@@ -34,6 +34,11 @@ struct MethodOutput {
   /// (||T* x - y|| < 4 v, the training label), for the classifier's precision, recall and ROC.
   std::vector<float> scores;
   std::vector<char> labels;
+  /// DGR: the putative correspondences, and how many lie within the inlier threshold (2 voxels)
+  /// under the ground truth and under the estimate: where the default and the oracle differ, a
+  /// true pose with more support than the estimate means the search missed it, one with less
+  /// means the scoring preferred a wrong pose (-1: not measured).
+  int correspondences = -1, gt_inliers = -1, pose_inliers = -1;
   /// DGR: the run's confidence in its pose and the measurements behind it (-1: not available).
   double confidence = -1.0;
   pcl_dgr::core::ConfidenceFeatures confidence_features;

@@ -182,7 +182,7 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
       if (std::find(stage_names.begin(), stage_names.end(), st.first) == stage_names.end())
         stage_names.push_back(st.first);
   out << "pair,rotation,overlap,voxel_size,method,converged,success,path,unguided,voxels_across,re_deg,te_m,time_s,feature_time_s,"
-         "total_time_s,source_points,target_points,confidence";
+         "total_time_s,source_points,target_points,correspondences,gt_inliers,pose_inliers,confidence";
   for (const char* n : pcl_dgr::core::ConfidenceFeatures::names())
     out << ",conf_" << n;
   for (const auto& n : stage_names)
@@ -192,7 +192,8 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
     out << r.pair << ',' << r.rotation << ',' << r.overlap << ',' << r.voxel_size << ',' << r.method << ','
         << (r.converged ? 1 : 0) << ',' << (r.success ? 1 : 0) << ',' << r.path << ',' << (r.unguided ? 1 : 0) << ',' << r.voxels_across << ',' << r.re_deg << ',' << r.te_m
         << ',' << r.seconds << ',' << r.feature_seconds << ',' << r.seconds + r.feature_seconds << ','
-        << r.source_points << ',' << r.target_points << ',' << r.confidence;
+        << r.source_points << ',' << r.target_points << ',' << r.correspondences << ',' << r.gt_inliers << ','
+        << r.pose_inliers << ',' << r.confidence;
     for (double v : r.confidence_features.values())
       out << ',' << v;
     for (const auto& n : stage_names)

@@ -45,6 +45,7 @@ struct ResultRow {
   pcl_dgr::core::StageTimings timings;
   std::vector<float> scores;     ///< the network's phi(w) per correspondence (DGR with a model)
   std::vector<char> labels;      ///< ground-truth inlier label per correspondence
+  int correspondences = -1, gt_inliers = -1, pose_inliers = -1; ///< see MethodOutput
   double confidence = -1.0;      ///< DGR's confidence in its pose (-1: the method has none)
   pcl_dgr::core::ConfidenceFeatures confidence_features;
 };

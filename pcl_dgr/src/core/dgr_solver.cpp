@@ -44,6 +44,33 @@ int countInliers(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
       std::lround(weightedSupport(source, target, Eigen::VectorXd::Ones(source.cols()), T, threshold)));
 }
 
+// The safeguard's pose against compatibility consensus, both compared refined on their inliers.
+// Only the default safeguard is challenged: the candidate-pool and prerejective safeguards rank
+// poses by the points that land, not by correspondences.
+void challengeWithCompatibility(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                                const DgrSolverOptions& options, const std::vector<float>* guide, DgrSolution& sol)
+{
+  if (!options.compatibility_consensus)
+    return;
+  ScopedStageTimer t(sol.timings, "compatibility");
+  const CompatibilityConsensusOptions& co = options.compatibility;
+  const CompatibilityConsensusResult cc = compatibilityConsensus(source, target, co, guide);
+  if (!cc.ok)
+    return;
+  double incumbent = -1.0;
+  if (sol.safeguard.ok)
+    refineOnInliers(source, target, sol.safeguard.transform, co.inlier_threshold, co.refine_iterations, &incumbent);
+  if (!(cc.score > incumbent))
+    return;
+  sol.compatibility_won = true;
+  sol.safeguard.ok = true;
+  sol.safeguard.transform = cc.transform;
+  sol.safeguard.num_inliers = cc.num_inliers;
+  sol.safeguard.fitness = static_cast<double>(cc.num_inliers) / static_cast<double>(source.cols());
+  sol.safeguard.method += "+compatibility";
+  sol.safeguard.message.clear();
+}
+
 void verifyAgainstSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                             const DgrSolverOptions& options, const SafeguardFunction& safeguard, DgrSolution& sol)
 {
@@ -58,6 +85,8 @@ void verifyAgainstSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3
     ScopedStageTimer t(sol.timings, "safeguard");
     sol.safeguard = safeguard ? safeguard(source, target) : ransacSafeguard(source, target, options.ransac, guide);
   }
+  if (!safeguard)
+    challengeWithCompatibility(source, target, options, guide, sol);
   const int safeguard_inliers =
       sol.safeguard.ok ? countInliers(source, target, sol.safeguard.transform, threshold) : 0;
   std::ostringstream why;
@@ -171,11 +200,13 @@ DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& tar
     return sol;
   }
   sol.path = RegistrationPath::Safeguard;
+  const std::vector<float>* guide = options.guided_safeguard && !sol.weights.empty() ? &sol.weights : nullptr;
   {
-    const std::vector<float>* guide = options.guided_safeguard && !sol.weights.empty() ? &sol.weights : nullptr;
     ScopedStageTimer t(sol.timings, "safeguard");
     sol.safeguard = safeguard ? safeguard(source, target) : ransacSafeguard(source, target, options.ransac, guide);
   }
+  if (!safeguard)
+    challengeWithCompatibility(source, target, options, guide, sol);
   sol.converged = sol.safeguard.ok && sol.safeguard.num_inliers >= options.min_safeguard_inliers;
   if (sol.converged) {
     sol.transform = sol.safeguard.transform;

@@ -5,6 +5,7 @@ set(PCL_DGR_CORE_SOURCES
   src/core/rotation_6d.cpp
   src/core/robust_refinement.cpp
   src/core/correspondence_ransac.cpp
+  src/core/compatibility_consensus.cpp
   src/core/dgr_solver.cpp
   src/core/candidate_pool_safeguard.cpp
   src/core/radius_grid.cpp

@@ -111,6 +111,12 @@ core::DgrSolverOptions DGRParameters::solverOptions() const
     o.ransac.weight_score = guided_weight_score;
     o.ransac.min_hypotheses = guided_min_hypotheses;
   }
+  o.compatibility_consensus = compatibility_consensus;
+  o.compatibility.inlier_threshold = o.ransac.inlier_threshold;
+  o.compatibility.max_candidates = compatibility_candidates;
+  o.compatibility.max_seeds = compatibility_seeds;
+  o.compatibility.group_size = compatibility_group_size;
+  o.compatibility.compatibility_tolerance = compatibility_tolerance_factor * voxel_size;
   return o;
 }
 
@@ -203,6 +209,11 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "guided_uniform_share") guided_uniform_share = num();
   else if (name == "guided_weight_score") guided_weight_score = num();
   else if (name == "guided_min_hypotheses") guided_min_hypotheses = integer();
+  else if (name == "compatibility_consensus") compatibility_consensus = flag();
+  else if (name == "compatibility_candidates") compatibility_candidates = integer();
+  else if (name == "compatibility_seeds") compatibility_seeds = integer();
+  else if (name == "compatibility_group_size") compatibility_group_size = integer();
+  else if (name == "compatibility_tolerance_factor") compatibility_tolerance_factor = num();
   else if (name == "use_refinement") use_refinement = flag();
   else if (name == "consensus_hypotheses") consensus_hypotheses = integer();
   else if (name == "refinement_quantization_factor") refinement_quantization_factor = num();
@@ -262,6 +273,8 @@ std::string DGRParameters::validate() const
   if (!(guided_uniform_share >= 0.0 && guided_uniform_share <= 1.0) || !(guided_weight_score >= 0.0) ||
       guided_min_hypotheses < 0)
     return "guided safeguard: uniform share in [0, 1], weight score >= 0, min hypotheses >= 0";
+  if (compatibility_candidates < 3 || compatibility_seeds < 1 || compatibility_group_size < 2)
+    return "compatibility consensus: at least 3 candidates, 1 seed and groups of 2";
   if (!(policy.weight_threshold >= 0.0 && policy.weight_threshold < 1.0))
     return "weight threshold must be in [0, 1)";
   if (policy.min_weight_sum < 0.0 || policy.min_weight_fraction < 0.0 || policy.min_weight_fraction > 1.0)

@@ -3,6 +3,7 @@
 /// weights, choose between the DGR path (weighted Procrustes + robust refinement) and the
 /// safeguard, and report what happened. Knows nothing of PCL; pcl::DGRRegistration drives it.
 
+#include <pcl_dgr/core/compatibility_consensus.h>
 #include <pcl_dgr/core/correspondence_ransac.h>
 #include <pcl_dgr/core/rigid_transform.h>
 #include <pcl_dgr/core/robust_refinement.h>
@@ -71,6 +72,13 @@ struct DgrSolverOptions {
   /// the weight they gather (RansacOptions::uniform_share, weight_score); false: uniform, the reference.
   bool guided_safeguard = true;
   int min_safeguard_inliers = 10;     ///< fewer inliers than this: the safeguard failed
+  /// The safeguard's pose is challenged by compatibilityConsensus() on the same correspondences
+  /// (guided by the clipped weights when it is); the one with the higher truncatedScore() after
+  /// refineOnInliers() wins. At a few percent inliers random samples miss the inliers' group, and
+  /// a count of inliers favours a wrong pose's loose support. Off by default: measured, it adds
+  /// little at 10-30 % overlap and costs two synthetic object pairs (benchmarks/README.md).
+  bool compatibility_consensus = false;
+  CompatibilityConsensusOptions compatibility; ///< inlier_threshold: usually the RANSAC threshold
 };
 
 /// @brief Everything DgrSolver decided and measured.
@@ -85,6 +93,7 @@ struct DgrSolution {
   ProcrustesStatus procrustes_status = ProcrustesStatus::Ok;
   bool consensus_start = false;       ///< refinement started from a consensus hypothesis, not Procrustes
   bool verified = false;              ///< the DGR pose was weakly supported and checked against the safeguard
+  bool compatibility_won = false;     ///< the safeguard's pose came from compatibilityConsensus()
   RefinementResult refinement;
   SafeguardOutcome safeguard;
   StageTimings timings;

@@ -125,6 +125,13 @@ struct DGRParameters {
   double guided_uniform_share = 0.25;    ///< share of uniformly drawn samples
   double guided_weight_score = 1.0;      ///< score = inliers + this x their summed weight
   int guided_min_hypotheses = 1000;
+  /// Compatibility consensus challenges the safeguard's pose (core::DgrSolverOptions::compatibility_consensus;
+  /// off by default, see there).
+  bool compatibility_consensus = false;
+  int compatibility_candidates = 1000;  ///< correspondences in the compatibility graph (cost quadratic)
+  int compatibility_seeds = 100;
+  int compatibility_group_size = 30;
+  double compatibility_tolerance_factor = 1.0; ///< x voxel (0: the inlier threshold); looser lets chance pairs drown the inliers
 
   // DGR path
   /// Weighted-consensus hypotheses beside the weighted Procrustes fit (0: the reference).

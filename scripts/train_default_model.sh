@@ -4,7 +4,7 @@
 # network, SGD with the reference's momentum and weight decay, 40 epochs of 100 steps of 4 pairs.
 # Validation (never trained on): 120 held-out synthetic pairs from other rooms, and the redkitchen
 # 3DMatch pairs with 3 seeded rotations each (a real room the model has never seen).
-# Measured: about 35 minutes on 2 cores (README, "Training the default model").
+# Measured: about 35 minutes on 2 cores (docs/training.md).
 # Then scripts/train_default_model.sh's second stage, --every-scale, fine-tunes that model on rooms
 # and synthetic objects at the voxel read off each pair (the shipped model since the every-scale
 # work): 800 room pairs (40 rooms of seed 1) and 1600 object pairs (200 objects of seed 11), 15

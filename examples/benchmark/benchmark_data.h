@@ -70,8 +70,8 @@ struct Problem {
 /// max_translation. The same (seed, pair, k) always gives the same motion.
 Eigen::Matrix4d randomMotion(std::uint64_t seed, std::uint64_t pair_index, int k, double max_translation);
 
-/// The problems of a pair list: each pair as given, then `rotations` moved copies (the issue's
-/// "K seeded random rotations of each source").
+/// The problems of a pair list: each pair as given, then `rotations` moved copies (the
+/// benchmark's "K seeded random rotations of each source").
 std::vector<Problem> makeProblems(const std::vector<pcl_dgr::io::RegistrationPair>& pairs, int rotations,
                                   std::uint64_t seed, double max_translation, bool include_unrotated);
 

@@ -1,7 +1,7 @@
 #pragma once
 // Large buffers the readers fill once. Where first-touch page faults are expensive (virtual
 // machines: reading a 3.2 MB PLY into a fresh process spent most of its 50 ms in page faults on the
-// development VM), asking for transparent huge pages before the first touch turns 512 faults into
+// 2-core machine the benchmarks ran on), asking for transparent huge pages before the first touch turns 512 faults into
 // one. Linux only; elsewhere, or when THP is disabled, this is a plain resize.
 
 #include <cstddef>

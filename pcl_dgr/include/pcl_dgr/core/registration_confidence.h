@@ -1,7 +1,7 @@
 #pragma once
 /// @file How likely a registration is right, from what the run itself knows: a logistic model over
 /// frame-invariant measurements of the final pose, calibrated on synthetic pairs of rooms the network
-/// never saw (pcl_dgr_benchmark --fit-confidence; README "Confidence").
+/// never saw (pcl_dgr_benchmark --fit-confidence; docs/training.md "Confidence model").
 
 #include <pcl_dgr/core/rigid_transform.h>
 

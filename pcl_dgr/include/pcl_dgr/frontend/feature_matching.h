@@ -42,7 +42,7 @@ struct MatchOptions {
   MatchSearch search = MatchSearch::Auto;
   /// Auto switches to the approximate k-d tree when source x target rows exceed this.
   double brute_force_limit = 9e8;
-  /// Error bound of MatchSearch::ApproximateKdTree (README "Cost as a function of N" measures
+  /// Error bound of MatchSearch::ApproximateKdTree (benchmarks/README.md "Cost as a function of N" measures
   /// what it keeps).
   float approximate_eps = 2.0f;
 };

@@ -61,7 +61,7 @@ struct PoseGraphOptions {
   double edge_prune_threshold = 0.25;
   /// Graduated non-convexity: the robust kernel starts wide (nearly least squares) and narrows
   /// by `gnc_factor` per step until it reaches mu. Off (default): the kernel is at mu from the
-  /// start, from the initial poses (Open3D's way). Measured on 4 synthetic sequences (README):
+  /// start, from the initial poses (Open3D's way). Measured on 4 synthetic sequences (benchmarks/README.md):
   /// from the spanning tree of the best registrations the direct kernel is better, because the
   /// wide start first averages in the wrong edges and leaves the good guess (ATE 0.039 vs 1.21 m
   /// and 0.045 vs 0.38 m on the two rooms where they differ).

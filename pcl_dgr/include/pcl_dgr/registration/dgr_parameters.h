@@ -17,7 +17,7 @@ namespace pcl_dgr {
 enum class SafeguardMethod {
   /// RANSAC on the putative correspondences, its samples drawn guided by the network's weights
   /// (with a uniform share) and its hypotheses scored by inliers and the weight they gather,
-  /// stopped by a confidence criterion (default; README "Design decisions").
+  /// stopped by a confidence criterion (default; docs/design_decisions.md).
   GuidedRansac,
   /// The reference's safeguard: RANSAC with 80 000 uniformly drawn hypotheses.
   CorrespondenceRansac,
@@ -75,7 +75,7 @@ struct DGRParameters {
   /// Below the automatic voxel / max_voxel_ratio (the voxel read off the clouds: 5 cm for rooms),
   /// find the pose at the automatic voxel (features, matching, weights, solver, ICP, confidence
   /// there) and refine it by ICP on the clouds voxelised at voxel_size, halving the voxel from one
-  /// ICP level to the next, instead of an unguided safeguard on the fine voxels (README "Fine
+  /// ICP level to the next, instead of an unguided safeguard on the fine voxels (benchmarks/README.md "Fine
   /// voxels"). Needs `downsample` and `use_icp`; used only when both clouds keep at least
   /// `coarse_min_points` voxels at the coarse size.
   bool coarse_to_fine = true;
@@ -141,7 +141,7 @@ struct DGRParameters {
   core::RefinementOptions refinement;           ///< quantization_size is overwritten from the factor
 
   // Final ICP, on as in the reference: without it the recall on the redkitchen pairs with random
-  // rotations drops from 100 % to 88.9 % (README "Design decisions").
+  // rotations drops from 100 % to 88.9 % (docs/design_decisions.md).
   bool use_icp = true;
   double icp_distance_factor = 2.0;  ///< max correspondence distance = factor x voxel
   int icp_max_iterations = 30;
@@ -154,7 +154,7 @@ struct DGRParameters {
   core::ConfidenceModel confidence_model = core::ConfidenceModel::defaultModel();
   /// 0.80: the lowest threshold at which the calibration set's converged poses at 10-50 % overlap
   /// are at least 97 % right (cross-validated over rooms, objects, objects in clutter and the bunny
-  /// scans, each at the voxel read off it; scripts/calibrate_confidence.sh, README "Every scale"). A
+  /// scans, each at the voxel read off it; scripts/calibrate_confidence.sh, benchmarks/README.md "Every scale"). A
   /// wrong pose reported as converged corrupts a map silently; a right one not trusted costs a retry.
   double min_confidence = 0.80;
 

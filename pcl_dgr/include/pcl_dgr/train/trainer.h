@@ -123,7 +123,7 @@ private:
 };
 
 /// @brief Seeded rotated copies of pairs (whole-sphere rotation and a translation of up to 1 m of
-/// the source; ground truth adjusted): the "K seeded random rotations" for validation.
+/// the source; ground truth adjusted): "K seeded random rotations" of each validation source.
 std::vector<CorrespondenceSet> rotatedCopies(const std::vector<CorrespondenceSet>& pairs, int rotations,
                                              std::uint64_t seed, bool include_original);
 

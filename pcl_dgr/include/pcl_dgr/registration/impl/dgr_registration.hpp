@@ -582,7 +582,7 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
         sac.setMaxCorrespondenceDistance(P.inlierThreshold(voxel));
         sac.setInlierFraction(static_cast<float>(P.inlier_fraction));
         // SampleConsensusPrerejective draws from the process-wide rand(); reseeding it would change
-        // the caller's random state, so this option is not deterministic per seed (README).
+        // the caller's random state, so this option is not deterministic per seed (docs/design_decisions.md).
         PointCloudSource aligned;
         sac.align(aligned);
         out.ok = sac.hasConverged();

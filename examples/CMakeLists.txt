@@ -44,7 +44,7 @@ endif()
 add_executable(pcl_dgr_bench_sparse pcl_dgr_bench_sparse.cpp)
 target_compile_options(pcl_dgr_bench_sparse PRIVATE ${PCL_DGR_WARNINGS})
 target_include_directories(pcl_dgr_bench_sparse PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(pcl_dgr_bench_sparse PRIVATE pcl_dgr_sparse pcl_dgr_sparse_training pcl_io pcl_common)
+target_link_libraries(pcl_dgr_bench_sparse PRIVATE pcl_dgr pcl_dgr_sparse pcl_dgr_sparse_training pcl_io pcl_common)
 target_compile_definitions(pcl_dgr_bench_sparse PRIVATE PCL_DGR_DATA_DIR="${PCL_DGR_DATA_DIR}")
 
 # Synthetic dataset generator (synth room). The target is not called pcl_dgr_synth because that

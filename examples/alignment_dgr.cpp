@@ -33,6 +33,7 @@ Both files are PCD or PLY. The tutorial's data are chef.pcd (object) and rs1.pcd
 object/scene pair works, e.g. two overlapping Stanford bunny scans.
   --leaf METRES        voxel grid leaf (tutorial: 0.005); every radius scales with it
   --save-aligned FILE  write the object under the estimated pose
+  --version            print the version
 Exit status: 0 aligned, 3 alignment failed, 1 runtime error, 2 usage error.
 )";
 } // namespace
@@ -40,7 +41,7 @@ Exit status: 0 aligned, 3 alignment failed, 1 runtime error, 2 usage error.
 int main(int argc, char** argv)
 {
   using namespace pcl_dgr_cli;
-  return runMain("alignment_dgr", [&]() -> int {
+  return runMain("alignment_dgr", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help"}, {"save-aligned", "leaf"});
     if (args.has("help")) {
       std::cout << kUsage;

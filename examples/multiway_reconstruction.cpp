@@ -39,6 +39,7 @@ Options:
   --voxel METRES     voxel size (default 0.05)
   --size PIXELS      longer side of the picture (default 1200)
   --threads N        OpenMP threads (default: all)
+  --version          print the version
   -h, --help         this help
 
 Exit status: 0 every fragment placed, 3 some not placed (drawn without them), 1 runtime error,
@@ -49,7 +50,7 @@ Exit status: 0 every fragment placed, 3 some not placed (drawn without them), 1 
 
 int main(int argc, char** argv)
 {
-  return runMain("multiway_reconstruction", [&]() -> int {
+  return runMain("multiway_reconstruction", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help"}, {"scene", "png", "fused", "voxel", "size", "threads"});
     if (args.has("help")) {
       std::cout << kUsage;

@@ -3,6 +3,8 @@
 //
 // Every measurement runs in a forked child process so that its peak resident set (VmHWM) is its own;
 // the parent never runs OpenMP code (libgomp does not survive fork() after use).
+#include "common/cli.h"
+
 #include <pcl_dgr/sparse/gemm.h>
 #include <pcl_dgr/sparse/model_file.h>
 #include <pcl_dgr/sparse/optimizer.h>
@@ -98,6 +100,7 @@ void usage(std::ostream& o)
        "  --no-retain-memory    do not call pcl_dgr::sparse::retainFreedMemory() (glibc returns freed\n"
        "                        memory to the system; each forward then pays fresh page faults)\n"
        "  --json                print JSON instead of a Markdown table\n"
+       "  --version             print the version\n"
        "  --help                this text\n\n"
        "OpenMP threads wait passively (OMP_WAIT_POLICY=passive) unless OMP_WAIT_POLICY is set.\n"
        "Peak memory is the child process's VmHWM (peak resident set, includes the file-backed pages\n"
@@ -537,6 +540,8 @@ sp::ResUNetConfig presetConfig(const std::string& preset)
 
 int main(int argc, char** argv)
 {
+  if (pcl_dgr_cli::printVersionIfAsked("pcl_dgr_bench_sparse", argc, argv))
+    return 0;
   Options o;
   try {
     o = parseArgs(argc, argv);

@@ -79,6 +79,7 @@ Options:
                        initialiser to F (run it on pairs of rooms the network never saw)
   --json               print the summary as JSON on stdout
   --list-methods       print the method names and exit
+  --version            print the version
   -h, --help           this help
 
 Exit status: 0 done, 1 runtime error, 2 usage error.
@@ -133,7 +134,7 @@ void plotResults(const std::string& out_dir, const SuccessCriteria& criteria)
 
 int main(int argc, char** argv)
 {
-  return runMain("pcl_dgr_benchmark", [&]() -> int {
+  return runMain("pcl_dgr_benchmark", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
                     {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
                      "seed", "max-translation", "re-threshold", "te-threshold", "te-threshold-voxels", "limit", "jobs", "threads", "out",

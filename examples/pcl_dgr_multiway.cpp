@@ -54,16 +54,12 @@ Exit status: 0 every fragment placed, 3 some fragments could not be placed (thei
 
 int main(int argc, char** argv)
 {
-  return runMain("pcl_dgr_multiway", [&]() -> int {
+  return runMain("pcl_dgr_multiway", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "json", "quiet", "version"},
                     {"list", "preset", "voxel", "optimizer", "all-pairs-up-to", "window", "loop-candidates", "seed",
                      "threads", "trajectory", "save-fused", "gt-log", "gt-trajectory"});
     if (args.has("help")) {
       std::cout << kUsage;
-      return kOk;
-    }
-    if (args.has("version")) {
-      std::cout << "pcl_dgr_multiway " << pcl_dgr::version() << "\n";
       return kOk;
     }
     std::vector<std::string> files = args.positional();

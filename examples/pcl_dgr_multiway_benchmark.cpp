@@ -55,6 +55,7 @@ Options:
   --out DIR           write results.csv, summary.md and the estimated trajectories there
   --json              print the results as one JSON object
   --quiet             no progress output
+  --version           print the version
   -h, --help          this help
 
 Exit status: 0 done, 1 runtime error, 2 usage error.
@@ -198,7 +199,7 @@ std::vector<std::string> split(const std::string& s)
 
 int main(int argc, char** argv)
 {
-  return runMain("pcl_dgr_multiway_benchmark", [&]() -> int {
+  return runMain("pcl_dgr_multiway_benchmark", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet"},
                     {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out", "all-pairs-up-to", "window",
                      "loop-candidates"});

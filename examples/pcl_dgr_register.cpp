@@ -62,16 +62,12 @@ bool samePath(const std::string& a, const std::string& b)
 
 int main(int argc, char** argv)
 {
-  return runMain("pcl_dgr_register", [&]() -> int {
+  return runMain("pcl_dgr_register", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "json", "no-safeguard", "no-icp", "mutual", "quiet", "version"},
                     {"preset", "voxel", "weighting", "safeguard", "refinement", "seed", "threads", "gt", "gt-pairs",
                      "save-aligned"});
     if (args.has("help")) {
       std::cout << kUsage;
-      return kOk;
-    }
-    if (args.has("version")) {
-      std::cout << "pcl_dgr_register " << pcl_dgr::version() << "\n";
       return kOk;
     }
     if (args.positional().size() != 2)

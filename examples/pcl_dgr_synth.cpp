@@ -4,6 +4,8 @@
 // --objects, single-view range scans of small synthetic objects in the pair layout.
 //
 // Exit codes: 0 success, 1 runtime failure (generation or I/O), 2 usage error.
+#include "common/cli.h"
+
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/synth/synth.h>
 
@@ -70,6 +72,7 @@ Options:
   --no-noise                 ideal depth (no noise, no missing data): for debugging
   --json                     print a JSON summary on stdout
   --quiet                    no progress bar
+  --version                  print the version
   --help                     this text
 
 Sequence mode (--sequence): per room ONE continuous hand-held trajectory that walks a loop
@@ -821,6 +824,8 @@ void runSequences(const Options& o, const std::string& command)
 
 int main(int argc, char** argv)
 {
+  if (pcl_dgr_cli::printVersionIfAsked("pcl_dgr_synth", argc, argv))
+    return 0;
   Options o;
   try {
     bool help = false;

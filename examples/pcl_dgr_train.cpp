@@ -68,6 +68,7 @@ Training:
   --resume                continue from DIR/checkpoint.*
   --init MODEL            start from a trained model's weights (fine-tuning; same architecture)
   --json                  print the final summary as JSON
+  --version               print the version
   -h, --help              this help
 Outputs in DIR: model.pdgr (final), checkpoint.pdgr/.state (after every epoch), training_log.csv.
 Exit status: 0 trained, 1 runtime error, 2 usage error.
@@ -89,7 +90,7 @@ std::string fixed(double v, int digits)
 
 int main(int argc, char** argv)
 {
-  return runMain("pcl_dgr_train", [&]() -> int {
+  return runMain("pcl_dgr_train", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "json", "resume", "balanced-bce"},
                     {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "init", "3dmatch",
                      "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic", "validation-cache",

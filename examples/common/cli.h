@@ -3,6 +3,8 @@
 // Tools exit with 0 on success, 1 on a runtime failure, 2 on a usage error, 3 when a registration
 // ran but did not converge.
 
+#include <pcl_dgr/version.h>
+
 #include <Eigen/Core>
 
 #include <chrono>
@@ -27,12 +29,26 @@ struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// @brief Runs a tool's body under the one error policy of every tool: a UsageError prints
-/// "TOOL: message" and a hint to --help and exits with kUsageError, any other exception prints
-/// "TOOL: message" and exits with kRuntimeError. `body` returns the tool's exit code.
-template <typename Body>
-int runMain(const char* tool, Body&& body)
+/// @brief Runs a tool's body under the one policy of every tool: `--version` prints "TOOL VERSION"
+/// and exits with kOk before anything else; a UsageError prints "TOOL: message" and a hint to
+/// --help and exits with kUsageError, any other exception prints "TOOL: message" and exits with
+/// kRuntimeError. `body` returns the tool's exit code.
+/// @brief Prints "TOOL VERSION" when `--version` is among the options; true if it was.
+inline bool printVersionIfAsked(const char* tool, int argc, char** argv)
 {
+  for (int i = 1; i < argc && std::string(argv[i]) != "--"; ++i)
+    if (std::string(argv[i]) == "--version") {
+      std::cout << tool << " " << pcl_dgr::version() << "\n";
+      return true;
+    }
+  return false;
+}
+
+template <typename Body>
+int runMain(const char* tool, int argc, char** argv, Body&& body)
+{
+  if (printVersionIfAsked(tool, argc, argv))
+    return kOk;
   try {
     return body();
   } catch (const UsageError& e) {

@@ -155,6 +155,8 @@ void DGRParameters::set(const std::string& name, const std::string& v)
     return static_cast<int>(d);
   };
   auto flag = [&]() { return parseBool(name, v); };
+  // One line per parameter reads as a table.
+  // clang-format off
   if (name == "voxel_size") voxel_size = num();
   else if (name == "downsample") downsample = flag();
   else if (name == "normal_radius_factor") normal_radius_factor = num();
@@ -230,6 +232,7 @@ void DGRParameters::set(const std::string& name, const std::string& v)
   else if (name == "seed") seed = static_cast<std::uint64_t>(integer());
   else if (name == "num_threads") num_threads = integer();
   else throw std::invalid_argument("unknown parameter '" + name + "'");
+  // clang-format on
 }
 
 std::string DGRParameters::validate() const

@@ -53,8 +53,8 @@ int main(int argc, char** argv)
     if (!(leaf > 0.0f))
       throw UsageError("--leaf must be positive");
 
-    PointCloudT::Ptr object(new PointCloudT), object_aligned(new PointCloudT), scene_before_downsampling(new PointCloudT),
-        scene(new PointCloudT);
+    PointCloudT::Ptr object(new PointCloudT), object_aligned(new PointCloudT),
+        scene_before_downsampling(new PointCloudT), scene(new PointCloudT);
     FeatureCloudT::Ptr object_features(new FeatureCloudT), scene_features(new FeatureCloudT);
 
     pcl::console::print_highlight("Loading point clouds...\n");
@@ -118,13 +118,18 @@ int main(int argc, char** argv)
       return kNotConverged;
     }
     const Eigen::Matrix4f transformation = align.getFinalTransformation();
-    pcl::console::print_info("    | %6.3f %6.3f %6.3f | \n", transformation(0, 0), transformation(0, 1), transformation(0, 2));
-    pcl::console::print_info("R = | %6.3f %6.3f %6.3f | \n", transformation(1, 0), transformation(1, 1), transformation(1, 2));
-    pcl::console::print_info("    | %6.3f %6.3f %6.3f | \n", transformation(2, 0), transformation(2, 1), transformation(2, 2));
+    pcl::console::print_info("    | %6.3f %6.3f %6.3f | \n", transformation(0, 0), transformation(0, 1),
+                             transformation(0, 2));
+    pcl::console::print_info("R = | %6.3f %6.3f %6.3f | \n", transformation(1, 0), transformation(1, 1),
+                             transformation(1, 2));
+    pcl::console::print_info("    | %6.3f %6.3f %6.3f | \n", transformation(2, 0), transformation(2, 1),
+                             transformation(2, 2));
     pcl::console::print_info("\n");
-    pcl::console::print_info("t = < %0.3f, %0.3f, %0.3f >\n", transformation(0, 3), transformation(1, 3), transformation(2, 3));
+    pcl::console::print_info("t = < %0.3f, %0.3f, %0.3f >\n", transformation(0, 3), transformation(1, 3),
+                             transformation(2, 3));
     pcl::console::print_info("\n");
-    pcl::console::print_info("Inliers: %i/%i\n", static_cast<int>(align.getInliers().size()), static_cast<int>(object->size()));
+    pcl::console::print_info("Inliers: %i/%i\n", static_cast<int>(align.getInliers().size()),
+                             static_cast<int>(object->size()));
     if (args.has("save-aligned"))
       pcl_dgr::io::savePointCloud(args.get("save-aligned"), *object_aligned);
     return kOk;

@@ -52,8 +52,7 @@ constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 
-struct Options
-{
+struct Options {
   std::string data_dir = PCL_DGR_DATA_DIR;
   std::string scan = "3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply";
   std::string tmp_dir = "/tmp";
@@ -208,8 +207,7 @@ Options parseArgs(int argc, char** argv)
 
 // ---- data --------------------------------------------------------------------------------------
 
-struct Voxel3
-{
+struct Voxel3 {
   int32_t x, y, z;
 };
 
@@ -236,8 +234,7 @@ std::vector<Eigen::Vector3d> voxelise(const std::vector<Eigen::Vector3d>& pts, d
   return out;
 }
 
-struct CorrespondenceSet
-{
+struct CorrespondenceSet {
   int n = 0;
   double outlier_rate = 0;
   std::vector<int32_t> coords; // n x 6
@@ -256,8 +253,8 @@ Eigen::Matrix3d randomRotation(std::mt19937_64& rng)
 // paired with a uniformly random voxel of the target's bounding box. Source voxels are unique.
 // When N exceeds the voxelised scan, tiles of the scan (random yaw, small jitter) are laid side by
 // side, which keeps the 5 cm surface density of a real scene.
-CorrespondenceSet makeSet(const std::vector<Eigen::Vector3d>& scan_vox, const std::vector<Eigen::Vector3d>& scan,
-                          int n, double outlier_rate, double v, uint64_t seed)
+CorrespondenceSet makeSet(const std::vector<Eigen::Vector3d>& scan_vox, const std::vector<Eigen::Vector3d>& scan, int n,
+                          double outlier_rate, double v, uint64_t seed)
 {
   std::mt19937_64 rng(seed * 7919 + static_cast<uint64_t>(n) * 31 + static_cast<uint64_t>(outlier_rate * 1000));
   std::vector<Eigen::Vector3d> src = scan_vox;
@@ -340,24 +337,23 @@ long procStatusKb(const char* key)
   return -1;
 }
 
-struct Result
-{
+struct Result {
   char preset[16] = {0};
   int n = 0;
   double outlier_rate = 0;
   int threads = 0;
   int64_t params = 0;
   double load_ms = 0;
-  double first_ms = 0;    // first forward (cold: page faults of the mapped weights)
-  double forward_ms = 0;  // median of the repeated forwards
+  double first_ms = 0;   // first forward (cold: page faults of the mapped weights)
+  double forward_ms = 0; // median of the repeated forwards
   double forward_min_ms = 0;
   double forward_cpu_ms = 0; // process CPU time per forward (median)
-  double map_ms = 0;      // coordinate sets, neighbour indexes and kernel maps of one forward (median)
+  double map_ms = 0;         // coordinate sets, neighbour indexes and kernel maps of one forward (median)
   int repeats = 0;
-  double train_ms = -1;   // forward(training) + backward, median
-  double optim_ms = -1;   // zeroGrad + SGD step (momentum 0.8, weight decay 1e-4), median (compact only)
+  double train_ms = -1; // forward(training) + backward, median
+  double optim_ms = -1; // zeroGrad + SGD step (momentum 0.8, weight decay 1e-4), median (compact only)
   long rss_start_kb = 0;
-  long rss_peak_kb = 0;   // after load + forwards
+  long rss_peak_kb = 0; // after load + forwards
   long rss_train_peak_kb = -1;
   int64_t points[8] = {0};
   int64_t pairs_block[8] = {0};
@@ -386,8 +382,8 @@ double median(std::vector<double> v)
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
-Result measure(const Options& o, const std::string& preset, const std::string& model_path,
-               const CorrespondenceSet& set, int threads, bool train)
+Result measure(const Options& o, const std::string& preset, const std::string& model_path, const CorrespondenceSet& set,
+               int threads, bool train)
 {
   Result r;
   std::snprintf(r.preset, sizeof(r.preset), "%s", preset.c_str());
@@ -647,19 +643,21 @@ int main(int argc, char** argv)
     }
     if (o.json) {
       const char* policy = std::getenv("OMP_WAIT_POLICY");
-      std::printf("{\n  \"cpu\": \"%s\",\n  \"cpus_online\": %ld,\n  \"omp_wait_policy\": \"%s\",\n  \"voxel_size\": %g,\n"
-                  "  \"results\": [\n",
-                  cpu, sysconf(_SC_NPROCESSORS_ONLN), policy ? policy : "default", o.voxel);
+      std::printf(
+          "{\n  \"cpu\": \"%s\",\n  \"cpus_online\": %ld,\n  \"omp_wait_policy\": \"%s\",\n  \"voxel_size\": %g,\n"
+          "  \"results\": [\n",
+          cpu, sysconf(_SC_NPROCESSORS_ONLN), policy ? policy : "default", o.voxel);
       for (size_t i = 0; i < results.size(); ++i) {
         const Result& r = results[i];
         std::printf("    {\"preset\": \"%s\", \"parameters\": %lld, \"n\": %d, \"outlier_rate\": %g, \"threads\": %d, "
                     "\"isa\": \"%s\", \"load_ms\": %.3f, \"first_forward_ms\": %.3f, \"forward_ms\": %.3f, "
-                    "\"forward_min_ms\": %.3f, \"forward_cpu_ms\": %.3f, \"kernel_map_ms\": %.3f, \"repeats\": %d, \"train_step_ms\": %.3f, "
+                    "\"forward_min_ms\": %.3f, \"forward_cpu_ms\": %.3f, \"kernel_map_ms\": %.3f, \"repeats\": %d, "
+                    "\"train_step_ms\": %.3f, "
                     "\"sgd_step_ms\": %.3f, "
                     "\"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, \"train_peak_rss_mb\": %.1f, \"points\": [",
                     r.preset, static_cast<long long>(r.params), r.n, r.outlier_rate, r.threads, r.isa, r.load_ms,
-                    r.first_ms, r.forward_ms, r.forward_min_ms, r.forward_cpu_ms, r.map_ms, r.repeats, r.train_ms, r.optim_ms,
-                    r.rss_peak_kb / 1024.0, r.rss_start_kb / 1024.0, r.rss_train_peak_kb / 1024.0);
+                    r.first_ms, r.forward_ms, r.forward_min_ms, r.forward_cpu_ms, r.map_ms, r.repeats, r.train_ms,
+                    r.optim_ms, r.rss_peak_kb / 1024.0, r.rss_start_kb / 1024.0, r.rss_train_peak_kb / 1024.0);
         for (int l = 0; l < 8 && r.points[l]; ++l)
           std::printf("%s%lld", l ? ", " : "", static_cast<long long>(r.points[l]));
         std::printf("], \"block_pairs\": [");

@@ -135,10 +135,30 @@ void plotResults(const std::string& out_dir, const SuccessCriteria& criteria)
 int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_benchmark", argc, argv, [&]() -> int {
-    const Args args(argc, argv, {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
-                    {"pairs", "3dmatch", "gt-log", "overlaps", "methods", "preset", "voxel", "scale-voxels", "rotations",
-                     "seed", "max-translation", "re-threshold", "te-threshold", "te-threshold-voxels", "limit", "jobs", "threads", "out",
-                     "save-aligned", "model", "set", "fit-confidence"});
+    const Args args(argc, argv,
+                    {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
+                    {"pairs",
+                     "3dmatch",
+                     "gt-log",
+                     "overlaps",
+                     "methods",
+                     "preset",
+                     "voxel",
+                     "scale-voxels",
+                     "rotations",
+                     "seed",
+                     "max-translation",
+                     "re-threshold",
+                     "te-threshold",
+                     "te-threshold-voxels",
+                     "limit",
+                     "jobs",
+                     "threads",
+                     "out",
+                     "save-aligned",
+                     "model",
+                     "set",
+                     "fit-confidence"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -227,7 +247,8 @@ int main(int argc, char** argv)
       for (auto& p : problems) {
         auto [it, fresh] = pair_voxel.try_emplace({p.source_path, p.target_path}, 0.0);
         if (fresh)
-          it->second = pcl_dgr::frontend::chooseVoxelSize(scales.scale(p.source_path), scales.scale(p.target_path), choice);
+          it->second =
+              pcl_dgr::frontend::chooseVoxelSize(scales.scale(p.source_path), scales.scale(p.target_path), choice);
         if (!(it->second > 0.0))
           throw std::runtime_error("no voxel size can be read off " + p.source_path + " and " + p.target_path);
         p.voxel_size = it->second;
@@ -235,8 +256,9 @@ int main(int argc, char** argv)
     }
 
     const bool from_files = args.has("from-files");
-    const std::vector<std::string> method_names =
-        args.has("methods") ? split(args.get("methods"), ',') : (from_files ? fromFilesMethodNames() : defaultMethodNames());
+    const std::vector<std::string> method_names = args.has("methods")
+                                                      ? split(args.get("methods"), ',')
+                                                      : (from_files ? fromFilesMethodNames() : defaultMethodNames());
     if (from_files) {
       if (voxels.size() != 1)
         throw UsageError("--from-files runs at one voxel size");
@@ -257,12 +279,14 @@ int main(int argc, char** argv)
       bar.finish();
       fs::remove_all(fo.scratch_dir);
       std::ostringstream header;
-      header << "pcl_dgr " << pcl_dgr::version() << " benchmark FROM FILES: " << problems.size() << " problems ("
-             << pairs.size() << " pairs, " << rotations << " seeded rigid motions each written to a file first, seed "
-             << seed << ") at voxel size "
-             << (auto_voxel ? std::string("read off each pair's files") : std::to_string(fo.voxel_size) + " m") << ", on " << machineDescription() << ", " << fo.threads
-             << " thread(s), one problem at a time. Times are wall times of the whole pipeline from the two files "
-                "(reading, voxels, features, registration; dgr_cli: the pcl_dgr_register process, start-up included).\n\n";
+      header
+          << "pcl_dgr " << pcl_dgr::version() << " benchmark FROM FILES: " << problems.size() << " problems ("
+          << pairs.size() << " pairs, " << rotations << " seeded rigid motions each written to a file first, seed "
+          << seed << ") at voxel size "
+          << (auto_voxel ? std::string("read off each pair's files") : std::to_string(fo.voxel_size) + " m") << ", on "
+          << machineDescription() << ", " << fo.threads
+          << " thread(s), one problem at a time. Times are wall times of the whole pipeline from the two files "
+             "(reading, voxels, features, registration; dgr_cli: the pcl_dgr_register process, start-up included).\n\n";
       std::ostringstream md;
       std::vector<std::string> from_files_settings;
       for (const auto& m : method_names)
@@ -421,8 +445,8 @@ int main(int argc, char** argv)
       rows.insert(rows.end(), r.begin(), r.end());
 
     std::ostringstream header;
-    header << "pcl_dgr " << pcl_dgr::version() << " benchmark: " << problems.size() << " problems ("
-           << pairs.size() << " pairs, " << rotations << " seeded rigid motions each, seed " << seed << ", "
+    header << "pcl_dgr " << pcl_dgr::version() << " benchmark: " << problems.size() << " problems (" << pairs.size()
+           << " pairs, " << rotations << " seeded rigid motions each, seed " << seed << ", "
            << (solver_only ? "SOLVER-ONLY: features of the unmoved source, voxels moved afterwards"
                            : "each motion applied to the source before voxelisation and features")
            << ") at voxel size";
@@ -431,7 +455,8 @@ int main(int argc, char** argv)
     else
       for (double v : voxels)
         header << ' ' << v;
-    header << (auto_voxel ? "" : " m") << ", on " << machineDescription() << ", " << jobs << " job(s) x " << threads << " thread(s).\n\n";
+    header << (auto_voxel ? "" : " m") << ", on " << machineDescription() << ", " << jobs << " job(s) x " << threads
+           << " thread(s).\n\n";
     std::ostringstream md;
     for (double v : voxels) {
       std::vector<ResultRow> at;
@@ -453,7 +478,8 @@ int main(int argc, char** argv)
     }
     if (args.has("fit-confidence")) {
       const std::string method = std::find(method_names.begin(), method_names.end(), "dgr") != method_names.end()
-                                     ? "dgr" : method_names.front();
+                                     ? "dgr"
+                                     : method_names.front();
       std::ofstream f(args.get("fit-confidence"));
       std::ostringstream fit;
       fitConfidence(rows, method, fit);
@@ -483,7 +509,9 @@ int main(int argc, char** argv)
           JsonObject c;
           c.num("problems", s.classifier.problems).num("inlier_ratio", s.classifier.inlier_ratio);
           c.num("threshold", s.classifier.threshold).num("precision", s.classifier.precision);
-          c.num("recall", s.classifier.recall).num("pooled_auc", s.classifier.pooled_auc).num("mean_auc", s.classifier.mean_auc);
+          c.num("recall", s.classifier.recall)
+              .num("pooled_auc", s.classifier.pooled_auc)
+              .num("mean_auc", s.classifier.mean_auc);
           o.raw("classifier", c.dump());
         }
         arr << (i ? ", " : "") << o.dump();

@@ -120,8 +120,7 @@ int main(int argc, char** argv)
         reading.update(k + 1);
       }
     }
-    const double seconds_reading =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds_reading = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::unique_ptr<ProgressBar> pairs_bar;
     multiway.setProgressCallback([&](std::size_t done, std::size_t total) {
       if (!pairs_bar)
@@ -142,10 +141,10 @@ int main(int argc, char** argv)
     if (args.has("save-fused"))
       pcl_dgr::io::savePointCloud(args.get("save-fused"),
                                   *fuseFragments<pcl::PointXYZ>(multiway.getVoxelisedClouds(), poses, result.placed,
-                                                 params.pairwise.voxel_size));
+                                                                params.pairwise.voxel_size));
 
-    const std::vector<PairError> pair_errors = gt_log.empty() ? std::vector<PairError>{}
-                                                              : relativeErrors(files, poses, result.placed, gt_log);
+    const std::vector<PairError> pair_errors =
+        gt_log.empty() ? std::vector<PairError>{} : relativeErrors(files, poses, result.placed, gt_log);
     pcl_dgr::multiway::AbsoluteTrajectoryError ate;
     bool have_ate = false;
     if (!gt_trajectory.empty()) {
@@ -194,8 +193,8 @@ int main(int argc, char** argv)
       out.raw("timings_s", timings.dump());
       if (!gt_log.empty()) {
         out.raw("gt_pairs", "[" + error_list.str() + "]");
-        out.num("gt_pairs_success", static_cast<double>(std::count_if(
-                                        pair_errors.begin(), pair_errors.end(), [](const PairError& p) { return p.success(); })));
+        out.num("gt_pairs_success", static_cast<double>(std::count_if(pair_errors.begin(), pair_errors.end(),
+                                                                      [](const PairError& p) { return p.success(); })));
       }
       if (have_ate)
         out.num("ate_rmse_m", ate.rmse).num("ate_max_m", ate.max);
@@ -209,8 +208,9 @@ int main(int argc, char** argv)
         else
           std::cout << "not placed\n";
       }
-      std::cout << result.message << "\n" << result.pairs_registered << " pairs registered, " << result.edges_in_graph
-                << " edges in the graph, " << result.edges_pruned << " pruned\n";
+      std::cout << result.message << "\n"
+                << result.pairs_registered << " pairs registered, " << result.edges_in_graph << " edges in the graph, "
+                << result.edges_pruned << " pruned\n";
       if (!gt_log.empty()) {
         int ok = 0;
         for (const PairError& p : pair_errors) {

@@ -90,13 +90,14 @@ Scene redkitchen(const std::string& data)
   Scene s;
   s.name = "redkitchen_real";
   const fs::path d = fs::path(data) / "3dmatch";
-  for (const char* f : {"fragments/7-scenes-redkitchen/cloud_bin_0.ply", "fragments/7-scenes-redkitchen/cloud_bin_1.ply",
-                        "fragments/7-scenes-redkitchen/cloud_bin_4.ply",
-                        "fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_5.ply",
-                        "fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_6.ply"})
+  for (const char* f :
+       {"fragments/7-scenes-redkitchen/cloud_bin_0.ply", "fragments/7-scenes-redkitchen/cloud_bin_1.ply",
+        "fragments/7-scenes-redkitchen/cloud_bin_4.ply", "fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_5.ply",
+        "fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_6.ply"})
     s.files.push_back((d / f).string());
   const std::vector<int> ids = gtLogIds(s.files);
-  for (const char* log : {"benchmarks/3DMatch/7-scenes-redkitchen/gt.log", "benchmarks/3DLoMatch/7-scenes-redkitchen/gt.log"})
+  for (const char* log :
+       {"benchmarks/3DMatch/7-scenes-redkitchen/gt.log", "benchmarks/3DLoMatch/7-scenes-redkitchen/gt.log"})
     for (const auto& e : pcl_dgr::io::readGtLog((d / log).string()))
       if (std::count(ids.begin(), ids.end(), e.i) && std::count(ids.begin(), ids.end(), e.j))
         s.gt_pairs.push_back(e);
@@ -201,8 +202,8 @@ int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_multiway_benchmark", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet"},
-                    {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out", "all-pairs-up-to", "window",
-                     "loop-candidates"});
+                    {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out", "all-pairs-up-to",
+                     "window", "loop-candidates"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -212,8 +213,8 @@ int main(int argc, char** argv)
     const std::vector<std::string> scene_dirs = allValues(argc, argv, "scene");
     if (scene_dirs.empty() && !args.has("redkitchen") && !args.has("7scenes"))
       throw UsageError("give at least one --scene DIR, --redkitchen or --7scenes");
-    const std::string default_methods =
-        std::string("dgr_multiway,dgr_multiway_gnc,dgr_least_squares") + (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
+    const std::string default_methods = std::string("dgr_multiway,dgr_multiway_gnc,dgr_least_squares") +
+                                        (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
     const std::vector<std::string> methods = split(args.get("methods", default_methods));
     for (const std::string& m : methods) {
       if (!std::count(kDgrMethods.begin(), kDgrMethods.end(), m) && m != "o3d_multiway")
@@ -297,14 +298,16 @@ int main(int argc, char** argv)
           row.seconds = seconds;
           rows.push_back(row);
           if (!out_dir.empty())
-            writeTrajectory((fs::path(out_dir) / (scene.name + "_" + method + ".log")).string(), multiway.getPoses(), r.placed);
+            writeTrajectory((fs::path(out_dir) / (scene.name + "_" + method + ".log")).string(), multiway.getPoses(),
+                            r.placed);
         }
       }
       if (std::count(methods.begin(), methods.end(), "o3d_multiway")) {
         if (!quiet)
           std::cerr << scene.name << ": Open3D multi-way (" << scene.files.size() * (scene.files.size() - 1) / 2
                     << " RANSAC pairs) ...\n";
-        const pcl_dgr_bench::Open3dMultiwayResult o = pcl_dgr_bench::runOpen3dMultiway(scene.files, voxel, seed, o3d_iterations);
+        const pcl_dgr_bench::Open3dMultiwayResult o =
+            pcl_dgr_bench::runOpen3dMultiway(scene.files, voxel, seed, o3d_iterations);
         Row row;
         row.scene = scene.name;
         row.method = "o3d_multiway";
@@ -320,7 +323,8 @@ int main(int argc, char** argv)
     }
 
     std::ostringstream table;
-    table << "| scene | method | placed | ATE RMSE (m) | ATE max (m) | gt pairs within 15 deg / 0.3 m | median RE (deg) | "
+    table << "| scene | method | placed | ATE RMSE (m) | ATE max (m) | gt pairs within 15 deg / 0.3 m | median RE "
+             "(deg) | "
              "median TE (m) | pairs registered | edges in graph | pruned | time (s) |\n"
              "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     table << std::fixed;
@@ -336,8 +340,8 @@ int main(int argc, char** argv)
              "pairs_registered,edges_in_graph,edges_pruned,seconds\n"
           << std::setprecision(6);
       for (const Row& r : rows)
-        csv << r.scene << "," << r.method << "," << r.fragments << "," << r.placed << "," << r.ate_rmse << "," << r.ate_max
-            << "," << r.gt_pairs << "," << r.gt_success << "," << r.median_re << "," << r.median_te << ","
+        csv << r.scene << "," << r.method << "," << r.fragments << "," << r.placed << "," << r.ate_rmse << ","
+            << r.ate_max << "," << r.gt_pairs << "," << r.gt_success << "," << r.median_re << "," << r.median_te << ","
             << r.pairs_registered << "," << r.edges << "," << r.pruned << "," << r.seconds << "\n";
       std::ofstream md(fs::path(out_dir) / "summary.md");
       std::string command = "pcl_dgr_multiway_benchmark";

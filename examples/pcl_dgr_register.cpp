@@ -135,7 +135,8 @@ int main(int argc, char** argv)
 
     // The two files are read at once: reading is mostly decoding and first touches of fresh
     // memory, which the second core does as well as the first.
-    auto tgt_read = std::async(std::launch::async, [&] { return pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(tgt_path); });
+    auto tgt_read =
+        std::async(std::launch::async, [&] { return pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(tgt_path); });
     pcl::PointCloud<pcl::PointXYZ>::Ptr src;
     try {
       src = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(src_path);
@@ -202,13 +203,13 @@ int main(int argc, char** argv)
       std::cout << "converged: " << (r.converged ? "yes" : "no") << " (confidence " << std::setprecision(3)
                 << r.confidence << ")\npath: " << pcl_dgr::core::toString(r.path) << " (" << r.message << ")\n"
                 << std::setprecision(6);
-      std::cout << "weighting: " << r.weighting << "\nworking voxel: " << r.voxel_size << " m (read off the clouds: "
-                << r.automatic_voxel_size << " m; the smaller cloud spans " << std::setprecision(1) << r.voxels_across
-                << std::setprecision(6) << " voxels)"
-                << "\npoints after downsampling: " << r.num_source_points << " / "
-                << r.num_target_points << "\npose found at voxel size: " << r.global_voxel_size << " m"
-                << "\ncorrespondences: " << r.correspondences.size()
-                << "\ninlier ratio: " << std::setprecision(3) << r.inlier_ratio << "  fitness: " << r.fitness << "\n";
+      std::cout << "weighting: " << r.weighting << "\nworking voxel: " << r.voxel_size
+                << " m (read off the clouds: " << r.automatic_voxel_size << " m; the smaller cloud spans "
+                << std::setprecision(1) << r.voxels_across << std::setprecision(6) << " voxels)"
+                << "\npoints after downsampling: " << r.num_source_points << " / " << r.num_target_points
+                << "\npose found at voxel size: " << r.global_voxel_size << " m"
+                << "\ncorrespondences: " << r.correspondences.size() << "\ninlier ratio: " << std::setprecision(3)
+                << r.inlier_ratio << "  fitness: " << r.fitness << "\n";
       if (have_gt)
         std::cout << "error vs ground truth: RE " << re << " deg, TE " << te << " m ("
                   << (re < 15.0 && te < kSuccessVoxels * r.voxel_size ? "success" : "failure") << " at 15 deg / "

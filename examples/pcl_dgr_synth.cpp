@@ -130,7 +130,8 @@ double parseDouble(const std::string& opt, const std::string& v)
   try {
     std::size_t pos = 0;
     const double d = std::stod(v, &pos);
-    if (pos != v.size() || !std::isfinite(d)) throw std::invalid_argument("");
+    if (pos != v.size() || !std::isfinite(d))
+      throw std::invalid_argument("");
     return d;
   } catch (const std::exception&) {
     throw UsageError(opt + ": not a number: '" + v + "'");
@@ -143,7 +144,8 @@ long long parseInt(const std::string& opt, const std::string& v, long long lo, l
   try {
     std::size_t pos = 0;
     x = std::stoll(v, &pos);
-    if (pos != v.size()) throw std::invalid_argument("");
+    if (pos != v.size())
+      throw std::invalid_argument("");
   } catch (const std::exception&) {
     throw UsageError(opt + ": not an integer: '" + v + "'");
   }
@@ -156,9 +158,11 @@ std::uint64_t parseSeed(const std::string& v)
 {
   try {
     std::size_t pos = 0;
-    if (!v.empty() && v[0] == '-') throw std::invalid_argument("");
+    if (!v.empty() && v[0] == '-')
+      throw std::invalid_argument("");
     const unsigned long long s = std::stoull(v, &pos, 0);
-    if (pos != v.size()) throw std::invalid_argument("");
+    if (pos != v.size())
+      throw std::invalid_argument("");
     return s;
   } catch (const std::exception&) {
     throw UsageError("--seed: not a non-negative integer: '" + v + "'");
@@ -189,99 +193,159 @@ Options parse(int argc, char** argv, bool& help)
     const std::string a = argv[i];
     given.push_back(a);
     if (a == "--overlap-threshold" || a == "--frames-per-fragment" || a == "--fragments-per-scene" || a == "--voxel" ||
-        a == "--fusion" || a == "--max-points" || a == "--sequence" || a == "--fragments-per-sequence" || a == "--loops" ||
-        a == "--pair-overlap")
+        a == "--fusion" || a == "--max-points" || a == "--sequence" || a == "--fragments-per-sequence" ||
+        a == "--loops" || a == "--pair-overlap")
       room_options.push_back(a);
     if (a == "--views" || a == "--min-size" || a == "--max-size" || a == "--frames-per-view" || a == "--clutter")
       object_options.push_back(a);
     if (a == "--pairs" || a == "--unrelated" || a == "--min-overlap" || a == "--max-overlap" || a == "--bin-width" ||
         a == "--fragments-per-scene")
       pair_options.push_back(a);
-    if (a == "--fragments-per-sequence" || a == "--loops" || a == "--pair-overlap") sequence_options.push_back(a);
+    if (a == "--fragments-per-sequence" || a == "--loops" || a == "--pair-overlap")
+      sequence_options.push_back(a);
     auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw UsageError(a + " needs a value");
+      if (i + 1 >= argc)
+        throw UsageError(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--help" || a == "-h") { help = true; return o; }
-    else if (a == "--out") o.out = value();
-    else if (a == "--seed") o.seed = parseSeed(value());
-    else if (a == "--scenes") o.params.num_scenes = static_cast<int>(parseInt(a, value(), 1, 100000));
-    else if (a == "--pairs") o.params.num_pairs = static_cast<int>(parseInt(a, value(), 0, 10000000));
-    else if (a == "--unrelated") o.unrelated = static_cast<int>(parseInt(a, value(), 0, 10000000));
-    else if (a == "--min-overlap") o.params.min_overlap = parseDouble(a, value());
-    else if (a == "--max-overlap") o.params.max_overlap = parseDouble(a, value());
-    else if (a == "--bin-width") o.params.bin_width = parseDouble(a, value());
-    else if (a == "--overlap-threshold") o.params.overlap_threshold = parseDouble(a, value());
-    else if (a == "--frames-per-fragment") o.params.frames_per_fragment = static_cast<int>(parseInt(a, value(), 1, 1000));
-    else if (a == "--fragments-per-scene") o.params.fragments_per_scene = static_cast<int>(parseInt(a, value(), 2, 10000));
-    else if (a == "--voxel") o.params.fusion.voxel_size = parseDouble(a, value());
+    if (a == "--help" || a == "-h") {
+      help = true;
+      return o;
+    } else if (a == "--out")
+      o.out = value();
+    else if (a == "--seed")
+      o.seed = parseSeed(value());
+    else if (a == "--scenes")
+      o.params.num_scenes = static_cast<int>(parseInt(a, value(), 1, 100000));
+    else if (a == "--pairs")
+      o.params.num_pairs = static_cast<int>(parseInt(a, value(), 0, 10000000));
+    else if (a == "--unrelated")
+      o.unrelated = static_cast<int>(parseInt(a, value(), 0, 10000000));
+    else if (a == "--min-overlap")
+      o.params.min_overlap = parseDouble(a, value());
+    else if (a == "--max-overlap")
+      o.params.max_overlap = parseDouble(a, value());
+    else if (a == "--bin-width")
+      o.params.bin_width = parseDouble(a, value());
+    else if (a == "--overlap-threshold")
+      o.params.overlap_threshold = parseDouble(a, value());
+    else if (a == "--frames-per-fragment")
+      o.params.frames_per_fragment = static_cast<int>(parseInt(a, value(), 1, 1000));
+    else if (a == "--fragments-per-scene")
+      o.params.fragments_per_scene = static_cast<int>(parseInt(a, value(), 2, 10000));
+    else if (a == "--voxel")
+      o.params.fusion.voxel_size = parseDouble(a, value());
     else if (a == "--fusion") {
       const std::string m = value();
-      if (m == "tsdf") o.params.fusion.method = synth::FusionMethod::Tsdf;
-      else if (m == "average") o.params.fusion.method = synth::FusionMethod::VoxelAverage;
-      else throw UsageError("--fusion: expected 'tsdf' or 'average', got '" + m + "'");
-    } else if (a == "--width") { width = static_cast<int>(parseInt(a, value(), 16, 4096)); size_given = true; }
-    else if (a == "--height") { height = static_cast<int>(parseInt(a, value(), 12, 4096)); size_given = true; }
-    else if (a == "--max-points") o.params.max_points = static_cast<std::size_t>(parseInt(a, value(), 0, 1000000000));
-    else if (a == "--threads") o.params.threads = static_cast<int>(parseInt(a, value(), 0, 1024));
-    else if (a == "--no-noise") { o.params.sensor.enable_noise = false; o.params.sensor.enable_dropout = false; }
-    else if (a == "--sequence") o.sequence = true;
-    else if (a == "--objects") o.objects = true;
-    else if (a == "--views") o.object_params.views_per_object = static_cast<int>(parseInt(a, value(), 2, 360));
-    else if (a == "--min-size") o.object_params.min_size = parseDouble(a, value());
-    else if (a == "--max-size") o.object_params.max_size = parseDouble(a, value());
-    else if (a == "--frames-per-view") o.object_params.frames_per_view = static_cast<int>(parseInt(a, value(), 1, 16));
-    else if (a == "--clutter") o.object_params.clutter_objects = static_cast<int>(parseInt(a, value(), 0, 16));
-    else if (a == "--fragments-per-sequence") o.sequence_params.fragments = static_cast<int>(parseInt(a, value(), 2, 100000));
-    else if (a == "--loops") o.sequence_params.loops = parseDouble(a, value());
-    else if (a == "--pair-overlap") o.sequence_params.pair_min_overlap = parseDouble(a, value());
-    else if (a == "--json") o.json = true;
-    else if (a == "--quiet") o.quiet = true;
-    else throw UsageError("unknown option '" + a + "'");
+      if (m == "tsdf")
+        o.params.fusion.method = synth::FusionMethod::Tsdf;
+      else if (m == "average")
+        o.params.fusion.method = synth::FusionMethod::VoxelAverage;
+      else
+        throw UsageError("--fusion: expected 'tsdf' or 'average', got '" + m + "'");
+    } else if (a == "--width") {
+      width = static_cast<int>(parseInt(a, value(), 16, 4096));
+      size_given = true;
+    } else if (a == "--height") {
+      height = static_cast<int>(parseInt(a, value(), 12, 4096));
+      size_given = true;
+    } else if (a == "--max-points")
+      o.params.max_points = static_cast<std::size_t>(parseInt(a, value(), 0, 1000000000));
+    else if (a == "--threads")
+      o.params.threads = static_cast<int>(parseInt(a, value(), 0, 1024));
+    else if (a == "--no-noise") {
+      o.params.sensor.enable_noise = false;
+      o.params.sensor.enable_dropout = false;
+    } else if (a == "--sequence")
+      o.sequence = true;
+    else if (a == "--objects")
+      o.objects = true;
+    else if (a == "--views")
+      o.object_params.views_per_object = static_cast<int>(parseInt(a, value(), 2, 360));
+    else if (a == "--min-size")
+      o.object_params.min_size = parseDouble(a, value());
+    else if (a == "--max-size")
+      o.object_params.max_size = parseDouble(a, value());
+    else if (a == "--frames-per-view")
+      o.object_params.frames_per_view = static_cast<int>(parseInt(a, value(), 1, 16));
+    else if (a == "--clutter")
+      o.object_params.clutter_objects = static_cast<int>(parseInt(a, value(), 0, 16));
+    else if (a == "--fragments-per-sequence")
+      o.sequence_params.fragments = static_cast<int>(parseInt(a, value(), 2, 100000));
+    else if (a == "--loops")
+      o.sequence_params.loops = parseDouble(a, value());
+    else if (a == "--pair-overlap")
+      o.sequence_params.pair_min_overlap = parseDouble(a, value());
+    else if (a == "--json")
+      o.json = true;
+    else if (a == "--quiet")
+      o.quiet = true;
+    else
+      throw UsageError("unknown option '" + a + "'");
   }
-  if (o.out.empty()) throw UsageError("--out DIR is required");
+  if (o.out.empty())
+    throw UsageError("--out DIR is required");
   if (o.objects) {
-    if (!room_options.empty()) throw UsageError(room_options.front() + " does not apply to --objects");
+    if (!room_options.empty())
+      throw UsageError(room_options.front() + " does not apply to --objects");
     auto has = [&](const char* name) { return std::find(given.begin(), given.end(), name) != given.end(); };
     synth::ObjectScanParams& q = o.object_params;
-    if (has("--scenes")) q.num_objects = o.params.num_scenes;
-    if (has("--pairs")) q.num_pairs = o.params.num_pairs;
-    if (has("--min-overlap")) q.min_overlap = o.params.min_overlap;
-    if (has("--max-overlap")) q.max_overlap = o.params.max_overlap;
-    if (has("--bin-width")) q.bin_width = o.params.bin_width;
-    if (size_given) q.camera = synth::CameraIntrinsics::kinect(width, height);
+    if (has("--scenes"))
+      q.num_objects = o.params.num_scenes;
+    if (has("--pairs"))
+      q.num_pairs = o.params.num_pairs;
+    if (has("--min-overlap"))
+      q.min_overlap = o.params.min_overlap;
+    if (has("--max-overlap"))
+      q.max_overlap = o.params.max_overlap;
+    if (has("--bin-width"))
+      q.bin_width = o.params.bin_width;
+    if (size_given)
+      q.camera = synth::CameraIntrinsics::kinect(width, height);
     q.threads = o.params.threads;
     q.noise = o.params.sensor.enable_noise;
     const std::string problem = synth::validate(q);
-    if (!problem.empty()) throw UsageError(problem);
+    if (!problem.empty())
+      throw UsageError(problem);
     return o;
   }
-  if (!object_options.empty()) throw UsageError(object_options.front() + " needs --objects");
-  if (size_given) o.params.camera = synth::CameraIntrinsics::kinect(width, height);
+  if (!object_options.empty())
+    throw UsageError(object_options.front() + " needs --objects");
+  if (size_given)
+    o.params.camera = synth::CameraIntrinsics::kinect(width, height);
   if (o.sequence) {
-    if (!pair_options.empty()) throw UsageError(pair_options.front() + " does not apply to --sequence");
+    if (!pair_options.empty())
+      throw UsageError(pair_options.front() + " does not apply to --sequence");
     o.sequence_params.frames_per_fragment = o.params.frames_per_fragment;
     o.sequence_params.base = o.params;
     const std::string problem = synth::validate(o.sequence_params);
-    if (!problem.empty()) throw UsageError(problem);
+    if (!problem.empty())
+      throw UsageError(problem);
     return o;
   }
-  if (!sequence_options.empty()) throw UsageError(sequence_options.front() + " needs --sequence");
+  if (!sequence_options.empty())
+    throw UsageError(sequence_options.front() + " needs --sequence");
   const std::string problem = synth::validate(o.params);
-  if (!problem.empty()) throw UsageError(problem);
+  if (!problem.empty())
+    throw UsageError(problem);
   return o;
 }
 
 /// Progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise.
 class Progress {
 public:
-  explicit Progress(bool enabled) : enabled_(enabled), tty_(isatty(STDERR_FILENO) != 0), t0_(std::chrono::steady_clock::now()) {}
+  explicit Progress(bool enabled)
+      : enabled_(enabled), tty_(isatty(STDERR_FILENO) != 0), t0_(std::chrono::steady_clock::now())
+  {}
   void operator()(const std::string& stage, std::size_t done, std::size_t total)
   {
-    if (!enabled_ || total == 0) return;
+    if (!enabled_ || total == 0)
+      return;
     const int pct = static_cast<int>(100.0 * done / total);
-    if (!tty_ && stage == stage_ && pct / 10 == last_pct_ / 10 && done != total) return;
-    if (stage != stage_ && !stage_.empty() && tty_) std::fputc('\n', stderr);
+    if (!tty_ && stage == stage_ && pct / 10 == last_pct_ / 10 && done != total)
+      return;
+    if (stage != stage_ && !stage_.empty() && tty_)
+      std::fputc('\n', stderr);
     stage_ = stage;
     last_pct_ = pct;
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
@@ -294,7 +358,8 @@ public:
   }
   void finish()
   {
-    if (enabled_ && tty_ && !stage_.empty()) std::fputc('\n', stderr);
+    if (enabled_ && tty_ && !stage_.empty())
+      std::fputc('\n', stderr);
   }
 
 private:
@@ -316,12 +381,14 @@ bool littleEndian()
 void writePly(const fs::path& file, const std::vector<Eigen::Vector3f>& pts)
 {
   std::ofstream f(file, std::ios::binary);
-  if (!f) throw std::runtime_error("cannot write '" + file.string() + "'");
+  if (!f)
+    throw std::runtime_error("cannot write '" + file.string() + "'");
   f << "ply\nformat binary_little_endian 1.0\ncomment pcl_dgr synthetic fragment (metres, fragment frame)\n"
     << "element vertex " << pts.size() << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
   std::vector<float> buf(3 * pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i)
-    for (int a = 0; a < 3; ++a) buf[3 * i + a] = pts[i][a];
+    for (int a = 0; a < 3; ++a)
+      buf[3 * i + a] = pts[i][a];
   if (!littleEndian())
     for (float& v : buf) {
       unsigned char b[4];
@@ -331,7 +398,8 @@ void writePly(const fs::path& file, const std::vector<Eigen::Vector3f>& pts)
       std::memcpy(&v, b, 4);
     }
   f.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
-  if (!f) throw std::runtime_error("write failed: '" + file.string() + "'");
+  if (!f)
+    throw std::runtime_error("write failed: '" + file.string() + "'");
 }
 
 std::string fragmentPath(const synth::Fragment& f)
@@ -346,7 +414,8 @@ std::string matrixRow(const Eigen::Matrix4d& m)
   std::ostringstream s;
   s << std::setprecision(17);
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) s << (r || c ? " " : "") << m(r, c);
+    for (int c = 0; c < 4; ++c)
+      s << (r || c ? " " : "") << m(r, c);
   return s.str();
 }
 
@@ -354,10 +423,17 @@ std::string jsonEscape(const std::string& in)
 {
   std::string out;
   for (char c : in) {
-    if (c == '"' || c == '\\') { out += '\\'; out += c; }
-    else if (c == '\n') out += "\\n";
-    else if (static_cast<unsigned char>(c) < 0x20) { char b[8]; std::snprintf(b, sizeof(b), "\\u%04x", c); out += b; }
-    else out += c;
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n')
+      out += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof(b), "\\u%04x", c);
+      out += b;
+    } else
+      out += c;
   }
   return out;
 }
@@ -374,21 +450,27 @@ void writeFragmentsAndPairs(const Options& o, const std::vector<synth::Fragment>
     writePly(root / (rel + ".ply"), f.points);
     std::ofstream info(root / (rel + ".info.txt"));
     char head[96];
-    std::snprintf(head, sizeof(head), "scene_%03d\tsynth\t%d\t%d\n", f.scene, 0, static_cast<int>(f.frame_poses.size()) - 1);
+    std::snprintf(head, sizeof(head), "scene_%03d\tsynth\t%d\t%d\n", f.scene, 0,
+                  static_cast<int>(f.frame_poses.size()) - 1);
     info << head << std::setprecision(17);
-    for (int r = 0; r < 4; ++r) info << f.pose(r, 0) << "\t" << f.pose(r, 1) << "\t" << f.pose(r, 2) << "\t" << f.pose(r, 3) << "\n";
-    if (!info) throw std::runtime_error("cannot write '" + (root / (rel + ".info.txt")).string() + "'");
+    for (int r = 0; r < 4; ++r)
+      info << f.pose(r, 0) << "\t" << f.pose(r, 1) << "\t" << f.pose(r, 2) << "\t" << f.pose(r, 3) << "\n";
+    if (!info)
+      throw std::runtime_error("cannot write '" + (root / (rel + ".info.txt")).string() + "'");
   }
   std::ofstream pairs(root / "pairs.txt"), overlaps(root / "overlaps.txt");
-  if (!pairs || !overlaps) throw std::runtime_error("cannot write pairs.txt/overlaps.txt in '" + root.string() + "'");
+  if (!pairs || !overlaps)
+    throw std::runtime_error("cannot write pairs.txt/overlaps.txt in '" + root.string() + "'");
   for (const synth::FragmentPair& p : pair_list) {
     const std::string s = fragmentPath(fragments[p.source]) + ".ply", t = fragmentPath(fragments[p.target]) + ".ply";
     pairs << s << " " << t << " " << matrixRow(p.transform) << "\n";
     overlaps << s << " " << t << " " << std::setprecision(6) << std::fixed << p.overlap << std::defaultfloat << "\n";
   }
-  if (!pairs || !overlaps) throw std::runtime_error("write failed in '" + root.string() + "'");
+  if (!pairs || !overlaps)
+    throw std::runtime_error("write failed in '" + root.string() + "'");
   if (o.unrelated > 0) {
-    if (num_scenes < 2) throw UsageError("--unrelated needs at least two scenes");
+    if (num_scenes < 2)
+      throw UsageError("--unrelated needs at least two scenes");
     std::ofstream unrelated(root / "unrelated.txt");
     for (int k = 0; k < o.unrelated; ++k) {
       pcl_dgr::core::CounterRng rng(o.seed ^ 0xD1FFull, static_cast<std::uint64_t>(k));
@@ -399,9 +481,11 @@ void writeFragmentsAndPairs(const Options& o, const std::vector<synth::Fragment>
       }
       Eigen::Matrix4d impossible = Eigen::Matrix4d::Identity();
       impossible(0, 3) = 1000.0;
-      unrelated << fragmentPath(fragments[a]) << ".ply " << fragmentPath(fragments[b]) << ".ply " << matrixRow(impossible) << "\n";
+      unrelated << fragmentPath(fragments[a]) << ".ply " << fragmentPath(fragments[b]) << ".ply "
+                << matrixRow(impossible) << "\n";
     }
-    if (!unrelated) throw std::runtime_error("cannot write unrelated.txt in '" + root.string() + "'");
+    if (!unrelated)
+      throw std::runtime_error("cannot write unrelated.txt in '" + root.string() + "'");
   }
 }
 
@@ -412,7 +496,8 @@ void writeOutputs(const Options& o, const synth::Dataset& d, const std::string& 
 
   const synth::DatasetParams& p = o.params;
   std::size_t points = 0;
-  for (const synth::Fragment& f : d.fragments) points += f.points.size();
+  for (const synth::Fragment& f : d.fragments)
+    points += f.points.size();
   std::ofstream md(root / "PROVENANCE.md");
   md << "# Synthetic indoor registration data (pcl_dgr_synth)\n\n"
      << "**What this is.** Synthetic rooms (walls with doors/windows/niches, furniture and clutter built from "
@@ -423,61 +508,71 @@ void writeOutputs(const Options& o, const synth::Dataset& d, const std::string& 
      << "* command: `" << command << "`\n"
      << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads)\n"
      << "* scenes: " << d.scenes.size() << ", fragments: " << d.fragments.size() << ", pairs: " << d.pairs.size()
-     << ", points: " << points << " (mean " << (d.fragments.empty() ? 0 : points / d.fragments.size()) << " per fragment)\n"
-     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s\n\n" << std::defaultfloat
-     << "## Parameters\n\n"
+     << ", points: " << points << " (mean " << (d.fragments.empty() ? 0 : points / d.fragments.size())
+     << " per fragment)\n"
+     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s\n\n"
+     << std::defaultfloat << "## Parameters\n\n"
      << "| parameter | value |\n|---|---|\n"
      << "| frames per fragment | " << p.frames_per_fragment << " |\n"
-     << "| fragments per scene | " << (p.fragments_per_scene > 0 ? p.fragments_per_scene : synth::autoFragmentsPerScene(p)) << " |\n"
-     << "| depth image | " << p.camera.width << "x" << p.camera.height << ", fx=" << p.camera.fx << " fy=" << p.camera.fy
-     << " cx=" << p.camera.cx << " cy=" << p.camera.cy << " |\n"
+     << "| fragments per scene | "
+     << (p.fragments_per_scene > 0 ? p.fragments_per_scene : synth::autoFragmentsPerScene(p)) << " |\n"
+     << "| depth image | " << p.camera.width << "x" << p.camera.height << ", fx=" << p.camera.fx
+     << " fy=" << p.camera.fy << " cx=" << p.camera.cx << " cy=" << p.camera.cy << " |\n"
      << "| depth range | " << p.sensor.min_range << " - " << p.sensor.max_range << " m |\n"
      << "| axial noise | sigma(z) = " << p.sensor.sigma_a << " + " << p.sensor.sigma_b << " (z - " << p.sensor.sigma_z0
      << ")^2 m (+ angle term), disparity steps 1/" << p.sensor.disparity_subpixel << " px |\n"
-     << "| noise / dropout | " << (p.sensor.enable_noise ? "on" : "off") << " / " << (p.sensor.enable_dropout ? "on" : "off") << " |\n"
+     << "| noise / dropout | " << (p.sensor.enable_noise ? "on" : "off") << " / "
+     << (p.sensor.enable_dropout ? "on" : "off") << " |\n"
      << "| fusion | " << (p.fusion.method == synth::FusionMethod::Tsdf ? "TSDF" : "voxel average") << ", voxel "
      << p.fusion.voxel_size << " m |\n"
-     << "| tracking drift | " << p.drift_translation << " m, " << p.drift_rotation_deg << " deg per frame (random walk) |\n"
+     << "| tracking drift | " << p.drift_translation << " m, " << p.drift_rotation_deg
+     << " deg per frame (random walk) |\n"
      << "| overlap | [" << p.min_overlap << ", " << p.max_overlap << "], bins of " << p.bin_width << ", threshold "
      << p.overlap_threshold << " m |\n"
      << "| max points per fragment | " << p.max_points << " (0 = no cap) |\n\n"
      << "## Overlap bins\n\n| bin | pairs | candidates |\n|---|---|---|\n";
   for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
-    md << "| [" << d.bin_edges[b] << ", " << d.bin_edges[b + 1] << ") | " << d.pairs_per_bin[b] << " | " << d.candidates_per_bin[b] << " |\n";
+    md << "| [" << d.bin_edges[b] << ", " << d.bin_edges[b + 1] << ") | " << d.pairs_per_bin[b] << " | "
+       << d.candidates_per_bin[b] << " |\n";
   md << "\n## Conventions\n\n"
      << "* Units: metres. Each fragment is in the camera frame (x right, y down, z forward) of its first depth frame; "
         "points lie on the voxel grid of that frame.\n"
      << "* `pairs.txt`: `src tgt` then the row-major 4x4 `T` with `p_tgt = T * p_src`, computed as "
-        "`T = inv(P_tgt) * P_src` from the exact fragment poses `P` (also in the `.info.txt` files, fragment -> world).\n"
+        "`T = inv(P_tgt) * P_src` from the exact fragment poses `P` (also in the `.info.txt` files, fragment -> "
+        "world).\n"
      << "* `overlaps.txt`: share of src points within " << p.overlap_threshold << " m of a tgt point after `T`.\n"
      << "* Fragments are fused with slightly wrong poses (simulated tracking drift), so, like real fused data, they "
         "are not perfectly rigid copies of the scene; the ground truth of the reference frames is exact.\n";
   if (!d.warnings.empty()) {
     md << "\n## Warnings\n\n";
-    for (const std::string& w : d.warnings) md << "* " << w << "\n";
+    for (const std::string& w : d.warnings)
+      md << "* " << w << "\n";
   }
-  if (!md) throw std::runtime_error("cannot write PROVENANCE.md in '" + root.string() + "'");
+  if (!md)
+    throw std::runtime_error("cannot write PROVENANCE.md in '" + root.string() + "'");
 }
 
 void printJson(const Options& o, const synth::Dataset& d, double seconds)
 {
   std::size_t points = 0;
-  for (const synth::Fragment& f : d.fragments) points += f.points.size();
+  for (const synth::Fragment& f : d.fragments)
+    points += f.points.size();
   std::ostringstream j;
   j << std::setprecision(6);
-  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion << "\",\"out\":\"" << jsonEscape(o.out)
-    << "\",\"seed\":" << o.seed << ",\"scenes\":" << d.scenes.size() << ",\"fragments\":" << d.fragments.size()
-    << ",\"pairs\":" << d.pairs.size() << ",\"points_total\":" << points
+  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion << "\",\"out\":\""
+    << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"scenes\":" << d.scenes.size()
+    << ",\"fragments\":" << d.fragments.size() << ",\"pairs\":" << d.pairs.size() << ",\"points_total\":" << points
     << ",\"points_mean\":" << (d.fragments.empty() ? 0 : points / d.fragments.size())
     << ",\"frames_per_fragment\":" << o.params.frames_per_fragment << ",\"voxel\":" << o.params.fusion.voxel_size
     << ",\"min_overlap\":" << o.params.min_overlap << ",\"max_overlap\":" << o.params.max_overlap
     << ",\"candidate_pairs\":" << d.candidate_pairs << ",\"bins\":[";
   for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
-    j << (b ? "," : "") << "{\"lo\":" << d.bin_edges[b] << ",\"hi\":" << d.bin_edges[b + 1] << ",\"pairs\":" << d.pairs_per_bin[b]
-      << ",\"candidates\":" << d.candidates_per_bin[b] << "}";
-  j << "],\"seconds\":{\"total\":" << seconds << ",\"scenes\":" << d.seconds_scenes << ",\"fragments\":" << d.seconds_fragments
-    << ",\"pairs\":" << d.seconds_pairs << "},\"warnings\":[";
-  for (std::size_t w = 0; w < d.warnings.size(); ++w) j << (w ? "," : "") << "\"" << jsonEscape(d.warnings[w]) << "\"";
+    j << (b ? "," : "") << "{\"lo\":" << d.bin_edges[b] << ",\"hi\":" << d.bin_edges[b + 1]
+      << ",\"pairs\":" << d.pairs_per_bin[b] << ",\"candidates\":" << d.candidates_per_bin[b] << "}";
+  j << "],\"seconds\":{\"total\":" << seconds << ",\"scenes\":" << d.seconds_scenes
+    << ",\"fragments\":" << d.seconds_fragments << ",\"pairs\":" << d.seconds_pairs << "},\"warnings\":[";
+  for (std::size_t w = 0; w < d.warnings.size(); ++w)
+    j << (w ? "," : "") << "\"" << jsonEscape(d.warnings[w]) << "\"";
   j << "]}";
   std::cout << j.str() << std::endl;
 }
@@ -486,7 +581,8 @@ void writeText(const fs::path& file, const std::string& text)
 {
   std::ofstream f(file);
   f << text;
-  if (!f) throw std::runtime_error("cannot write '" + file.string() + "'");
+  if (!f)
+    throw std::runtime_error("cannot write '" + file.string() + "'");
 }
 
 /// What PROVENANCE.md and the JSON summary report of one room (its fragments are not kept).
@@ -546,8 +642,8 @@ RoomSummary writeSequence(const fs::path& root, const synth::Sequence& seq, doub
   return r;
 }
 
-void writeSequenceProvenance(const Options& o, const std::vector<RoomSummary>& rooms, const std::vector<std::string>& warnings,
-                             const std::string& command, double seconds)
+void writeSequenceProvenance(const Options& o, const std::vector<RoomSummary>& rooms,
+                             const std::vector<std::string>& warnings, const std::string& command, double seconds)
 {
   const synth::SequenceParams& q = o.sequence_params;
   const synth::DatasetParams& p = q.base;
@@ -556,86 +652,100 @@ void writeSequenceProvenance(const Options& o, const std::vector<RoomSummary>& r
   md << "# Synthetic scan sequences (pcl_dgr_synth --sequence)\n\n"
      << "**What this is.** Synthetic rooms (walls with doors/windows/niches, furniture and clutter built from "
         "boxes, cylinders and ellipsoids), each scanned by a virtual Kinect-v1-like depth camera along ONE continuous "
-        "hand-held trajectory that walks a loop through the room " << q.loops << " times, so that late fragments "
+        "hand-held trajectory that walks a loop through the room "
+     << q.loops
+     << " times, so that late fragments "
         "revisit the places of early ones (loop closures); the trajectory is cut into consecutive fragments fused with "
         "a 3DMatch-style TSDF, as Augmented ICL-NUIM. Nothing here is real sensor data. See docs/synthetic_data.md.\n\n"
      << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << " (sequence mode)\n"
      << "* command: `" << command << "`\n"
-     << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads); "
-        "rooms 0.." << rooms.size() - 1 << " of that seed (the rooms of `pcl_dgr_synth --seed " << o.seed << "`)\n"
-     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s\n\n" << std::defaultfloat
-     << "## Parameters\n\n"
+     << "* seed: " << o.seed
+     << " (the same seed and parameters reproduce every file bit for bit, whatever --threads); "
+        "rooms 0.."
+     << rooms.size() - 1 << " of that seed (the rooms of `pcl_dgr_synth --seed " << o.seed << "`)\n"
+     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s\n\n"
+     << std::defaultfloat << "## Parameters\n\n"
      << "| parameter | value |\n|---|---|\n"
      << "| fragments per sequence | " << q.fragments << " |\n"
-     << "| frames per fragment | " << q.frames_per_fragment << " (one every " << std::setprecision(3) << dt
-     << " s) |\n" << std::setprecision(6)
-     << "| loops walked | " << q.loops << " |\n"
-     << "| depth image | " << p.camera.width << "x" << p.camera.height << ", fx=" << p.camera.fx << " fy=" << p.camera.fy
-     << " cx=" << p.camera.cx << " cy=" << p.camera.cy << " |\n"
+     << "| frames per fragment | " << q.frames_per_fragment << " (one every " << std::setprecision(3) << dt << " s) |\n"
+     << std::setprecision(6) << "| loops walked | " << q.loops << " |\n"
+     << "| depth image | " << p.camera.width << "x" << p.camera.height << ", fx=" << p.camera.fx
+     << " fy=" << p.camera.fy << " cx=" << p.camera.cx << " cy=" << p.camera.cy << " |\n"
      << "| depth range | " << p.sensor.min_range << " - " << p.sensor.max_range << " m |\n"
-     << "| noise / dropout | " << (p.sensor.enable_noise ? "on" : "off") << " / " << (p.sensor.enable_dropout ? "on" : "off") << " |\n"
+     << "| noise / dropout | " << (p.sensor.enable_noise ? "on" : "off") << " / "
+     << (p.sensor.enable_dropout ? "on" : "off") << " |\n"
      << "| fusion | " << (p.fusion.method == synth::FusionMethod::Tsdf ? "TSDF" : "voxel average") << ", voxel "
      << p.fusion.voxel_size << " m |\n"
-     << "| tracking drift | " << p.drift_translation << " m, " << p.drift_rotation_deg << " deg per frame (random walk, from zero at each fragment's first frame) |\n"
+     << "| tracking drift | " << p.drift_translation << " m, " << p.drift_rotation_deg
+     << " deg per frame (random walk, from zero at each fragment's first frame) |\n"
      << "| overlap | share of the points of j within " << p.overlap_threshold << " m of fragment i after T_ij |\n"
      << "| gt.log pairs | every i < j with overlap >= " << q.pair_min_overlap << " |\n"
      << "| max points per fragment | " << p.max_points << " (0 = no cap) |\n\n"
      << "## Rooms\n\n"
      << "Loop closures: gt.log pairs with j - i >= the gap (half a loop: the camera has turned away and come back). "
         "Frames: how many pass the full view checks of a clip start / only the relaxed ones / neither.\n\n"
-     << "| room | type | size (m) | fragments | points per fragment: mean [min, max] | consecutive overlap: min / median / max "
+     << "| room | type | size (m) | fragments | points per fragment: mean [min, max] | consecutive overlap: min / "
+        "median / max "
         "| gt.log pairs | loop closures (gap) | frames: full / relaxed / neither | time (s) |\n"
      << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const RoomSummary& r : rooms) {
     char line[512];
     std::snprintf(line, sizeof(line),
-                  "| scene_%03d | %s | %.1f x %.1f x %.1f | %d | %zu [%zu, %zu] | %.2f / %.2f / %.2f | %zu | %d (%d) | %zu / %zu / %zu | %.1f |\n",
-                  r.scene, r.room_type.c_str(), r.size.x(), r.size.y(), r.size.z(), r.fragments, r.points_mean, r.points_min,
-                  r.points_max, r.consecutive_min, r.consecutive_median, r.consecutive_max, r.pairs, r.loop_closures,
-                  r.loop_closure_gap, r.views.full, r.views.relaxed, r.views.failing, r.seconds);
+                  "| scene_%03d | %s | %.1f x %.1f x %.1f | %d | %zu [%zu, %zu] | %.2f / %.2f / %.2f | %zu | %d (%d) | "
+                  "%zu / %zu / %zu | %.1f |\n",
+                  r.scene, r.room_type.c_str(), r.size.x(), r.size.y(), r.size.z(), r.fragments, r.points_mean,
+                  r.points_min, r.points_max, r.consecutive_min, r.consecutive_median, r.consecutive_max, r.pairs,
+                  r.loop_closures, r.loop_closure_gap, r.views.full, r.views.relaxed, r.views.failing, r.seconds);
     md << line;
   }
   md << "\n## Conventions\n\n"
      << "* Units: metres. Each fragment is in the camera frame (x right, y down, z forward) of its first depth frame; "
-        "points lie on the voxel grid of that frame. Fragment K holds frames K*" << q.frames_per_fragment << " .. K*"
-     << q.frames_per_fragment << "+" << q.frames_per_fragment - 1 << " of the trajectory.\n"
+        "points lie on the voxel grid of that frame. Fragment K holds frames K*"
+     << q.frames_per_fragment << " .. K*" << q.frames_per_fragment << "+" << q.frames_per_fragment - 1
+     << " of the trajectory.\n"
      << "* `gt.log` (3DMatch/Redwood): entry `i j M` (M = fragments of the room) then the 4x4 `T_ij` with "
         "`p_i = T_ij * p_j`, i.e. `T_ij = inv(P_i) * P_j` from the exact fragment-to-world poses `P`; as in "
         "shared/data/3dmatch, entry (i, j) is the pair source cloud_bin_j, target cloud_bin_i.\n"
      << "* `gt_overlap.log`: `i,j,overlap` for the gt.log pairs.\n"
-     << "* `trajectory.log` (Open3D .log): entry `k k M` then `inv(P_0) * P_k`, so `p_0 = P_k * p_k` (the first entry is "
+     << "* `trajectory.log` (Open3D .log): entry `k k M` then `inv(P_0) * P_k`, so `p_0 = P_k * p_k` (the first entry "
+        "is "
         "the identity).\n"
      << "* Fragments are fused with slightly wrong poses (simulated tracking drift), so, like real fused data, they "
         "are not perfectly rigid copies of the scene; the poses of the reference frames are exact.\n";
   if (!warnings.empty()) {
     md << "\n## Warnings\n\n";
-    for (const std::string& w : warnings) md << "* " << w << "\n";
+    for (const std::string& w : warnings)
+      md << "* " << w << "\n";
   }
-  if (!md) throw std::runtime_error("cannot write PROVENANCE.md in '" + o.out + "'");
+  if (!md)
+    throw std::runtime_error("cannot write PROVENANCE.md in '" + o.out + "'");
 }
 
-void printSequenceJson(const Options& o, const std::vector<RoomSummary>& rooms, const std::vector<std::string>& warnings,
-                       double seconds)
+void printSequenceJson(const Options& o, const std::vector<RoomSummary>& rooms,
+                       const std::vector<std::string>& warnings, double seconds)
 {
   const synth::SequenceParams& q = o.sequence_params;
   std::ostringstream j;
   j << std::setprecision(6);
-  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion << "\",\"mode\":\"sequence\",\"out\":\""
-    << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"scenes\":" << rooms.size() << ",\"fragments_per_sequence\":" << q.fragments
+  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion
+    << "\",\"mode\":\"sequence\",\"out\":\"" << jsonEscape(o.out) << "\",\"seed\":" << o.seed
+    << ",\"scenes\":" << rooms.size() << ",\"fragments_per_sequence\":" << q.fragments
     << ",\"frames_per_fragment\":" << q.frames_per_fragment << ",\"loops\":" << q.loops
     << ",\"pair_min_overlap\":" << q.pair_min_overlap << ",\"voxel\":" << q.base.fusion.voxel_size << ",\"rooms\":[";
   for (std::size_t i = 0; i < rooms.size(); ++i) {
     const RoomSummary& r = rooms[i];
-    j << (i ? "," : "") << "{\"scene\":" << r.scene << ",\"room_type\":\"" << r.room_type << "\",\"size\":[" << r.size.x() << ","
-      << r.size.y() << "," << r.size.z() << "],\"fragments\":" << r.fragments << ",\"points_mean\":" << r.points_mean
-      << ",\"points_min\":" << r.points_min << ",\"points_max\":" << r.points_max << ",\"consecutive_overlap\":{\"min\":"
-      << r.consecutive_min << ",\"median\":" << r.consecutive_median << ",\"max\":" << r.consecutive_max << "},\"pairs\":" << r.pairs
-      << ",\"loop_closures\":" << r.loop_closures << ",\"loop_closure_gap\":" << r.loop_closure_gap << ",\"frames\":{\"full\":"
-      << r.views.full << ",\"relaxed\":" << r.views.relaxed << ",\"failing\":" << r.views.failing << "},\"seconds\":" << r.seconds
-      << "}";
+    j << (i ? "," : "") << "{\"scene\":" << r.scene << ",\"room_type\":\"" << r.room_type << "\",\"size\":["
+      << r.size.x() << "," << r.size.y() << "," << r.size.z() << "],\"fragments\":" << r.fragments
+      << ",\"points_mean\":" << r.points_mean << ",\"points_min\":" << r.points_min
+      << ",\"points_max\":" << r.points_max << ",\"consecutive_overlap\":{\"min\":" << r.consecutive_min
+      << ",\"median\":" << r.consecutive_median << ",\"max\":" << r.consecutive_max << "},\"pairs\":" << r.pairs
+      << ",\"loop_closures\":" << r.loop_closures << ",\"loop_closure_gap\":" << r.loop_closure_gap
+      << ",\"frames\":{\"full\":" << r.views.full << ",\"relaxed\":" << r.views.relaxed
+      << ",\"failing\":" << r.views.failing << "},\"seconds\":" << r.seconds << "}";
   }
   j << "],\"seconds\":{\"total\":" << seconds << "},\"warnings\":[";
-  for (std::size_t w = 0; w < warnings.size(); ++w) j << (w ? "," : "") << "\"" << jsonEscape(warnings[w]) << "\"";
+  for (std::size_t w = 0; w < warnings.size(); ++w)
+    j << (w ? "," : "") << "\"" << jsonEscape(warnings[w]) << "\"";
   j << "]}";
   std::cout << j.str() << std::endl;
 }
@@ -649,49 +759,62 @@ CountStats viewCounts(const std::vector<synth::Fragment>& views)
 {
   CountStats c;
   std::vector<std::size_t> n;
-  for (const synth::Fragment& f : views) n.push_back(f.points.size());
-  if (n.empty()) return c;
+  for (const synth::Fragment& f : views)
+    n.push_back(f.points.size());
+  if (n.empty())
+    return c;
   std::sort(n.begin(), n.end());
   c.min = n.front();
   c.median = n[n.size() / 2];
   c.max = n.back();
-  for (std::size_t k : n) c.total += k;
+  for (std::size_t k : n)
+    c.total += k;
   return c;
 }
 
-void writeObjectProvenance(const Options& o, const synth::ObjectScanDataset& d, const std::string& command, double seconds)
+void writeObjectProvenance(const Options& o, const synth::ObjectScanDataset& d, const std::string& command,
+                           double seconds)
 {
   const synth::ObjectScanParams& q = o.object_params;
   const CountStats c = viewCounts(d.views);
   std::ofstream md(fs::path(o.out) / "PROVENANCE.md");
   md << "# Synthetic object scans (pcl_dgr_synth --objects)\n\n"
      << "**What this is.** Small statue-like objects (compounds of ellipsoids, cylinders and boxes: a body with "
-        "attached head, limbs, handles and protrusions, half of them on a plinth or turntable disc), each scanned from a "
-        "ring of views as single-view range scans by a virtual Kinect-v1-like depth camera (ray casting with axial/lateral "
+        "attached head, limbs, handles and protrusions, half of them on a plinth or turntable disc), each scanned from "
+        "a "
+        "ring of views as single-view range scans by a virtual Kinect-v1-like depth camera (ray casting with "
+        "axial/lateral "
         "noise, disparity quantisation, projector shadows, dropout). The objects are built and scanned with a largest "
-        "extent of " << q.build_size << " m (the sensor model's working range), then every coordinate is scaled to the "
+        "extent of "
+     << q.build_size
+     << " m (the sensor model's working range), then every coordinate is scaled to the "
         "object's drawn size, so noise and spacing scale along. Nothing here is real sensor data. See "
         "docs/synthetic_data.md, \"Object scans\".\n\n"
-     << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << ", object scans " << synth::kObjectScanVersion << "\n"
+     << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << ", object scans " << synth::kObjectScanVersion
+     << "\n"
      << "* command: `" << command << "`\n"
      << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads)\n"
      << "* objects: " << d.objects.size() << ", views: " << d.views.size() << ", pairs: " << d.pairs.size()
      << ", points per view: median " << c.median << " [min " << c.min << ", max " << c.max << "]\n"
-     << "* median point spacing at build scale: " << std::setprecision(4) << d.spacing_build * 1000 << " mm, overlap "
-        "threshold " << d.threshold_build * 1000 << " mm (x the object's scale at output scale)\n" << std::setprecision(6)
-     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s (objects " << d.seconds_objects << ", views "
-     << d.seconds_views << ", pairs " << d.seconds_pairs << ")\n\n" << std::defaultfloat << std::setprecision(6)
-     << "## Parameters\n\n"
+     << "* median point spacing at build scale: " << std::setprecision(4) << d.spacing_build * 1000
+     << " mm, overlap "
+        "threshold "
+     << d.threshold_build * 1000 << " mm (x the object's scale at output scale)\n"
+     << std::setprecision(6) << "* time: " << std::fixed << std::setprecision(1) << seconds << " s (objects "
+     << d.seconds_objects << ", views " << d.seconds_views << ", pairs " << d.seconds_pairs << ")\n\n"
+     << std::defaultfloat << std::setprecision(6) << "## Parameters\n\n"
      << "| parameter | value |\n|---|---|\n"
      << "| objects | " << q.num_objects << " |\n"
-     << "| views per object | " << q.views_per_object << " (every " << 360.0 / q.views_per_object << " deg from a random start yaw) |\n"
+     << "| views per object | " << q.views_per_object << " (every " << 360.0 / q.views_per_object
+     << " deg from a random start yaw) |\n"
      << "| elevation | " << q.min_elevation_deg << " .. " << q.max_elevation_deg << " deg |\n"
      << "| image fill (largest extent / image height) | " << q.min_fill << " .. " << q.max_fill << " |\n"
      << "| object size (largest extent) | " << q.min_size << " .. " << q.max_size << " m, log-uniform |\n"
      << "| build size | " << q.build_size << " m |\n"
-     << "| frames per view | " << q.frames_per_view << (q.frames_per_view > 1 ? " (voxel-average fusion)" : " (raw range image)") << " |\n"
-     << "| depth image | " << q.camera.width << "x" << q.camera.height << ", fx=" << q.camera.fx << " fy=" << q.camera.fy
-     << " cx=" << q.camera.cx << " cy=" << q.camera.cy << " |\n"
+     << "| frames per view | " << q.frames_per_view
+     << (q.frames_per_view > 1 ? " (voxel-average fusion)" : " (raw range image)") << " |\n"
+     << "| depth image | " << q.camera.width << "x" << q.camera.height << ", fx=" << q.camera.fx
+     << " fy=" << q.camera.fy << " cx=" << q.camera.cx << " cy=" << q.camera.cy << " |\n"
      << "| noise / dropout | " << (q.noise ? "on" : "off") << " |\n"
      << "| clutter | ";
   if (q.clutter_objects > 0)
@@ -700,42 +823,51 @@ void writeObjectProvenance(const Options& o, const synth::ObjectScanDataset& d, 
   else
     md << "off";
   md << " |\n"
-     << "| overlap | [" << q.min_overlap << ", " << q.max_overlap << "], bins of about " << q.bin_width << ", threshold "
-     << q.overlap_threshold_spacings << " x median spacing |\n"
+     << "| overlap | [" << q.min_overlap << ", " << q.max_overlap << "], bins of about " << q.bin_width
+     << ", threshold " << q.overlap_threshold_spacings << " x median spacing |\n"
      << "| minimum points per view | " << q.min_points << " |\n\n"
-     << "## Objects\n\n| object | kind | parts | plinth/disc | size (m) | extent (m) | views (dropped) | spacing (mm) | "
+     << "## Objects\n\n| object | kind | parts | plinth/disc | size (m) | extent (m) | views (dropped) | spacing (mm) "
+        "| "
         "overlap threshold (mm) |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const synth::ScannedObject& ob : d.objects) {
     char line[512];
-    std::snprintf(line, sizeof(line), "| scene_%03d | %s | %d | %s | %.3f | %.3f x %.3f x %.3f | %d (%d) | %.3f | %.3f |\n",
-                  ob.scene.index, ob.kind.c_str(), ob.parts, ob.plinth ? "yes" : "no", ob.size, ob.extent.x(), ob.extent.y(),
+    std::snprintf(line, sizeof(line),
+                  "| scene_%03d | %s | %d | %s | %.3f | %.3f x %.3f x %.3f | %d (%d) | %.3f | %.3f |\n", ob.scene.index,
+                  ob.kind.c_str(), ob.parts, ob.plinth ? "yes" : "no", ob.size, ob.extent.x(), ob.extent.y(),
                   ob.extent.z(), ob.views, ob.dropped_views, ob.spacing * 1000, ob.overlap_threshold * 1000);
     md << line;
   }
   md << "\n## Overlap histogram\n\n| bin | pairs | candidates |\n|---|---|---|\n";
   for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
-    md << "| [" << std::setprecision(3) << d.bin_edges[b] << ", " << d.bin_edges[b + 1] << ") | " << d.pairs_per_bin[b] << " | "
-       << d.candidates_per_bin[b] << " |\n";
+    md << "| [" << std::setprecision(3) << d.bin_edges[b] << ", " << d.bin_edges[b + 1] << ") | " << d.pairs_per_bin[b]
+       << " | " << d.candidates_per_bin[b] << " |\n";
   md << std::setprecision(6) << "\n## Conventions\n\n"
      << "* Units: metres, at object scale. `scene_XXX` is an object, `frag_YYY` one view of it, in that view's camera "
         "frame (x right, y down, z forward); the `.info.txt` pose is camera -> object frame (object centred on the "
         "origin, z up).\n"
-     << "* `pairs.txt`: `src tgt` then the row-major 4x4 `T` with `p_tgt = T * p_src`, `T = inv(P_tgt) * P_src` from the "
+     << "* `pairs.txt`: `src tgt` then the row-major 4x4 `T` with `p_tgt = T * p_src`, `T = inv(P_tgt) * P_src` from "
+        "the "
         "exact view poses `P`.\n"
      << "* `overlaps.txt`: share of src points within the object's overlap threshold (table above: "
-     << q.overlap_threshold_spacings << " x the median spacing of all views, scaled with the object) of a tgt point after `T`.\n";
+     << q.overlap_threshold_spacings
+     << " x the median spacing of all views, scaled with the object) of a tgt point after `T`.\n";
   if (q.clutter_objects > 0)
     md << "* Objects in clutter: after an object's own views come its cluttered views (the object on a table among "
-       << q.clutter_objects << " others, seen from farther along a view's ray) and then its models (a view fused with its "
-       << q.model_views - 1 << " nearest ring neighbours, in that view's frame); every pair is a model -> a cluttered view, "
+       << q.clutter_objects
+       << " others, seen from farther along a view's ray) and then its models (a view fused with its "
+       << q.model_views - 1
+       << " nearest ring neighbours, in that view's frame); every pair is a model -> a cluttered view, "
           "and its overlap is that of the two object views it was chosen with.\n";
   if (o.unrelated > 0)
-    md << "* `unrelated.txt`: pairs of views of two different objects; `T` is a translation of 1000 m (no pose is right).\n";
+    md << "* `unrelated.txt`: pairs of views of two different objects; `T` is a translation of 1000 m (no pose is "
+          "right).\n";
   if (!d.warnings.empty()) {
     md << "\n## Warnings\n\n";
-    for (const std::string& w : d.warnings) md << "* " << w << "\n";
+    for (const std::string& w : d.warnings)
+      md << "* " << w << "\n";
   }
-  if (!md) throw std::runtime_error("cannot write PROVENANCE.md in '" + o.out + "'");
+  if (!md)
+    throw std::runtime_error("cannot write PROVENANCE.md in '" + o.out + "'");
 }
 
 void printObjectJson(const Options& o, const synth::ObjectScanDataset& d, double seconds)
@@ -743,25 +875,28 @@ void printObjectJson(const Options& o, const synth::ObjectScanDataset& d, double
   const CountStats c = viewCounts(d.views);
   std::ostringstream j;
   j << std::setprecision(6);
-  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion << "\",\"mode\":\"objects\",\"object_version\":\""
-    << synth::kObjectScanVersion << "\",\"out\":\"" << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"objects\":" << d.objects.size()
+  j << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion
+    << "\",\"mode\":\"objects\",\"object_version\":\"" << synth::kObjectScanVersion << "\",\"out\":\""
+    << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"objects\":" << d.objects.size()
     << ",\"views\":" << d.views.size() << ",\"pairs\":" << d.pairs.size() << ",\"points_total\":" << c.total
     << ",\"points_per_view\":{\"min\":" << c.min << ",\"median\":" << c.median << ",\"max\":" << c.max
-    << "},\"spacing_build\":" << d.spacing_build << ",\"threshold_build\":" << d.threshold_build << ",\"object_list\":[";
+    << "},\"spacing_build\":" << d.spacing_build << ",\"threshold_build\":" << d.threshold_build
+    << ",\"object_list\":[";
   for (std::size_t i = 0; i < d.objects.size(); ++i) {
     const synth::ScannedObject& ob = d.objects[i];
     j << (i ? "," : "") << "{\"scene\":" << ob.scene.index << ",\"kind\":\"" << ob.kind << "\",\"parts\":" << ob.parts
       << ",\"size\":" << ob.size << ",\"views\":" << ob.views << ",\"cluttered_views\":" << ob.cluttered_views
-      << ",\"dropped_views\":" << ob.dropped_views
-      << ",\"spacing\":" << ob.spacing << ",\"overlap_threshold\":" << ob.overlap_threshold << "}";
+      << ",\"dropped_views\":" << ob.dropped_views << ",\"spacing\":" << ob.spacing
+      << ",\"overlap_threshold\":" << ob.overlap_threshold << "}";
   }
   j << "],\"bins\":[";
   for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
-    j << (b ? "," : "") << "{\"lo\":" << d.bin_edges[b] << ",\"hi\":" << d.bin_edges[b + 1] << ",\"pairs\":" << d.pairs_per_bin[b]
-      << ",\"candidates\":" << d.candidates_per_bin[b] << "}";
-  j << "],\"seconds\":{\"total\":" << seconds << ",\"objects\":" << d.seconds_objects << ",\"views\":" << d.seconds_views
-    << ",\"pairs\":" << d.seconds_pairs << "},\"warnings\":[";
-  for (std::size_t w = 0; w < d.warnings.size(); ++w) j << (w ? "," : "") << "\"" << jsonEscape(d.warnings[w]) << "\"";
+    j << (b ? "," : "") << "{\"lo\":" << d.bin_edges[b] << ",\"hi\":" << d.bin_edges[b + 1]
+      << ",\"pairs\":" << d.pairs_per_bin[b] << ",\"candidates\":" << d.candidates_per_bin[b] << "}";
+  j << "],\"seconds\":{\"total\":" << seconds << ",\"objects\":" << d.seconds_objects
+    << ",\"views\":" << d.seconds_views << ",\"pairs\":" << d.seconds_pairs << "},\"warnings\":[";
+  for (std::size_t w = 0; w < d.warnings.size(); ++w)
+    j << (w ? "," : "") << "\"" << jsonEscape(d.warnings[w]) << "\"";
   j << "]}";
   std::cout << j.str() << std::endl;
 }
@@ -776,8 +911,10 @@ void runObjects(const Options& o, const std::string& command)
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   writeFragmentsAndPairs(o, d.views, d.pairs, d.objects.size());
   writeObjectProvenance(o, d, command, seconds);
-  for (const std::string& w : d.warnings) std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
-  if (o.json) printObjectJson(o, d, seconds);
+  for (const std::string& w : d.warnings)
+    std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
+  if (o.json)
+    printObjectJson(o, d, seconds);
   else
     std::cerr << "pcl_dgr_synth: " << d.objects.size() << " objects, " << d.views.size() << " views, " << d.pairs.size()
               << " pairs in " << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
@@ -805,8 +942,10 @@ void runSequences(const Options& o, const std::string& command)
   progress.finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   writeSequenceProvenance(o, rooms, warnings, command, seconds);
-  for (const std::string& w : warnings) std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
-  if (o.json) printSequenceJson(o, rooms, warnings, seconds);
+  for (const std::string& w : warnings)
+    std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
+  if (o.json)
+    printSequenceJson(o, rooms, warnings, seconds);
   else {
     std::size_t pairs = 0;
     int closures = 0;
@@ -814,9 +953,9 @@ void runSequences(const Options& o, const std::string& command)
       pairs += r.pairs;
       closures += r.loop_closures;
     }
-    std::cerr << "pcl_dgr_synth: " << rooms.size() << " sequences of " << o.sequence_params.fragments << " fragments, " << pairs
-              << " gt.log pairs (" << closures << " loop closures) in " << std::fixed << std::setprecision(1) << seconds
-              << " s -> " << o.out << "\n";
+    std::cerr << "pcl_dgr_synth: " << rooms.size() << " sequences of " << o.sequence_params.fragments << " fragments, "
+              << pairs << " gt.log pairs (" << closures << " loop closures) in " << std::fixed << std::setprecision(1)
+              << seconds << " s -> " << o.out << "\n";
   }
 }
 
@@ -839,7 +978,8 @@ int main(int argc, char** argv)
     return 2;
   }
   std::string command = "pcl_dgr_synth";
-  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  for (int i = 1; i < argc; ++i)
+    command += std::string(" ") + argv[i];
   try {
     fs::create_directories(o.out);
     if (o.sequence) {
@@ -856,11 +996,13 @@ int main(int argc, char** argv)
     progress.finish();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     writeOutputs(o, d, command, seconds);
-    for (const std::string& w : d.warnings) std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
-    if (o.json) printJson(o, d, seconds);
+    for (const std::string& w : d.warnings)
+      std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
+    if (o.json)
+      printJson(o, d, seconds);
     else
-      std::cerr << "pcl_dgr_synth: " << d.fragments.size() << " fragments, " << d.pairs.size() << " pairs in " << std::fixed
-                << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
+      std::cerr << "pcl_dgr_synth: " << d.fragments.size() << " fragments, " << d.pairs.size() << " pairs in "
+                << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
   } catch (const std::exception& e) {
     std::cerr << "pcl_dgr_synth: error: " << e.what() << "\n";
     return 1;

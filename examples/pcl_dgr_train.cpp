@@ -92,10 +92,35 @@ int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_train", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "json", "resume", "balanced-bce"},
-                    {"out", "synthetic-pairs", "synthetic-scenes", "synthetic-seed", "pairs", "pairs-scale", "init", "3dmatch",
-                     "gt-log", "scan-crops", "cache", "validation-pairs", "validation-rotations", "validation-synthetic", "validation-cache",
-                     "preset", "architecture", "epochs", "steps-per-epoch", "batch", "optimizer", "lr", "lr-decay", "procrustes-weight",
-                     "max-correspondences", "bn-recalibration", "voxel", "seed", "threads"});
+                    {"out",
+                     "synthetic-pairs",
+                     "synthetic-scenes",
+                     "synthetic-seed",
+                     "pairs",
+                     "pairs-scale",
+                     "init",
+                     "3dmatch",
+                     "gt-log",
+                     "scan-crops",
+                     "cache",
+                     "validation-pairs",
+                     "validation-rotations",
+                     "validation-synthetic",
+                     "validation-cache",
+                     "preset",
+                     "architecture",
+                     "epochs",
+                     "steps-per-epoch",
+                     "batch",
+                     "optimizer",
+                     "lr",
+                     "lr-decay",
+                     "procrustes-weight",
+                     "max-correspondences",
+                     "bn-recalibration",
+                     "voxel",
+                     "seed",
+                     "threads"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -167,7 +192,8 @@ int main(int argc, char** argv)
         const pcl_dgr::synth::Dataset data = pcl_dgr::synth::generateDataset(
             sp, synth_seed, [&](const std::string& stage, std::size_t done, std::size_t total) {
               if (stage == "fragments")
-                bar.update(done * 1 / std::max<std::size_t>(total, 1), stage + " " + std::to_string(done) + "/" + std::to_string(total));
+                bar.update(done * 1 / std::max<std::size_t>(total, 1),
+                           stage + " " + std::to_string(done) + "/" + std::to_string(total));
             });
         bar.finish();
         std::cerr << "synthetic: " << data.fragments.size() << " fragments, " << data.pairs.size() << " pairs in "
@@ -191,7 +217,9 @@ int main(int argc, char** argv)
         auto sets = train::buildFromPairs(list, fe, scale, [&](std::size_t d, std::size_t) { pbar.update(d); });
         pbar.finish();
         training.insert(training.end(), sets.begin(), sets.end());
-        sources.push_back(f + (auto_scale ? " (scale read off each pair)" : scale != 1.0 ? " (x" + fixed(scale, 2) + ")" : ""));
+        sources.push_back(f + (auto_scale     ? " (scale read off each pair)"
+                               : scale != 1.0 ? " (x" + fixed(scale, 2) + ")"
+                                              : ""));
       }
       const auto dirs = allValues(argc, argv, "3dmatch"), logs = allValues(argc, argv, "gt-log");
       if (dirs.size() != logs.size())
@@ -221,7 +249,8 @@ int main(int argc, char** argv)
     const int val_rotations = static_cast<int>(args.getInt("validation-rotations", 3));
     for (const auto& f : allValues(argc, argv, "validation-pairs")) {
       const double scale = args.get("pairs-scale") == "auto" ? train::kAutomaticScale : 1.0;
-      auto sets = train::rotatedCopies(train::buildFromPairs(pcl_dgr::io::readPairList(f), fe, scale), val_rotations, 1234, true);
+      auto sets = train::rotatedCopies(train::buildFromPairs(pcl_dgr::io::readPairList(f), fe, scale), val_rotations,
+                                       1234, true);
       validation.insert(validation.end(), sets.begin(), sets.end());
     }
     std::vector<train::CorrespondenceSet> validation_synth;
@@ -232,7 +261,8 @@ int main(int argc, char** argv)
       pcl_dgr::synth::DatasetParams sp;
       sp.num_pairs = static_cast<int>(args.getInt("validation-synthetic", 0));
       sp.num_scenes = std::max(2, sp.num_pairs / 20);
-      const auto data = pcl_dgr::synth::generateDataset(sp, static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1)) + 1000);
+      const auto data =
+          pcl_dgr::synth::generateDataset(sp, static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1)) + 1000);
       validation_synth = train::rotatedCopies(train::buildFromSynthetic(data, fe), 1, 4321, false);
       if (!val_cache.empty())
         train::saveCorrespondenceSets(val_cache, validation_synth, fe.signature());
@@ -241,9 +271,11 @@ int main(int argc, char** argv)
     double inliers = 0.0;
     for (const auto& s : training)
       inliers += s.inlierRatio(opt.inlier_radius_factor * opt.voxel_size);
-    std::cerr << "training pairs: " << training.size() << " (mean inlier ratio " << fixed(100 * inliers / training.size(), 1)
-              << " %), validation: " << validation.size() << " real, " << validation_synth.size() << " synthetic\n"
-              << "network: " << opt.architecture.toString() << " (" << opt.architecture.parameterCount() << " parameters)\n";
+    std::cerr << "training pairs: " << training.size() << " (mean inlier ratio "
+              << fixed(100 * inliers / training.size(), 1) << " %), validation: " << validation.size() << " real, "
+              << validation_synth.size() << " synthetic\n"
+              << "network: " << opt.architecture.toString() << " (" << opt.architecture.parameterCount()
+              << " parameters)\n";
 
     train::Trainer trainer(opt, std::move(training));
     const std::string ckpt = (out_dir / "checkpoint").string();
@@ -267,17 +299,18 @@ int main(int argc, char** argv)
     while (trainer.completedEpochs() < opt.epochs) {
       ProgressBar bar(1, "epoch " + std::to_string(trainer.completedEpochs() + 1) + "/" + std::to_string(opt.epochs));
       train::EpochReport r = trainer.runEpoch(validation, [&](int s, int steps, double loss) {
-        bar.update(static_cast<std::size_t>(s) * 1 / std::max(steps, 1), "step " + std::to_string(s) + "/" +
-                                                                             std::to_string(steps) + " loss " + fixed(loss, 4));
+        bar.update(static_cast<std::size_t>(s) * 1 / std::max(steps, 1),
+                   "step " + std::to_string(s) + "/" + std::to_string(steps) + " loss " + fixed(loss, 4));
       });
       bar.finish();
-      const train::Evaluation synth = validation_synth.empty() ? train::Evaluation{} : trainer.evaluate(validation_synth);
+      const train::Evaluation synth =
+          validation_synth.empty() ? train::Evaluation{} : trainer.evaluate(validation_synth);
       trainer.saveCheckpoint(ckpt);
       last_val = r.validation;
       last_synth = synth;
-      std::cerr << "epoch " << r.epoch << ": loss " << fixed(r.loss, 4) << " (bce " << fixed(r.bce, 4) << ", procrustes "
-                << fixed(r.procrustes, 3) << " on " << fixed(100 * r.procrustes_valid_fraction, 0) << " %), lr "
-                << r.learning_rate << ", " << fixed(r.seconds, 0) << " s";
+      std::cerr << "epoch " << r.epoch << ": loss " << fixed(r.loss, 4) << " (bce " << fixed(r.bce, 4)
+                << ", procrustes " << fixed(r.procrustes, 3) << " on " << fixed(100 * r.procrustes_valid_fraction, 0)
+                << " %), lr " << r.learning_rate << ", " << fixed(r.seconds, 0) << " s";
       if (r.validation.pairs)
         std::cerr << " | real val: AUC " << fixed(r.validation.classifier.auc, 3) << ", P/R@0.5 "
                   << fixed(r.validation.classifier.precision, 2) << "/" << fixed(r.validation.classifier.recall, 2)
@@ -290,8 +323,8 @@ int main(int argc, char** argv)
       log << r.epoch << ',' << r.learning_rate << ',' << r.steps << ',' << r.loss << ',' << r.bce << ',' << r.procrustes
           << ',' << r.procrustes_valid_fraction << ',' << r.seconds << ',' << r.validation.bce << ','
           << r.validation.classifier.precision << ',' << r.validation.classifier.recall << ','
-          << r.validation.classifier.auc << ',' << r.validation.procrustes_recall << ',' << r.validation.dgr_path_fraction
-          << ',' << synth.classifier.auc << ',' << synth.procrustes_recall << '\n';
+          << r.validation.classifier.auc << ',' << r.validation.procrustes_recall << ','
+          << r.validation.dgr_path_fraction << ',' << synth.classifier.auc << ',' << synth.procrustes_recall << '\n';
       log.flush();
     }
 
@@ -317,7 +350,8 @@ int main(int argc, char** argv)
       JsonObject o;
       o.str("model", model_path).num("seconds", total).num("epochs", opt.epochs);
       o.num("validation_auc", last_val.classifier.auc).num("validation_precision", last_val.classifier.precision);
-      o.num("validation_recall", last_val.classifier.recall).num("validation_procrustes_recall", last_val.procrustes_recall);
+      o.num("validation_recall", last_val.classifier.recall)
+          .num("validation_procrustes_recall", last_val.procrustes_recall);
       o.num("synthetic_validation_auc", last_synth.classifier.auc);
       std::cout << o.dump() << "\n";
     } else {

@@ -16,8 +16,8 @@ inline std::filesystem::path dataDir()
 {
   const std::filesystem::path dir(PCL_DGR_DATA_DIR);
   if (!std::filesystem::is_directory(dir))
-    FAIL("real test data not found at '" << dir.string()
-         << "': configure with -DPCL_DGR_DATA_DIR=<folder holding 3dmatch/, stanford_bunny/, ...>");
+    FAIL("real test data not found at '"
+         << dir.string() << "': configure with -DPCL_DGR_DATA_DIR=<folder holding 3dmatch/, stanford_bunny/, ...>");
   return dir;
 }
 

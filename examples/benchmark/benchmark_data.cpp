@@ -79,12 +79,14 @@ std::shared_ptr<const PreparedCloud> CloudCache::get(const std::string& path, co
     input = m;
   }
   auto t0 = std::chrono::steady_clock::now();
-  const pcl::Indices keep = front_end_.downsample ? pcl_dgr::frontend::voxelDownsampleIndices(*input, front_end_.voxel_size)
-                                                  : pcl_dgr::frontend::finiteIndices(*input);
+  const pcl::Indices keep = front_end_.downsample
+                                ? pcl_dgr::frontend::voxelDownsampleIndices(*input, front_end_.voxel_size)
+                                : pcl_dgr::frontend::finiteIndices(*input);
   pc->voxels = pcl::make_shared<Cloud>(*input, keep);
   pc->voxelize_seconds = secondsSince(t0);
   t0 = std::chrono::steady_clock::now();
-  pc->features = pcl_dgr::frontend::computeFpfh<pcl::PointXYZ>(pc->voxels, front_end_.fpfh(), &pc->valid, &pc->descriptors);
+  pc->features =
+      pcl_dgr::frontend::computeFpfh<pcl::PointXYZ>(pc->voxels, front_end_.fpfh(), &pc->valid, &pc->descriptors);
   pc->feature_seconds = secondsSince(t0);
   if (moved)
     return pc;

@@ -42,7 +42,8 @@ public:
   CloudCache(const pcl_dgr::frontend::FrontEndOptions& front_end, int feature_threads);
   /// The file under `motion`, applied to the raw points before voxelisation and features. Unmoved
   /// clouds are cached; moved ones are prepared anew on every call.
-  std::shared_ptr<const PreparedCloud> get(const std::string& path, const Eigen::Matrix4d& motion = Eigen::Matrix4d::Identity());
+  std::shared_ptr<const PreparedCloud> get(const std::string& path,
+                                           const Eigen::Matrix4d& motion = Eigen::Matrix4d::Identity());
   /// The scale of the file's points as read (frontend::measureCloudScale), cached.
   pcl_dgr::frontend::CloudScale scale(const std::string& path);
 
@@ -58,12 +59,12 @@ private:
 /// One benchmark problem: a pair under one seeded motion of the source.
 struct Problem {
   std::string pair_name;
-  int rotation = -1;              ///< -1: as given; k >= 0: the k-th seeded random motion
+  int rotation = -1; ///< -1: as given; k >= 0: the k-th seeded random motion
   std::string source_path, target_path;
   Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();       ///< applied to the source as read from its file
   Eigen::Matrix4d ground_truth = Eigen::Matrix4d::Identity(); ///< of the moved pair: T M^-1
-  double overlap = -1.0;          ///< when known (synthetic data), else -1
-  double voxel_size = 0.0;        ///< with --voxel auto: the pair's voxel read off its two files
+  double overlap = -1.0;                                      ///< when known (synthetic data), else -1
+  double voxel_size = 0.0; ///< with --voxel auto: the pair's voxel read off its two files
 };
 
 /// A seeded rigid motion: rotation uniform over SO(3), translation uniform in a cube of side 2 x

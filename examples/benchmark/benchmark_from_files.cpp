@@ -51,7 +51,8 @@ bool parseTransformation(const std::string& json, Eigen::Matrix4d& T, bool& conv
   confidence = c == std::string::npos ? -1.0 : std::stod(json.substr(c + 14));
   const auto p = json.find("\"path\": \"");
   path = p == std::string::npos ? "cli" : json.substr(p + 9, json.find('"', p + 9) - (p + 9));
-  unguided = json.find("(not used)\"") != std::string::npos || json.find("\"weighting\": \"none\"") != std::string::npos;
+  unguided =
+      json.find("(not used)\"") != std::string::npos || json.find("\"weighting\": \"none\"") != std::string::npos;
   return true;
 }
 
@@ -82,7 +83,8 @@ std::string fromFilesMethodSettings(const std::string& method)
 }
 
 std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const std::vector<std::string>& methods,
-                                    const FromFilesOptions& options, const std::function<void(const std::string&)>& progress)
+                                    const FromFilesOptions& options,
+                                    const std::function<void(const std::string&)>& progress)
 {
   namespace fs = std::filesystem;
   fs::create_directories(options.scratch_dir);
@@ -109,12 +111,11 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
       Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
       const auto t0 = Clock::now();
       if (method == "dgr_cli") {
-        const std::string cmd = shellQuoted(options.register_tool) + " " + shellQuoted(source_path) + " " + shellQuoted(pr.target_path) +
-                                " --json" +
-                                (options.voxel_size > 0.0 ? " --voxel " + std::to_string(options.voxel_size) : std::string()) +
-                                " --seed " +
-                                std::to_string(options.seed) + " --threads " + std::to_string(options.threads) +
-                                " 2>/dev/null";
+        const std::string cmd =
+            shellQuoted(options.register_tool) + " " + shellQuoted(source_path) + " " + shellQuoted(pr.target_path) +
+            " --json" + (options.voxel_size > 0.0 ? " --voxel " + std::to_string(options.voxel_size) : std::string()) +
+            " --seed " + std::to_string(options.seed) + " --threads " + std::to_string(options.threads) +
+            " 2>/dev/null";
         std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
         if (!pipe)
           throw std::runtime_error("cannot run " + options.register_tool);
@@ -130,8 +131,9 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
       } else if (method == "dgr") {
         const auto src = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(source_path);
         const auto tgt = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pr.target_path);
-        pcl_dgr::DGRParameters params = options.voxel_size > 0.0 ? pcl_dgr::DGRParameters::forVoxelSize(options.voxel_size)
-                                                                 : pcl_dgr::DGRParameters::automatic();
+        pcl_dgr::DGRParameters params = options.voxel_size > 0.0
+                                            ? pcl_dgr::DGRParameters::forVoxelSize(options.voxel_size)
+                                            : pcl_dgr::DGRParameters::automatic();
         params.seed = options.seed;
         params.num_threads = options.threads;
         pcl::DGRRegistration<pcl::PointXYZ> dgr(params);
@@ -151,19 +153,17 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
           if (s.first != "total")
             row.timings.add(s.first, s.second);
       } else if (method.rfind("o3d_", 0) == 0) {
-        row.converged = runOpen3dFromFiles(method, source_path, pr.target_path, voxel, options.seed,
-                                           options.threads, T, row.timings);
+        row.converged = runOpen3dFromFiles(method, source_path, pr.target_path, voxel, options.seed, options.threads, T,
+                                           row.timings);
         row.seconds = since(t0);
         row.path = method == "o3d_fgr" ? "fgr" : "ransac";
       } else {
-        throw std::invalid_argument("method '" + method + "' has no from-files mode (" +
-                                    [] {
-                                      std::string all;
-                                      for (const auto& n : fromFilesMethodNames())
-                                        all += (all.empty() ? "" : ", ") + n;
-                                      return all;
-                                    }() +
-                                    ")");
+        throw std::invalid_argument("method '" + method + "' has no from-files mode (" + [] {
+          std::string all;
+          for (const auto& n : fromFilesMethodNames())
+            all += (all.empty() ? "" : ", ") + n;
+          return all;
+        }() + ")");
       }
       row.timings.add("wall_from_files", row.seconds);
       const Eigen::Matrix4d estimate = T * pr.motion, truth = pr.ground_truth * pr.motion;

@@ -19,8 +19,8 @@ std::vector<std::string> fromFilesMethodNames();
 std::string fromFilesMethodSettings(const std::string& method);
 
 struct FromFilesOptions {
-  std::string register_tool;  ///< path of pcl_dgr_register
-  std::string scratch_dir;    ///< where moved sources are written (not timed)
+  std::string register_tool; ///< path of pcl_dgr_register
+  std::string scratch_dir;   ///< where moved sources are written (not timed)
   int threads = 1;
   double voxel_size = 0.05;
   std::uint64_t seed = 0;
@@ -30,6 +30,7 @@ struct FromFilesOptions {
 /// Runs every method on every problem, one after the other (wall times must not overlap).
 /// @param progress called after each (problem, method)
 std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const std::vector<std::string>& methods,
-                                    const FromFilesOptions& options, const std::function<void(const std::string&)>& progress);
+                                    const FromFilesOptions& options,
+                                    const std::function<void(const std::string&)>& progress);
 
 } // namespace pcl_dgr_bench

@@ -35,8 +35,8 @@ public:
   {
     const pcl_dgr::DGRParameters p = parameters(0.05);
     std::ostringstream s;
-    s << "pcl::DGRRegistration, weighting " << weightingName() << (model_path_.empty() ? "" : " (" + model_path_ + ")") << ", safeguard "
-      << (p.use_safeguard ? pcl_dgr::toString(p.safeguard_method) : "off") << ", refinement "
+    s << "pcl::DGRRegistration, weighting " << weightingName() << (model_path_.empty() ? "" : " (" + model_path_ + ")")
+      << ", safeguard " << (p.use_safeguard ? pcl_dgr::toString(p.safeguard_method) : "off") << ", refinement "
       << (p.use_refinement ? pcl_dgr::core::toString(p.refinement.solver) : "off") << ", ICP "
       << (p.use_icp ? "on" : "off");
     for (const auto& kv : overrides_)
@@ -214,8 +214,8 @@ public:
   {
     MethodOutput out;
     const auto t0 = Clock::now();
-    const pcl_dgr::frontend::FeatureMatches m =
-        pcl_dgr::frontend::matchFeatures(in.source.descriptors, in.target.descriptors, &in.source.valid, &in.target.valid);
+    const pcl_dgr::frontend::FeatureMatches m = pcl_dgr::frontend::matchFeatures(
+        in.source.descriptors, in.target.descriptors, &in.source.valid, &in.target.valid);
     auto corr = pcl::make_shared<pcl::Correspondences>();
     for (std::size_t k = 0; k < m.size(); ++k)
       corr->emplace_back(m.source[k], m.target[k], m.squared_distance[k]);
@@ -243,24 +243,33 @@ public:
 
 std::vector<std::string> methodNames()
 {
-  return {"dgr",        "dgr_no_safeguard", "dgr_uniform",     "dgr_icp",        "dgr_no_icp", "dgr_oracle",
-          "dgr_sg_uniform", "dgr_sg_prerejective", "pcl_prerejective", "pcl_ransac", "o3d_ransac_100k", "o3d_ransac_1m",
+  return {"dgr",
+          "dgr_no_safeguard",
+          "dgr_uniform",
+          "dgr_icp",
+          "dgr_no_icp",
+          "dgr_oracle",
+          "dgr_sg_uniform",
+          "dgr_sg_prerejective",
+          "pcl_prerejective",
+          "pcl_ransac",
+          "o3d_ransac_100k",
+          "o3d_ransac_1m",
           "o3d_fgr"};
 }
 
 std::vector<std::string> defaultMethodNames()
 {
   // ICP is part of the default pipeline, so the "+ ICP" variant is "dgr" itself; dgr_no_icp shows what ICP adds.
-  std::vector<std::string> names = {"dgr", "dgr_sg_uniform", "dgr_no_safeguard", "dgr_uniform", "dgr_no_icp",
-                                    "pcl_prerejective", "pcl_ransac"};
+  std::vector<std::string> names = {"dgr",        "dgr_sg_uniform",   "dgr_no_safeguard", "dgr_uniform",
+                                    "dgr_no_icp", "pcl_prerejective", "pcl_ransac"};
   if (open3dAvailable())
     for (const char* n : {"o3d_ransac_100k", "o3d_ransac_1m", "o3d_fgr"})
       names.push_back(n);
   return names;
 }
 
-std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path,
-                                   const ParameterOverrides& o)
+std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path, const ParameterOverrides& o)
 {
   if (name == "dgr")
     return std::make_unique<DgrMethod>(name, DgrVariant::Full, model_path, o);
@@ -284,7 +293,8 @@ std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& m
     return std::make_unique<PclRansacMethod>();
   if (name.rfind("o3d_", 0) == 0) {
     if (!open3dAvailable())
-      throw std::invalid_argument("method '" + name + "' needs Open3D, which this build does not have "
+      throw std::invalid_argument("method '" + name +
+                                  "' needs Open3D, which this build does not have "
                                   "(install libopen3d-dev and reconfigure)");
     return makeOpen3dMethod(name);
   }

@@ -15,7 +15,7 @@ namespace pcl_dgr_bench {
 struct MethodInput {
   const PreparedCloud& source;
   const PreparedCloud& target;
-  Cloud::ConstPtr moved_source;  ///< source voxels under the problem's motion (same order as features)
+  Cloud::ConstPtr moved_source; ///< source voxels under the problem's motion (same order as features)
   const Problem& problem;
   double voxel_size;
   std::uint64_t seed;
@@ -25,11 +25,11 @@ struct MethodInput {
 struct MethodOutput {
   Eigen::Matrix4d transform = Eigen::Matrix4d::Identity();
   bool converged = false;
-  std::string path;                       ///< DGR: dgr/safeguard/none; peers: their name
-  bool unguided = false;                  ///< DGR: the safeguard ran without the network's weights
-  double voxels_across = 0.0;             ///< DGR: the smaller cloud's size in voxels (the network's gate)
-  pcl_dgr::core::StageTimings timings;    ///< per stage, features excluded (they are shared)
-  double seconds = 0.0;                   ///< wall time of the method, features excluded
+  std::string path;                    ///< DGR: dgr/safeguard/none; peers: their name
+  bool unguided = false;               ///< DGR: the safeguard ran without the network's weights
+  double voxels_across = 0.0;          ///< DGR: the smaller cloud's size in voxels (the network's gate)
+  pcl_dgr::core::StageTimings timings; ///< per stage, features excluded (they are shared)
+  double seconds = 0.0;                ///< wall time of the method, features excluded
   /// DGR with the network: phi(w) of every putative correspondence and its ground-truth label
   /// (||T* x - y|| < 4 v, the training label), for the classifier's precision, recall and ROC.
   std::vector<float> scores;

@@ -20,7 +20,8 @@ namespace reg = open3d::pipelines::registration;
 using Clock = std::chrono::steady_clock;
 
 // Points with a valid descriptor, and their descriptors in Open3D's column-per-point layout.
-void toOpen3d(const Cloud& cloud, const PreparedCloud& prepared, open3d::geometry::PointCloud& points, reg::Feature& feature)
+void toOpen3d(const Cloud& cloud, const PreparedCloud& prepared, open3d::geometry::PointCloud& points,
+              reg::Feature& feature)
 {
   std::size_t n = 0;
   for (char v : prepared.valid)
@@ -44,15 +45,15 @@ class Open3dMethod : public Method {
 public:
   Open3dMethod(std::string name, int max_iterations, bool fgr)
       : name_(std::move(name)), max_iterations_(max_iterations), fgr_(fgr)
-  {
-  }
+  {}
   std::string name() const override { return name_; }
   std::string settings() const override
   {
     if (fgr_)
       return "Open3D FastGlobalRegistrationBasedOnFeatureMatching, tutorial settings (max distance 0.5 voxels)";
     return "Open3D RegistrationRANSACBasedOnFeatureMatching, tutorial settings: mutual filter, 1.5 voxels, n = 3, "
-           "edge 0.9 + distance checkers, " + std::to_string(max_iterations_) + " iterations, confidence 0.999";
+           "edge 0.9 + distance checkers, " +
+           std::to_string(max_iterations_) + " iterations, confidence 0.999";
   }
   bool usesGlobalRandomState() const override { return true; }
   MethodOutput run(const MethodInput& in) const override
@@ -66,8 +67,8 @@ public:
     const auto t0 = Clock::now();
     reg::RegistrationResult r;
     if (fgr_) {
-      r = reg::FastGlobalRegistrationBasedOnFeatureMatching(src, tgt, fs, ft,
-                                                            reg::FastGlobalRegistrationOption(1.4, false, true, 0.5 * in.voxel_size));
+      r = reg::FastGlobalRegistrationBasedOnFeatureMatching(
+          src, tgt, fs, ft, reg::FastGlobalRegistrationOption(1.4, false, true, 0.5 * in.voxel_size));
     } else {
       const double dist = 1.5 * in.voxel_size;
       reg::CorrespondenceCheckerBasedOnEdgeLength edge(0.9);
@@ -125,16 +126,17 @@ bool runOpen3dFromFiles(const std::string& name, const std::string& source_path,
   open3d::utility::random::Seed(static_cast<int>(seed));
   reg::RegistrationResult r;
   if (name == "o3d_fgr") {
-    r = reg::FastGlobalRegistrationBasedOnFeatureMatching(*s.first, *g.first, *s.second, *g.second,
-                                                          reg::FastGlobalRegistrationOption(1.4, false, true, 0.5 * voxel_size));
+    r = reg::FastGlobalRegistrationBasedOnFeatureMatching(
+        *s.first, *g.first, *s.second, *g.second,
+        reg::FastGlobalRegistrationOption(1.4, false, true, 0.5 * voxel_size));
   } else {
     const double dist = 1.5 * voxel_size;
     reg::CorrespondenceCheckerBasedOnEdgeLength edge(0.9);
     reg::CorrespondenceCheckerBasedOnDistance distance(dist);
     std::vector<std::reference_wrapper<const reg::CorrespondenceChecker>> checkers = {edge, distance};
-    r = reg::RegistrationRANSACBasedOnFeatureMatching(*s.first, *g.first, *s.second, *g.second, true, dist,
-                                                      reg::TransformationEstimationPointToPoint(false), 3, checkers,
-                                                      reg::RANSACConvergenceCriteria(name == "o3d_ransac_1m" ? 1000000 : 100000, 0.999));
+    r = reg::RegistrationRANSACBasedOnFeatureMatching(
+        *s.first, *g.first, *s.second, *g.second, true, dist, reg::TransformationEstimationPointToPoint(false), 3,
+        checkers, reg::RANSACConvergenceCriteria(name == "o3d_ransac_1m" ? 1000000 : 100000, 0.999));
   }
   lap("registration");
   transform = r.transformation_;

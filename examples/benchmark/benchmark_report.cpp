@@ -119,7 +119,8 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
   out << ". TE and RE are means over successful pairs (the paper's protocol); medians are over all pairs. "
          "Times exclude the FPFH features, which every method shares and which are timed once per cloud; "
          "'incl. features' adds both clouds' feature time.\n\n";
-  out << "| method | pairs | recall | TE (cm) | RE (deg) | median TE (cm) | median RE (deg) | median time (s) | mean time (s) "
+  out << "| method | pairs | recall | TE (cm) | RE (deg) | median TE (cm) | median RE (deg) | median time (s) | mean "
+         "time (s) "
          "| median time incl. features (s) | DGR / safeguard path (of which unguided) |\n";
   out << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   out << std::fixed;
@@ -137,7 +138,8 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
   out << "\nWhat each method reported: converged poses, the share of them that are right (precision), right "
          "poses among all problems with the method's own convergence flag respected, right poses it did not "
          "trust, and wrong poses it reported as converged:\n\n| method | pairs | recall | converged | precision among "
-         "converged | right and converged | right, not converged | wrong, converged |\n|---|---|---|---|---|---|---|---|\n";
+         "converged | right and converged | right, not converged | wrong, converged "
+         "|\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& s : summaries)
     out << "| " << s.method << " | " << s.problems << " | " << std::setprecision(1) << 100.0 * s.recall << " % | "
         << s.converged << " | " << 100.0 * s.precision_converged << " % | " << 100.0 * s.recall_converged << " % | "
@@ -157,16 +159,17 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
     any_classifier = any_classifier || s.classifier.problems > 0;
   if (any_classifier) {
     out << "\nThe inlier network as a classifier (label: ||T* x - y|| < 4 voxels; scores phi(w), those below "
-           "tau tie at 0):\n\n| method | pairs | inlier ratio | precision @ " << std::setprecision(2)
-        << summaries.front().classifier.threshold << " | recall @ " << summaries.front().classifier.threshold
+           "tau tie at 0):\n\n| method | pairs | inlier ratio | precision @ "
+        << std::setprecision(2) << summaries.front().classifier.threshold << " | recall @ "
+        << summaries.front().classifier.threshold
         << " | ROC AUC (pooled) | ROC AUC (mean per pair) |\n|---|---|---|---|---|---|---|\n";
     for (const auto& s : summaries) {
       const auto& c = s.classifier;
       if (c.problems == 0)
         continue;
-      out << "| " << s.method << " | " << c.problems << " | " << std::setprecision(1) << 100.0 * c.inlier_ratio << " % | "
-          << 100.0 * c.precision << " % | " << 100.0 * c.recall << " % | " << std::setprecision(3) << c.pooled_auc
-          << " | " << c.mean_auc << " |\n";
+      out << "| " << s.method << " | " << c.problems << " | " << std::setprecision(1) << 100.0 * c.inlier_ratio
+          << " % | " << 100.0 * c.precision << " % | " << 100.0 * c.recall << " % | " << std::setprecision(3)
+          << c.pooled_auc << " | " << c.mean_auc << " |\n";
     }
   }
   out << "\nSettings:\n\n";
@@ -181,7 +184,8 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
     for (const auto& st : r.timings.stages)
       if (std::find(stage_names.begin(), stage_names.end(), st.first) == stage_names.end())
         stage_names.push_back(st.first);
-  out << "pair,rotation,overlap,voxel_size,method,converged,success,path,unguided,voxels_across,re_deg,te_m,time_s,feature_time_s,"
+  out << "pair,rotation,overlap,voxel_size,method,converged,success,path,unguided,voxels_across,re_deg,te_m,time_s,"
+         "feature_time_s,"
          "total_time_s,source_points,target_points,correspondences,gt_inliers,pose_inliers,confidence";
   for (const char* n : pcl_dgr::core::ConfidenceFeatures::names())
     out << ",conf_" << n;
@@ -190,10 +194,10 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
   out << "\n" << std::setprecision(9);
   for (const auto& r : rows) {
     out << r.pair << ',' << r.rotation << ',' << r.overlap << ',' << r.voxel_size << ',' << r.method << ','
-        << (r.converged ? 1 : 0) << ',' << (r.success ? 1 : 0) << ',' << r.path << ',' << (r.unguided ? 1 : 0) << ',' << r.voxels_across << ',' << r.re_deg << ',' << r.te_m
-        << ',' << r.seconds << ',' << r.feature_seconds << ',' << r.seconds + r.feature_seconds << ','
-        << r.source_points << ',' << r.target_points << ',' << r.correspondences << ',' << r.gt_inliers << ','
-        << r.pose_inliers << ',' << r.confidence;
+        << (r.converged ? 1 : 0) << ',' << (r.success ? 1 : 0) << ',' << r.path << ',' << (r.unguided ? 1 : 0) << ','
+        << r.voxels_across << ',' << r.re_deg << ',' << r.te_m << ',' << r.seconds << ',' << r.feature_seconds << ','
+        << r.seconds + r.feature_seconds << ',' << r.source_points << ',' << r.target_points << ',' << r.correspondences
+        << ',' << r.gt_inliers << ',' << r.pose_inliers << ',' << r.confidence;
     for (double v : r.confidence_features.values())
       out << ',' << v;
     for (const auto& n : stage_names)
@@ -202,7 +206,8 @@ void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows)
   }
 }
 
-pcl_dgr::core::ConfidenceModel fitConfidence(const std::vector<ResultRow>& rows, const std::string& method, std::ostream& out)
+pcl_dgr::core::ConfidenceModel fitConfidence(const std::vector<ResultRow>& rows, const std::string& method,
+                                             std::ostream& out)
 {
   std::vector<std::array<double, pcl_dgr::core::ConfidenceFeatures::kCount>> x;
   std::vector<char> y;

@@ -44,8 +44,8 @@ Open3dMultiwayResult runOpen3dMultiway(const std::vector<std::string>& files, do
       std::vector<std::reference_wrapper<const reg::CorrespondenceChecker>> checkers = {edge, distance};
       // Source t onto target s: p_s = T p_t, an edge (t -> s) in Open3D's convention.
       const reg::RegistrationResult r = reg::RegistrationRANSACBasedOnFeatureMatching(
-          *down[t], *down[s], *features[t], *features[s], true, dist, reg::TransformationEstimationPointToPoint(false), 3,
-          checkers, reg::RANSACConvergenceCriteria(iterations, 0.999));
+          *down[t], *down[s], *features[t], *features[s], true, dist, reg::TransformationEstimationPointToPoint(false),
+          3, checkers, reg::RANSACConvergenceCriteria(iterations, 0.999));
       if (r.transformation_.isIdentity(1e-12))
         continue;
       const Eigen::Matrix6d information =
@@ -64,8 +64,8 @@ Open3dMultiwayResult runOpen3dMultiway(const std::vector<std::string>& files, do
     graph.nodes_[k].pose_ = odometry[k];
   const int edges_before = static_cast<int>(graph.edges_.size());
   reg::GlobalOptimizationOption option(1.4 * voxel, 0.25, 5.0, 0);
-  reg::GlobalOptimization(graph, reg::GlobalOptimizationLevenbergMarquardt(), reg::GlobalOptimizationConvergenceCriteria(),
-                          option);
+  reg::GlobalOptimization(graph, reg::GlobalOptimizationLevenbergMarquardt(),
+                          reg::GlobalOptimizationConvergenceCriteria(), option);
 
   Open3dMultiwayResult out;
   out.edges = edges_before;

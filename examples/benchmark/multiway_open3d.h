@@ -13,7 +13,7 @@ struct Open3dMultiwayResult {
   std::vector<Eigen::Matrix4d> poses; ///< p_0 = T_k p_k
   std::vector<char> placed;
   int edges = 0, pruned = 0;
-  double seconds = 0.0;               ///< reading included
+  double seconds = 0.0; ///< reading included
 };
 
 /// Whether the benchmark was built with Open3D.

@@ -227,8 +227,7 @@ public:
   ProgressBar(std::size_t total, std::string label, bool enabled = true)
       : total_(total), label_(std::move(label)), enabled_(enabled && isatty(fileno(stderr))),
         start_(std::chrono::steady_clock::now())
-  {
-  }
+  {}
   ~ProgressBar() { finish(); }
   void update(std::size_t done, const std::string& note = "")
   {

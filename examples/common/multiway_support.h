@@ -67,9 +67,9 @@ inline void fragmentColour(std::size_t k, std::uint8_t& r, std::uint8_t& g, std:
 
 /// The placed fragments in the frame of the first, coloured per fragment, one point per voxel.
 template <typename PointT>
-pcl::PointCloud<pcl::PointXYZRGB>::Ptr fuseFragments(const std::vector<typename pcl::PointCloud<PointT>::Ptr>& fragments,
-                                                     const std::vector<Eigen::Matrix4d>& poses,
-                                                     const std::vector<char>& placed, double voxel)
+pcl::PointCloud<pcl::PointXYZRGB>::Ptr
+fuseFragments(const std::vector<typename pcl::PointCloud<PointT>::Ptr>& fragments,
+              const std::vector<Eigen::Matrix4d>& poses, const std::vector<char>& placed, double voxel)
 {
   pcl::PointCloud<pcl::PointXYZRGB> all;
   for (std::size_t k = 0; k < fragments.size(); ++k) {
@@ -125,8 +125,8 @@ inline std::vector<int> gtLogIds(const std::vector<std::string>& files)
 
 /// Relative pose error of every gt.log entry whose two fragments are among `files`
 /// (T_ij maps j into i; the estimate is T_i^{-1} T_j).
-inline std::vector<PairError> relativeErrors(const std::vector<std::string>& files, const std::vector<Eigen::Matrix4d>& poses,
-                                             const std::vector<char>& placed,
+inline std::vector<PairError> relativeErrors(const std::vector<std::string>& files,
+                                             const std::vector<Eigen::Matrix4d>& poses, const std::vector<char>& placed,
                                              const std::vector<pcl_dgr::io::GtLogEntry>& gt_log)
 {
   const std::vector<int> ids = gtLogIds(files);

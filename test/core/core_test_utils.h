@@ -81,7 +81,8 @@ inline Problem makeProblem(int n, const pcl_dgr::core::RigidTransform& T, double
     const bool outlier = rng.uniform() < outlier_ratio;
     p.inlier[i] = outlier ? 0 : 1;
     if (outlier)
-      p.target.col(i) = T.apply(Eigen::Vector3d(extent * rng.uniform(), extent * rng.uniform(), extent * rng.uniform()));
+      p.target.col(i) =
+          T.apply(Eigen::Vector3d(extent * rng.uniform(), extent * rng.uniform(), extent * rng.uniform()));
     else
       p.target.col(i) = T.apply(x) + noise * Eigen::Vector3d(gaussian(rng), gaussian(rng), gaussian(rng));
   }

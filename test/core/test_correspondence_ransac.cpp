@@ -65,7 +65,8 @@ TEST_CASE("correspondence RANSAC is deterministic per seed and independent of th
   CHECK(other.transform.matrix() != one.transform.matrix()); // a different seed samples differently
 }
 
-TEST_CASE("correspondence RANSAC pre-tests hypotheses on large sets: same pose, less scoring, thread-free", "[ransac][determinism]")
+TEST_CASE("correspondence RANSAC pre-tests hypotheses on large sets: same pose, less scoring, thread-free",
+          "[ransac][determinism]")
 {
   CounterRng rng(53, 0);
   const RigidTransform truth = pcl_dgr_test::randomTransform(rng, M_PI, 2.0);
@@ -89,7 +90,8 @@ TEST_CASE("correspondence RANSAC pre-tests hypotheses on large sets: same pose, 
   CHECK(rotationErrorDeg(one.transform.rotation, truth.rotation) < 2.0);
   CHECK(translationError(one.transform.translation, truth.translation) < 0.05);
   CHECK(one.num_inliers >= 0.98 * full.num_inliers);
-  INFO("scored " << one.hypotheses_scored << " of " << one.hypotheses_generated << " (full: " << full.hypotheses_scored << ")");
+  INFO("scored " << one.hypotheses_scored << " of " << one.hypotheses_generated << " (full: " << full.hypotheses_scored
+                 << ")");
 }
 
 TEST_CASE("correspondence RANSAC reports failure on unusable input", "[ransac][bad-input]")

@@ -58,7 +58,8 @@ TEST_CASE("radius grid finds the exact nearest neighbour within the radius", "[i
   if (!with_far_outlier)
     CHECK(order[298] == 6);
   auto cellOf = [](const Eigen::Vector3d& p) {
-    return std::array<long, 3>{long(std::floor(p.x() / 0.05)), long(std::floor(p.y() / 0.05)), long(std::floor(p.z() / 0.05))};
+    return std::array<long, 3>{long(std::floor(p.x() / 0.05)), long(std::floor(p.y() / 0.05)),
+                               long(std::floor(p.z() / 0.05))};
   };
   std::set<std::array<long, 3>> finished;
   for (std::size_t k = 0; k + 2 < order.size(); ++k) {
@@ -92,7 +93,8 @@ TEST_CASE("radius grid in blocks and through a cursor gives the brute-force answ
   const RadiusGrid grid(pts, radius);
   Eigen::Matrix3Xd queries(3, 3000);
   for (int q = 0; q < queries.cols(); ++q)
-    queries.col(q) = pts.col(q % n) + 0.01 * Eigen::Vector3d(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+    queries.col(q) =
+        pts.col(q % n) + 0.01 * Eigen::Vector3d(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
   queries.col(7) << std::nan(""), 0.0, 0.0;
   RadiusGrid::Cursor cursor;
   const std::vector<int> order = grid.cellOrder(queries);

@@ -71,7 +71,8 @@ TEST_CASE("weighted Procrustes uses the reference normalisation w/(sum w + eps)"
   CHECK(r.source_mean.norm() == Approx(expected_scale * p.source.rowwise().mean().norm()).epsilon(1e-12));
 }
 
-TEST_CASE("weighted Procrustes flags degenerate and invalid input instead of returning garbage", "[procrustes][bad-input]")
+TEST_CASE("weighted Procrustes flags degenerate and invalid input instead of returning garbage",
+          "[procrustes][bad-input]")
 {
   Eigen::Matrix3Xd src(3, 5), tgt(3, 5);
   for (int i = 0; i < 5; ++i) {

@@ -65,7 +65,8 @@ struct RowDifference {
   double share_within = 0.0; // rows whose L1 difference is at most the tolerance
 };
 
-RowDifference compareRows(const FeatureMatrix& a, const FeatureMatrix& b, const std::vector<char>& use, double tolerance)
+RowDifference compareRows(const FeatureMatrix& a, const FeatureMatrix& b, const std::vector<char>& use,
+                          double tolerance)
 {
   RowDifference d;
   std::size_t used = 0, within = 0;
@@ -203,7 +204,8 @@ TEST_CASE("Frame-free FPFH does not change when the cloud is moved; origin-orien
     const RowDifference o = compareRows(reference_origin, moved_origin, valid_origin, kFloatNoiseL1);
     CHECK(o.share_within < 0.5);
     // PCL's convention is right when the viewpoint moves with the cloud.
-    moved->sensor_origin_.head<3>() = M.topLeftCorner<3, 3>() * cloud->sensor_origin_.head<3>() + M.topRightCorner<3, 1>();
+    moved->sensor_origin_.head<3>() =
+        M.topLeftCorner<3, 3>() * cloud->sensor_origin_.head<3>() + M.topRightCorner<3, 1>();
     computeFpfh<pcl::PointXYZ>(moved, origin, nullptr, &moved_origin);
     CHECK(compareRows(reference_origin, moved_origin, valid_origin, kFloatNoiseL1).share_within > 0.99);
   }
@@ -266,7 +268,9 @@ TEST_CASE("The theta bin without atan2 is atan2's bin except within rounding of 
   int differ = 0, compared = 0;
   auto check = [&](float y, float x) {
     const float theta = std::atan2(y, x);
-    const int expected = std::clamp(static_cast<int>(std::floor((theta + static_cast<float>(M_PI)) * static_cast<float>(11.0 / (2.0 * M_PI)))), 0, 10);
+    const int expected = std::clamp(
+        static_cast<int>(std::floor((theta + static_cast<float>(M_PI)) * static_cast<float>(11.0 / (2.0 * M_PI)))), 0,
+        10);
     const int got = fpfhThetaBin(y, x);
     ++compared;
     if (got != expected) {
@@ -308,9 +312,9 @@ TEST_CASE("fpfhPairFeatures equals PCL's computePairFeatures", "[frontend]")
     float f1, f2, f3, f4;
     fpfhPairFeatures(p1, n1, p2, n2, false, f1, f2, f3);
     float g1, g2, g3;
-    REQUIRE(pcl::computePairFeatures(Eigen::Vector4f(p1.x(), p1.y(), p1.z(), 0.0f), Eigen::Vector4f(n1.x(), n1.y(), n1.z(), 0.0f),
-                                     Eigen::Vector4f(p2.x(), p2.y(), p2.z(), 0.0f), Eigen::Vector4f(n2.x(), n2.y(), n2.z(), 0.0f),
-                                     g1, g2, g3, f4));
+    REQUIRE(pcl::computePairFeatures(
+        Eigen::Vector4f(p1.x(), p1.y(), p1.z(), 0.0f), Eigen::Vector4f(n1.x(), n1.y(), n1.z(), 0.0f),
+        Eigen::Vector4f(p2.x(), p2.y(), p2.z(), 0.0f), Eigen::Vector4f(n2.x(), n2.y(), n2.z(), 0.0f), g1, g2, g3, f4));
     CHECK(f1 == Approx(g1).margin(1e-4));
     CHECK(f2 == Approx(g2).margin(1e-4));
     CHECK(f3 == Approx(g3).margin(1e-4));

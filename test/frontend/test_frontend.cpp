@@ -52,8 +52,9 @@ TEST_CASE("voxel downsampling in blocks equals the serial first-point rule on a 
     const auto& p = c[i];
     if (!std::isfinite(p.x))
       continue;
-    const auto key = std::make_tuple(static_cast<int>(std::floor(double(p.x) / v)), static_cast<int>(std::floor(double(p.y) / v)),
-                                     static_cast<int>(std::floor(double(p.z) / v)));
+    const auto key =
+        std::make_tuple(static_cast<int>(std::floor(double(p.x) / v)), static_cast<int>(std::floor(double(p.y) / v)),
+                        static_cast<int>(std::floor(double(p.z) / v)));
     if (seen.insert(key).second)
       expected.push_back(static_cast<pcl::index_t>(i));
   }
@@ -130,7 +131,8 @@ TEST_CASE("feature matching returns the exact nearest neighbour, optionally mutu
 
 TEST_CASE("FPFH on a real fragment: one descriptor per point, invalid ones flagged", "[frontend][real]")
 {
-  const auto full = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"));
+  const auto full = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(
+      pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"));
   const pcl::Indices keep = voxelDownsampleIndices(*full, 0.05);
   CHECK(keep.size() > 4000); // ~5.2k voxels at 5 cm
   CHECK(keep.size() < 6000);
@@ -172,10 +174,11 @@ TEST_CASE("The pruned descriptor search gives the brute-force answers on real FP
   FeatureMatrix b(b0.rows() + 60, 33);
   b.topRows(b0.rows()) = b0;
   for (int d = 0; d < 30; ++d) {
-    b.row(b0.rows() + d) = b0.row(97 * d);    // duplicate of an earlier row of B
+    b.row(b0.rows() + d) = b0.row(97 * d);      // duplicate of an earlier row of B
     b.row(b0.rows() + 30 + d) = a.row(113 * d); // a row of A itself
   }
-  std::vector<int> pruned(static_cast<std::size_t>(a.rows())), full_scan = pruned, portable = pruned, portable_full = pruned;
+  std::vector<int> pruned(static_cast<std::size_t>(a.rows())), full_scan = pruned, portable = pruned,
+                                                               portable_full = pruned;
   nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), 33, pruned.data(), true, true);
   nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), 33, full_scan.data(), true, false);
   nearestDescriptorRows(a.data(), a.rows(), b.data(), b.rows(), 33, portable.data(), false, true);
@@ -218,7 +221,8 @@ TEST_CASE("The pruned descriptor search gives the brute-force answers on real FP
   nearestDescriptorRows(with_nan.data(), 50, b_nan.data(), 300, 33, nan_full.data(), true, false);
   CHECK(nan_pruned == nan_full);
   CHECK(nan_pruned[3] == -1);
-  CHECK(std::count(nan_pruned.begin(), nan_pruned.end(), 10) + std::count(nan_pruned.begin(), nan_pruned.end(), 11) == 0);
+  CHECK(std::count(nan_pruned.begin(), nan_pruned.end(), 10) + std::count(nan_pruned.begin(), nan_pruned.end(), 11) ==
+        0);
   // Sizes around the block sizes (6 rows, 16 columns).
   for (const int nb : {1, 15, 16, 17, 33}) {
     std::vector<int> p(7), f(7);

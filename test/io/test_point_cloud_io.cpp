@@ -102,13 +102,18 @@ TEST_CASE("float PLY and PCD files round-trip, integer fields convert", "[io]")
 
 TEST_CASE("the real scans load with the right point counts", "[io][real]")
 {
-  CHECK(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"))->size() == 258342);
+  CHECK(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(
+            pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"))
+            ->size() == 258342);
   // The original scans carry a range_grid element after their vertices: PCL rebuilds an organised
   // 512 x 400 cloud with NaN where the scanner saw nothing; we read the 40256 measured points.
-  const auto grid = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("stanford_bunny/original/bun000.ply"));
+  const auto grid =
+      pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("stanford_bunny/original/bun000.ply"));
   CHECK(grid->size() == 40256);
   CHECK(std::count_if(grid->begin(), grid->end(), [](const pcl::PointXYZ& p) { return std::isfinite(p.x); }) == 40256);
-  CHECK(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("stanford_bunny/pcl_test/bun0.pcd"))->size() == 397);
+  CHECK(
+      pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile("stanford_bunny/pcl_test/bun0.pcd"))->size() ==
+      397);
   const auto hdl = pcl_dgr::io::loadPointCloud<pcl::PointXYZI>(pcl_dgr_test::dataFile("small_gicp_hdl32/source.ply"));
   CHECK(hdl->size() == 69792);
 }
@@ -144,14 +149,15 @@ TEST_CASE("pair lists, gt.log and matrices parse with the documented conventions
   CHECK(pairs[0].ground_truth(0, 0) == Approx(0.99692656));
 
   // gt.log entry (0, 1) of redkitchen is exactly pairs.txt's first line: src cloud_bin_1, tgt cloud_bin_0.
-  const auto entries = pcl_dgr::io::readGtLog(pcl_dgr_test::dataFile("3dmatch/benchmarks/3DMatch/7-scenes-redkitchen/gt.log"));
+  const auto entries =
+      pcl_dgr::io::readGtLog(pcl_dgr_test::dataFile("3dmatch/benchmarks/3DMatch/7-scenes-redkitchen/gt.log"));
   REQUIRE_FALSE(entries.empty());
   CHECK(entries[0].i == 0);
   CHECK(entries[0].j == 1);
   CHECK((entries[0].transform - pairs[0].ground_truth).cwiseAbs().maxCoeff() < 1e-7);
-  const auto bench = pcl_dgr::io::read3DMatchBenchmark(pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen"),
-                                                       pcl_dgr_test::dataFile("3dmatch/benchmarks/3DMatch/7-scenes-redkitchen/gt.log"),
-                                                       true);
+  const auto bench = pcl_dgr::io::read3DMatchBenchmark(
+      pcl_dgr_test::dataFile("3dmatch/fragments/7-scenes-redkitchen"),
+      pcl_dgr_test::dataFile("3dmatch/benchmarks/3DMatch/7-scenes-redkitchen/gt.log"), true);
   REQUIRE(bench.size() == 3); // (0,1), (0,4), (1,4) have full-resolution fragments here
   CHECK(bench[0].name == "cloud_bin_1->cloud_bin_0");
 
@@ -212,8 +218,9 @@ TEST_CASE("hostile headers end in a clear error before anything is allocated", "
   expectFast(write("count.pcd", "VERSION .7\nFIELDS x y z f\nSIZE 4 4 4 8\nTYPE F F F F\nCOUNT 1 1 1 4294967295\n"
                                 "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n"),
              "COUNT");
-  expectFast(write("mismatch.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 10\n"
-                                   "POINTS 7\nDATA ascii\n"),
+  expectFast(write("mismatch.pcd",
+                   "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 10\n"
+                   "POINTS 7\nDATA ascii\n"),
              "differs from WIDTH x HEIGHT");
   expectFast(write("short.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000\nHEIGHT 1\n"
                                 "POINTS 1000\nDATA binary\n0123"),
@@ -226,8 +233,9 @@ TEST_CASE("hostile headers end in a clear error before anything is allocated", "
                                  "POINTS 1\nDATA ascii\n1 2 3\n"),
              "differ in length");
   // The ceiling is the caller's to set.
-  const std::string small = write("small.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                                               "property float z\nend_header\n1 2 3\n4 5 6\n7 8 9\n");
+  const std::string small =
+      write("small.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                         "property float z\nend_header\n1 2 3\n4 5 6\n7 8 9\n");
   pcl_dgr::io::ReadOptions tight;
   tight.max_points = 2;
   CHECK_THROWS_WITH(pcl_dgr::io::loadPointCloud(small, c, tight), Catch::Contains("max_points"));

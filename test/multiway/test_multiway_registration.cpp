@@ -18,12 +18,11 @@ using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 namespace {
 
 // The five redkitchen fragments of the shared data, by their index in the benchmark's gt.log.
-const std::map<int, std::string> kFragments = {
-    {0, "3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"},
-    {1, "3dmatch/fragments/7-scenes-redkitchen/cloud_bin_1.ply"},
-    {4, "3dmatch/fragments/7-scenes-redkitchen/cloud_bin_4.ply"},
-    {5, "3dmatch/fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_5.ply"},
-    {6, "3dmatch/fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_6.ply"}};
+const std::map<int, std::string> kFragments = {{0, "3dmatch/fragments/7-scenes-redkitchen/cloud_bin_0.ply"},
+                                               {1, "3dmatch/fragments/7-scenes-redkitchen/cloud_bin_1.ply"},
+                                               {4, "3dmatch/fragments/7-scenes-redkitchen/cloud_bin_4.ply"},
+                                               {5, "3dmatch/fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_5.ply"},
+                                               {6, "3dmatch/fragments_voxel0.025/7-scenes-redkitchen/cloud_bin_6.ply"}};
 
 Cloud::Ptr randomScatter(std::size_t n, unsigned seed)
 {
@@ -37,7 +36,8 @@ Cloud::Ptr randomScatter(std::size_t n, unsigned seed)
 
 } // namespace
 
-TEST_CASE("multi-way registration: every ground-truth pair of the redkitchen fragments, moved clouds", "[multiway][real]")
+TEST_CASE("multi-way registration: every ground-truth pair of the redkitchen fragments, moved clouds",
+          "[multiway][real]")
 {
   std::vector<int> ids;
   Multiway multiway;

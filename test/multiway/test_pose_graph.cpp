@@ -16,7 +16,8 @@ Eigen::Matrix4d pose(double yaw, double pitch, const Eigen::Vector3d& t)
 {
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T.topLeftCorner<3, 3>() =
-      (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX())).toRotationMatrix();
+      (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   T.topRightCorner<3, 1>() = t;
   return T;
 }
@@ -57,7 +58,8 @@ LoopGraph makeLoopGraph(int nodes, int wrong, unsigned seed)
   LoopGraph g;
   for (int k = 0; k < nodes; ++k) {
     const double a = 4.0 * M_PI * k / nodes;
-    g.truth.push_back(pose(a + M_PI / 2, 0.1 * std::sin(3 * a), Eigen::Vector3d(2 * std::cos(a), 2 * std::sin(a), 0.1 * k / nodes)));
+    g.truth.push_back(
+        pose(a + M_PI / 2, 0.1 * std::sin(3 * a), Eigen::Vector3d(2 * std::cos(a), 2 * std::sin(a), 0.1 * k / nodes)));
   }
   const Eigen::Matrix4d to_first = g.truth[0].inverse();
   for (auto& T : g.truth)
@@ -90,7 +92,8 @@ LoopGraph makeLoopGraph(int nodes, int wrong, unsigned seed)
   // Initial guess: the noisy odometry chained, as a tracker would give it.
   g.graph.nodes.assign(static_cast<std::size_t>(nodes), Eigen::Matrix4d::Identity());
   for (int k = 0; k + 1 < nodes; ++k)
-    g.graph.nodes[static_cast<std::size_t>(k + 1)] = g.graph.nodes[static_cast<std::size_t>(k)] * g.graph.edges[static_cast<std::size_t>(k)].transform;
+    g.graph.nodes[static_cast<std::size_t>(k + 1)] =
+        g.graph.nodes[static_cast<std::size_t>(k)] * g.graph.edges[static_cast<std::size_t>(k)].transform;
   return g;
 }
 

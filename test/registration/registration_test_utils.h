@@ -34,7 +34,8 @@ inline const PreparedCloud& prepared(const std::string& path, double voxel)
   const pcl::Indices keep = pcl_dgr::frontend::voxelDownsampleIndices(*full, voxel);
   PreparedCloud pc;
   pc.voxels = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(*full, keep);
-  pc.features = pcl_dgr::frontend::computeFpfh<pcl::PointXYZ>(pc.voxels, pcl_dgr::frontend::FpfhOptions::forVoxelSize(voxel));
+  pc.features =
+      pcl_dgr::frontend::computeFpfh<pcl::PointXYZ>(pc.voxels, pcl_dgr::frontend::FpfhOptions::forVoxelSize(voxel));
   return cache.emplace(key, pc).first->second;
 }
 
@@ -60,8 +61,8 @@ inline Eigen::Matrix4d randomMotion(std::uint64_t seed, double max_translation =
   q.normalize();
   Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
   M.topLeftCorner<3, 3>() = q.toRotationMatrix();
-  M.topRightCorner<3, 1>() = max_translation * Eigen::Vector3d(2 * rng.uniform() - 1, 2 * rng.uniform() - 1,
-                                                               2 * rng.uniform() - 1);
+  M.topRightCorner<3, 1>() =
+      max_translation * Eigen::Vector3d(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
   return M;
 }
 

@@ -24,7 +24,8 @@ Eigen::Matrix3Xd voxelPoints(const Cloud& cloud, double voxel)
 }
 
 // Share of the source voxels with a target voxel within `distance` under T: what a finer pose must raise.
-double fitness(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Eigen::Matrix4d& T, double distance)
+double fitness(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Eigen::Matrix4d& T,
+               double distance)
 {
   const pcl_dgr::core::RadiusGrid grid(target, distance);
   const auto pose = pcl_dgr::core::RigidTransform::fromMatrix(T);
@@ -55,8 +56,8 @@ TEST_CASE("At fine voxels the pose is found at the network's voxel size and refi
     dgr.align(aligned);
     const pcl_dgr::DGRResult& r = dgr.getResult();
     const Eigen::Matrix4d estimate = r.transformation * M;
-    INFO(pairs[p].name << ": " << r.message << "; RE " << rotationErrorDeg(estimate, pairs[p].ground_truth) << " deg, TE "
-                       << translationError(estimate, pairs[p].ground_truth) << " m");
+    INFO(pairs[p].name << ": " << r.message << "; RE " << rotationErrorDeg(estimate, pairs[p].ground_truth)
+                       << " deg, TE " << translationError(estimate, pairs[p].ground_truth) << " m");
     CHECK(r.global_voxel_size == 0.05);
     CHECK(r.path != RegistrationPath::None);
     CHECK(r.message.find("coarse_to_fine") != std::string::npos);

@@ -127,7 +127,8 @@ TEST_CASE("the shipped model separates inliers from outliers on an unseen real r
     re_uniform.push_back(rotationErrorDeg(T_uniform.cast<double>(), m.truth));
   }
   const double base_rate = static_cast<double>(total_inliers) / static_cast<double>(total);
-  const double precision = static_cast<double>(kept_inliers) / static_cast<double>(std::max<std::size_t>(kept_total, 1));
+  const double precision =
+      static_cast<double>(kept_inliers) / static_cast<double>(std::max<std::size_t>(kept_total, 1));
   const double recall = static_cast<double>(kept_inliers) / static_cast<double>(total_inliers);
   const double mean_auc = std::accumulate(aucs.begin(), aucs.end(), 0.0) / static_cast<double>(aucs.size());
   std::sort(re_net.begin(), re_net.end());

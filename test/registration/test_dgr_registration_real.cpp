@@ -136,7 +136,8 @@ TEST_CASE("safeguard and oracle DGR paths register the Stanford bunny scans", "[
       oracle_re.push_back(o.re);
     }
   }
-  INFO(ok_3dmatch << " / " << ok_tight << " of " << total << " safeguard registrations within 15 deg, 0.3 m / 5 deg, 15 mm");
+  INFO(ok_3dmatch << " / " << ok_tight << " of " << total
+                  << " safeguard registrations within 15 deg, 0.3 m / 5 deg, 15 mm");
   CHECK(ok_3dmatch >= 0.95 * total);
   CHECK(ok_tight >= 0.85 * total);
   INFO(converged << " of " << total << " safeguard registrations converged");

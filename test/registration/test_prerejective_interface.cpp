@@ -102,7 +102,8 @@ TEST_CASE("the voxel is read off the clouds and the tutorial's object is registe
   CHECK((aligned[7].getVector3fMap() - expected).norm() < 1e-5f);
 }
 
-TEST_CASE("getInliers() are the source points within the inlier threshold, as PCL counts them", "[registration][tutorial]")
+TEST_CASE("getInliers() are the source points within the inlier threshold, as PCL counts them",
+          "[registration][tutorial]")
 {
   const TutorialPair& p = tutorialPair();
   Dgr dgr;
@@ -120,7 +121,8 @@ TEST_CASE("getInliers() are the source points within the inlier threshold, as PC
   CHECK(dgr.getParameters().inlier_threshold == Approx(0.0125));
 }
 
-TEST_CASE("setInlierFraction() decides hasConverged(), and output is transformed only on convergence", "[registration][tutorial]")
+TEST_CASE("setInlierFraction() decides hasConverged(), and output is transformed only on convergence",
+          "[registration][tutorial]")
 {
   const TutorialPair& p = tutorialPair();
   Dgr dgr;
@@ -143,7 +145,8 @@ TEST_CASE("setInlierFraction() decides hasConverged(), and output is transformed
   CHECK((aligned[3].getVector3fMap() - (*p.object)[3].getVector3fMap()).norm() == 0.0f);
 }
 
-TEST_CASE("setMaximumIterations() caps the safeguard, and getFinalNumIteration() reports what it ran", "[registration][tutorial]")
+TEST_CASE("setMaximumIterations() caps the safeguard, and getFinalNumIteration() reports what it ran",
+          "[registration][tutorial]")
 {
   const TutorialPair& p = tutorialPair();
   Dgr dgr;
@@ -165,7 +168,8 @@ TEST_CASE("setMaximumIterations() caps the safeguard, and getFinalNumIteration()
   CHECK(dgr.getFinalNumIteration() <= 1200);
 }
 
-TEST_CASE("samples, correspondence randomness and similarity reach the safeguard and bad values are refused", "[registration][tutorial]")
+TEST_CASE("samples, correspondence randomness and similarity reach the safeguard and bad values are refused",
+          "[registration][tutorial]")
 {
   const TutorialPair& p = tutorialPair();
   Dgr dgr;
@@ -205,7 +209,8 @@ TEST_CASE("samples, correspondence randomness and similarity reach the safeguard
   refused("inlier_fraction");
 }
 
-TEST_CASE("setIndices() registers only those source points and reports indices into the input", "[registration][tutorial]")
+TEST_CASE("setIndices() registers only those source points and reports indices into the input",
+          "[registration][tutorial]")
 {
   const TutorialPair& p = tutorialPair();
   auto half = pcl::make_shared<pcl::Indices>();

@@ -35,9 +35,9 @@ TEST_CASE("convolution is a cross-correlation over offsets with axis 0 fastest",
   setIndexWeights(conv);
   const SparseTensor y = conv.forward(x);
   REQUIRE(y.size() == 3);
-  CHECK(y.features()(0, 0) == 1 * 5 + 10 * 6 + 100 * 8);  // self k=4, P1 at (+1,0) k=5, P2 at (0,+1) k=7
-  CHECK(y.features()(1, 0) == 1 * 4 + 10 * 5 + 100 * 7);  // P0 at (-1,0) k=3, P2 at (-1,+1) k=6
-  CHECK(y.features()(2, 0) == 1 * 2 + 10 * 3 + 100 * 5);  // P0 at (0,-1) k=1, P1 at (+1,-1) k=2
+  CHECK(y.features()(0, 0) == 1 * 5 + 10 * 6 + 100 * 8); // self k=4, P1 at (+1,0) k=5, P2 at (0,+1) k=7
+  CHECK(y.features()(1, 0) == 1 * 4 + 10 * 5 + 100 * 7); // P0 at (-1,0) k=3, P2 at (-1,+1) k=6
+  CHECK(y.features()(2, 0) == 1 * 2 + 10 * 3 + 100 * 5); // P0 at (0,-1) k=1, P1 at (+1,-1) k=2
   CHECK(y.tensorStride() == 1);
   CHECK(&y.coordinates() == &x.coordinates()); // stride-1 conv keeps the input coordinate map
 }
@@ -78,7 +78,10 @@ TEST_CASE("kernel layout is [K, Cin, Cout] (row vector times matrix); 1x1 is [Ci
 
 namespace {
 // a = (-1,0), b = (1,1), c = (2,3), d = (3,3) at stride 1.
-SparseTensor caseInput() { return SparseTensor::fromCoordinates(2, {-1, 0, 1, 1, 2, 3, 3, 3}, column({1, 10, 100, 1000})); }
+SparseTensor caseInput()
+{
+  return SparseTensor::fromCoordinates(2, {-1, 0, 1, 1, 2, 3, 3, 3}, column({1, 10, 100, 1000}));
+}
 } // namespace
 
 TEST_CASE("strided convolution: floor-to-stride outputs gather u + o * s_in", "[sparse][conventions]")
@@ -92,8 +95,8 @@ TEST_CASE("strided convolution: floor-to-stride outputs gather u + o * s_in", "[
   REQUIRE(y.size() == 3);
   // Output set floor(c / 2) * 2 in first-occurrence order: (-2,0), (0,0), (2,2).
   CHECK(y.coordinates().data() == std::vector<int32_t>{-2, 0, 0, 0, 2, 2});
-  CHECK(y.features()(0, 0) == 1 * 6);                      // a at (+1,0): k=5
-  CHECK(y.features()(1, 0) == 1 * 4 + 10 * 9);             // a at (-1,0): k=3; b at (+1,+1): k=8
+  CHECK(y.features()(0, 0) == 1 * 6);                       // a at (+1,0): k=5
+  CHECK(y.features()(1, 0) == 1 * 4 + 10 * 9);              // a at (-1,0): k=3; b at (+1,+1): k=8
   CHECK(y.features()(2, 0) == 10 * 1 + 100 * 8 + 1000 * 9); // b (-1,-1) k=0; c (0,+1) k=7; d (+1,+1) k=8
 }
 
@@ -108,9 +111,9 @@ TEST_CASE("offsets are scaled by the tensor stride", "[sparse][conventions]")
   const SparseTensor y = block.forward(s2);
   CHECK(y.tensorStride() == 2);
   // U0=(-2,0), U1=(0,0), U2=(2,2): neighbours at u + 2 o.
-  CHECK(y.features()(0, 0) == 1 * 5 + 10 * 6);            // U1 at (+1,0)
-  CHECK(y.features()(1, 0) == 1 * 4 + 10 * 5 + 100 * 9);  // U0 (-1,0), U2 (+1,+1)
-  CHECK(y.features()(2, 0) == 10 * 1 + 100 * 5);          // U1 (-1,-1)
+  CHECK(y.features()(0, 0) == 1 * 5 + 10 * 6);           // U1 at (+1,0)
+  CHECK(y.features()(1, 0) == 1 * 4 + 10 * 5 + 100 * 9); // U0 (-1,0), U2 (+1,+1)
+  CHECK(y.features()(2, 0) == 10 * 1 + 100 * 5);         // U1 (-1,-1)
 }
 
 TEST_CASE("transposed convolution writes onto the encoder's set through the swapped strided map",

@@ -132,8 +132,7 @@ std::vector<std::tuple<int64_t, int32_t, int32_t>> flatten(const PairList& pl)
 
 TEST_CASE("kernel maps equal a brute-force search for every sub-space choice", "[sparse][kernel_map]")
 {
-  struct Case
-  {
+  struct Case {
     int D, n, range;
   };
   for (const Case& cs : {Case{2, 80, 6}, Case{3, 250, 5}, Case{6, 400, 2}, Case{6, 300, 4}}) {
@@ -159,8 +158,7 @@ TEST_CASE("kernel maps equal a brute-force search for every sub-space choice", "
           for (const auto& e : expect)
             swapped.emplace_back(std::get<0>(e), std::get<2>(e), std::get<1>(e));
           std::sort(swapped.begin(), swapped.end(), [](const auto& a, const auto& b) {
-            return std::get<0>(a) != std::get<0>(b) ? std::get<0>(a) < std::get<0>(b)
-                                                    : std::get<2>(a) < std::get<2>(b);
+            return std::get<0>(a) != std::get<0>(b) ? std::get<0>(a) < std::get<0>(b) : std::get<2>(a) < std::get<2>(b);
           });
           CHECK(t == swapped);
         }

@@ -84,8 +84,7 @@ double median(std::vector<double> v)
 
 // Pools samples over several tensors: per-tensor median within tol, and at least `fraction` of all
 // samples within tol (kink crossings are rare events, gradient bugs are not).
-struct PooledCheck
-{
+struct PooledCheck {
   double tol, fraction;
   size_t total = 0, good = 0;
   void add(const std::string& what, const std::vector<double>& e)
@@ -102,8 +101,7 @@ struct PooledCheck
   }
 };
 
-struct ConvCase
-{
+struct ConvCase {
   const char* name;
   int stride;
   bool transposed;
@@ -173,7 +171,8 @@ TEST_CASE("weight gradients split into fixed chunks match a double-precision ref
 TEST_CASE("batch normalisation backward (train and eval) matches finite differences", "[sparse][gradients]")
 {
   const int n = 50, C = 4;
-  const SparseTensor x0 = SparseTensor::fromCoordinates(2, randomUniqueCoords(2, n, 20, 2), randomFeatures(n, C, 3, 2.0f));
+  const SparseTensor x0 =
+      SparseTensor::fromCoordinates(2, randomUniqueCoords(2, n, 20, 2), randomFeatures(n, C, 3, 2.0f));
   for (bool training : {true, false}) {
     INFO("training " << training);
     BatchNorm bn("norm", C);
@@ -225,13 +224,15 @@ TEST_CASE("pointwise operations: ReLU, sigmoid, row normalisation", "[sparse][gr
         X.data()[i] = 0.5f;
     const FeatureMatrix y = relu(x.withFeatures(X)).features();
     const FeatureMatrix d = reluBackward(R, y);
-    checkGradient("relu", X.data(), d.data(), X.size(), [&]() { return dotLoss(relu(x.withFeatures(X)).features(), R); },
-                  1e-2f, 1e-3, 100);
+    checkGradient(
+        "relu", X.data(), d.data(), X.size(), [&]() { return dotLoss(relu(x.withFeatures(X)).features(), R); }, 1e-2f,
+        1e-3, 100);
   }
   {
     const FeatureMatrix s = sigmoid(X);
     const FeatureMatrix d = sigmoidBackward(R, s);
-    checkGradient("sigmoid", X.data(), d.data(), X.size(), [&]() { return dotLoss(sigmoid(X), R); }, 1e-2f, 1e-3, 100);
+    checkGradient(
+        "sigmoid", X.data(), d.data(), X.size(), [&]() { return dotLoss(sigmoid(X), R); }, 1e-2f, 1e-3, 100);
     FeatureMatrix big(1, 2);
     big << 200.0f, -200.0f;
     const FeatureMatrix sb = sigmoid(big);
@@ -241,8 +242,8 @@ TEST_CASE("pointwise operations: ReLU, sigmoid, row normalisation", "[sparse][gr
   }
   {
     const FeatureMatrix d = normalizeRowsBackward(R, X);
-    checkGradient("normalize", X.data(), d.data(), X.size(), [&]() { return dotLoss(normalizeRows(X), R); }, 1e-3f,
-                  1e-2, 100);
+    checkGradient(
+        "normalize", X.data(), d.data(), X.size(), [&]() { return dotLoss(normalizeRows(X), R); }, 1e-3f, 1e-2, 100);
     CHECK(normalizeRows(X).row(3).norm() == Approx(1.0).epsilon(1e-5));
   }
 }

@@ -132,7 +132,7 @@ TEST_CASE("model file round trip: mapped, read and from memory", "[sparse][model
     LoadOptions o;
     o.use_mmap = mode == 0;
     const ModelFile mf = mode == 2 ? ModelFile::loadFromMemory(ModelFile::serialize(net, tinyMetadata()).data(),
-                                                              ModelFile::serialize(net, tinyMetadata()).size())
+                                                               ModelFile::serialize(net, tinyMetadata()).size())
                                    : ModelFile::load(path, o);
     CHECK(mf.isMapped() == (mode == 0));
     CHECK(mf.metadata().architecture == tinyConfig());

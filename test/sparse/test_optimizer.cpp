@@ -8,8 +8,7 @@
 using namespace pcl_dgr::sparse;
 
 namespace {
-struct Pair
-{
+struct Pair {
   Parameter a{"a", {2}, true};
   Parameter b{"b", {3}, true};
   std::vector<Parameter*> list() { return {&a, &b}; }

@@ -172,13 +172,18 @@ TEST_CASE("ResUNet follows the reference layer order (hand-wired composition)", 
     return b;
   };
   // Encoder: conv -> BN -> block (no ReLU between BN and block; the block ends with ReLU).
-  SparseTensor s1 = block("block1", 4)->forwardEval(norm("norm1", 4)->forwardEval(conv("conv1", 1, 4, 3, 1, false)->forward(x)));
-  SparseTensor s2 = block("block2", 6)->forwardEval(norm("norm2", 6)->forwardEval(conv("conv2", 4, 6, 3, 2, false)->forward(s1)));
-  SparseTensor s4 = block("block3", 8)->forwardEval(norm("norm3", 8)->forwardEval(conv("conv3", 6, 8, 3, 2, false)->forward(s2)));
+  SparseTensor s1 =
+      block("block1", 4)->forwardEval(norm("norm1", 4)->forwardEval(conv("conv1", 1, 4, 3, 1, false)->forward(x)));
+  SparseTensor s2 =
+      block("block2", 6)->forwardEval(norm("norm2", 6)->forwardEval(conv("conv2", 4, 6, 3, 2, false)->forward(s1)));
+  SparseTensor s4 =
+      block("block3", 8)->forwardEval(norm("norm3", 8)->forwardEval(conv("conv3", 6, 8, 3, 2, false)->forward(s2)));
   // Decoder: transposed conv -> BN -> block, then cat(decoder, skip).
-  SparseTensor d = block("block3_tr", 6)->forwardEval(norm("norm3_tr", 6)->forwardEval(conv("conv3_tr", 8, 6, 3, 2, true)->forward(s4)));
+  SparseTensor d = block("block3_tr", 6)
+                       ->forwardEval(norm("norm3_tr", 6)->forwardEval(conv("conv3_tr", 8, 6, 3, 2, true)->forward(s4)));
   d = concatenate(d, s2);
-  d = block("block2_tr", 4)->forwardEval(norm("norm2_tr", 4)->forwardEval(conv("conv2_tr", 12, 4, 3, 2, true)->forward(d)));
+  d = block("block2_tr", 4)
+          ->forwardEval(norm("norm2_tr", 4)->forwardEval(conv("conv2_tr", 12, 4, 3, 2, true)->forward(d)));
   d = concatenate(d, s1);
   d = relu(conv("conv1_tr", 8, 5, 1, 1, false)->forward(d));
   const SparseTensor manual = conv("final", 5, 2, 1, 1, false, true)->forward(d);
@@ -334,8 +339,7 @@ void toyProblem(int n, uint64_t seed, std::vector<int32_t>& coords, FeatureMatri
     if (!used.insert(s).second)
       continue;
     const bool is_in = inl(rng);
-    const int32_t row[6] = {s[0], s[1], s[2], is_in ? s[0] + 3 : u(rng), is_in ? s[1] - 2 : u(rng),
-                            is_in ? 5 : u(rng)};
+    const int32_t row[6] = {s[0], s[1], s[2], is_in ? s[0] + 3 : u(rng), is_in ? s[1] - 2 : u(rng), is_in ? 5 : u(rng)};
     coords.insert(coords.end(), row, row + 6);
     labels(i++, 0) = is_in ? 1.0f : 0.0f;
   }

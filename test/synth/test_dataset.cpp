@@ -27,12 +27,14 @@ double referenceOverlap(const std::vector<Eigen::Vector3f>& src, const std::vect
                         const Eigen::Matrix4d& T, double thr)
 {
   auto key = [thr](const Eigen::Vector3d& p) {
-    const long long x = static_cast<long long>(std::floor(p.x() / thr)), y = static_cast<long long>(std::floor(p.y() / thr)),
+    const long long x = static_cast<long long>(std::floor(p.x() / thr)),
+                    y = static_cast<long long>(std::floor(p.y() / thr)),
                     z = static_cast<long long>(std::floor(p.z() / thr));
     return (x * 73856093LL) ^ (y * 19349663LL) ^ (z * 83492791LL);
   };
   std::unordered_map<long long, std::vector<Eigen::Vector3d>> cells;
-  for (const Eigen::Vector3f& p : tgt) cells[key(p.cast<double>())].push_back(p.cast<double>());
+  for (const Eigen::Vector3f& p : tgt)
+    cells[key(p.cast<double>())].push_back(p.cast<double>());
   std::size_t hits = 0;
   for (const Eigen::Vector3f& p : src) {
     const Eigen::Vector3d q = (T * p.cast<double>().homogeneous()).head<3>();
@@ -41,9 +43,13 @@ double referenceOverlap(const std::vector<Eigen::Vector3f>& src, const std::vect
       for (int dy = -1; dy <= 1 && !found; ++dy)
         for (int dz = -1; dz <= 1 && !found; ++dz) {
           auto it = cells.find(key(q + Eigen::Vector3d(dx, dy, dz) * thr));
-          if (it == cells.end()) continue;
+          if (it == cells.end())
+            continue;
           for (const Eigen::Vector3d& t : it->second)
-            if ((t - q).norm() <= thr) { found = true; break; }
+            if ((t - q).norm() <= thr) {
+              found = true;
+              break;
+            }
         }
     hits += found;
   }
@@ -66,7 +72,8 @@ Residuals residuals(const Fragment& src, const Fragment& tgt, const Eigen::Matri
   for (std::size_t i = 0; i < src.points.size(); i += 3) {
     const Eigen::Vector3f p = src.points[i];
     const Eigen::Vector3f q_true = (T_true.cast<float>() * p.homogeneous()).head<3>();
-    if (!std::isfinite(grid.nearestDistance(q_true, 0.05f))) continue; // outside the overlap
+    if (!std::isfinite(grid.nearestDistance(q_true, 0.05f)))
+      continue; // outside the overlap
     const Eigen::Vector3f q = (T.cast<float>() * p.homogeneous()).head<3>();
     const float nd = grid.nearestDistance(q, 0.05f);
     d.push_back(std::isfinite(nd) ? nd : 0.05);
@@ -77,8 +84,8 @@ Residuals residuals(const Fragment& src, const Fragment& tgt, const Eigen::Matri
   return {n ? static_cast<double>(within) / n : 0.0, d.empty() ? 1.0 : d[d.size() / 2]};
 }
 
-Eigen::Matrix4d perturbed(const Eigen::Matrix4d& T, const Eigen::Vector3d& shift, double angle_deg, const Eigen::Vector3d& axis,
-                          const Eigen::Vector3d& pivot)
+Eigen::Matrix4d perturbed(const Eigen::Matrix4d& T, const Eigen::Vector3d& shift, double angle_deg,
+                          const Eigen::Vector3d& axis, const Eigen::Vector3d& pivot)
 {
   Eigen::Affine3d a = Eigen::Affine3d::Identity();
   a.translate(pivot + shift);
@@ -136,7 +143,8 @@ TEST_CASE("Ground truth of every pair checks out, and wrong transforms fail the 
     REQUIRE(pr.transform.row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1)));
 
     Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    for (const Eigen::Vector3f& p : s.points) centroid += p.cast<double>();
+    for (const Eigen::Vector3f& p : s.points)
+      centroid += p.cast<double>();
     centroid /= s.points.size();
     const Eigen::Vector3d pivot = (pr.transform * centroid.homogeneous()).head<3>();
     // (1) The fragments agree with each other under T: overlapping source points lie within a few
@@ -168,8 +176,12 @@ TEST_CASE("Ground truth of every pair checks out, and wrong transforms fail the 
     for (int k = 0; k < 9; ++k) {
       Eigen::Vector3d shift = Eigen::Vector3d::Zero(), axis = Eigen::Vector3d::UnitX();
       double angle = 0;
-      if (k < 6) shift[k / 2] = (k % 2 ? -0.05 : 0.05);
-      else { axis = Eigen::Vector3d::Unit(k - 6); angle = 3.0; }
+      if (k < 6)
+        shift[k / 2] = (k % 2 ? -0.05 : 0.05);
+      else {
+        axis = Eigen::Vector3d::Unit(k - 6);
+        angle = 3.0;
+      }
       const Eigen::Matrix4d wrong = perturbed(pr.transform, shift, angle, axis, pivot);
       const double bad_off = offSurface(wrong);
       mean_bad_share += residuals(s, t, pr.transform, wrong, close).overlap_share / 9;
@@ -222,14 +234,15 @@ TEST_CASE("Reported overlaps agree with an independent recomputation and honour 
   CHECK(per_bin == d.pairs_per_bin);
   // Even spread: every bin with enough candidates gets its share (9 pairs, 3 bins).
   for (std::size_t b = 0; b < per_bin.size(); ++b)
-    if (d.candidates_per_bin[b] >= 6) CHECK(per_bin[b] >= 2);
+    if (d.candidates_per_bin[b] >= 6)
+      CHECK(per_bin[b] >= 2);
   CHECK(static_cast<int>(d.pairs.size()) == p.num_pairs);
   // No unordered pair twice.
   for (std::size_t i = 0; i < d.pairs.size(); ++i)
-    for (std::size_t j = i + 1; j < d.pairs.size(); ++j)
-    {
-      const bool same = std::min(d.pairs[i].source, d.pairs[i].target) == std::min(d.pairs[j].source, d.pairs[j].target) &&
-                        std::max(d.pairs[i].source, d.pairs[i].target) == std::max(d.pairs[j].source, d.pairs[j].target);
+    for (std::size_t j = i + 1; j < d.pairs.size(); ++j) {
+      const bool same =
+          std::min(d.pairs[i].source, d.pairs[i].target) == std::min(d.pairs[j].source, d.pairs[j].target) &&
+          std::max(d.pairs[i].source, d.pairs[i].target) == std::max(d.pairs[j].source, d.pairs[j].target);
       CHECK_FALSE(same);
     }
 }
@@ -249,7 +262,8 @@ TEST_CASE("Pair selection spreads a larger request evenly over 10 % bins", "[syn
   int total = 0;
   for (std::size_t b = 0; b < 8; ++b) {
     total += stats.pairs_per_bin[b];
-    if (stats.candidates_per_bin[b] >= 8) CHECK(stats.pairs_per_bin[b] >= 2);
+    if (stats.candidates_per_bin[b] >= 8)
+      CHECK(stats.pairs_per_bin[b] >= 2);
   }
   CHECK(total == static_cast<int>(pairs.size()));
   for (const FragmentPair& pr : pairs) {

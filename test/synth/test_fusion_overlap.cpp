@@ -53,7 +53,8 @@ TEST_CASE("TSDF fusion of a plane gives grid points in a thin band around it", "
   // Voxel averaging of noise-free frames puts points exactly on the surface.
   fp.method = FusionMethod::VoxelAverage;
   for (const Eigen::Vector3f& p : fuseFrames(frames, to_ref, cam, fp))
-    if (std::abs(p.x()) < 0.5 && std::abs(p.y()) < 0.4) REQUIRE(std::abs(p.z() - 2.0) < 1e-4);
+    if (std::abs(p.x()) < 0.5 && std::abs(p.y()) < 0.4)
+      REQUIRE(std::abs(p.z() - 2.0) < 1e-4);
   // Bad input is rejected.
   to_ref.pop_back();
   CHECK_THROWS_AS(fuseFrames(frames, to_ref, cam, fp), std::invalid_argument);
@@ -93,7 +94,8 @@ TEST_CASE("PointGrid queries agree with brute force; overlap ratio is correct", 
   const PointGrid grid(a, 0.05);
   for (const Eigen::Vector3f& q : b) {
     float best = 1e9f;
-    for (const Eigen::Vector3f& p : a) best = std::min(best, (p - q).norm());
+    for (const Eigen::Vector3f& p : a)
+      best = std::min(best, (p - q).norm());
     const float nd = grid.nearestDistance(q, 0.05f);
     if (best <= 0.05f) {
       REQUIRE(nd == Approx(best).margin(1e-6));
@@ -109,7 +111,8 @@ TEST_CASE("PointGrid queries agree with brute force; overlap ratio is correct", 
   // A plane sampled on a 1 cm grid and moved 60 % of its width sideways overlaps by 40 %.
   std::vector<Eigen::Vector3f> plane;
   for (int x = 0; x < 100; ++x)
-    for (int y = 0; y < 50; ++y) plane.emplace_back(0.01f * x, 0.01f * y, 0.0f);
+    for (int y = 0; y < 50; ++y)
+      plane.emplace_back(0.01f * x, 0.01f * y, 0.0f);
   Eigen::Matrix4d T = I;
   T(0, 3) = 0.6;
   CHECK(computeOverlap(plane, plane, T, 0.005) == Approx(0.4).margin(1e-9));

@@ -24,7 +24,8 @@ namespace {
 /// FNV-1a 64 over the raw bytes of every value, in the order they are added.
 class Fnv1a {
 public:
-  template <typename T> void add(const T& v)
+  template <typename T>
+  void add(const T& v)
   {
     static_assert(std::is_arithmetic<T>::value || std::is_enum<T>::value, "scalars only (no padding bytes)");
     unsigned char bytes[sizeof(T)];
@@ -34,15 +35,18 @@ public:
       h_ *= 0x100000001B3ull;
     }
   }
-  template <typename Derived> void addMatrix(const Eigen::DenseBase<Derived>& m)
+  template <typename Derived>
+  void addMatrix(const Eigen::DenseBase<Derived>& m)
   {
     for (Eigen::Index j = 0; j < m.cols(); ++j)
-      for (Eigen::Index i = 0; i < m.rows(); ++i) add(m(i, j));
+      for (Eigen::Index i = 0; i < m.rows(); ++i)
+        add(m(i, j));
   }
   void addString(const std::string& s)
   {
     add(static_cast<std::uint64_t>(s.size()));
-    for (char c : s) add(c);
+    for (char c : s)
+      add(c);
   }
   std::uint64_t value() const { return h_; }
 
@@ -118,16 +122,19 @@ TEST_CASE("A tiny dataset matches its golden checksum bit for bit", "[synth][dat
 
   Fnv1a h;
   h.add(static_cast<std::uint64_t>(d.scenes.size()));
-  for (const Scene& s : d.scenes) hashScene(h, s);
+  for (const Scene& s : d.scenes)
+    hashScene(h, s);
   h.add(static_cast<std::uint64_t>(d.fragments.size()));
   for (const Fragment& f : d.fragments) {
     h.add(f.scene);
     h.add(f.index);
     h.add(static_cast<std::uint64_t>(f.points.size()));
-    for (const Eigen::Vector3f& q : f.points) h.addMatrix(q);
+    for (const Eigen::Vector3f& q : f.points)
+      h.addMatrix(q);
     h.addMatrix(f.pose);
     h.add(static_cast<std::uint64_t>(f.frame_poses.size()));
-    for (const Eigen::Matrix4d& m : f.frame_poses) h.addMatrix(m);
+    for (const Eigen::Matrix4d& m : f.frame_poses)
+      h.addMatrix(m);
     h.add(f.valid_fraction);
     h.addString(f.start_kind);
   }
@@ -138,12 +145,16 @@ TEST_CASE("A tiny dataset matches its golden checksum bit for bit", "[synth][dat
     h.addMatrix(q.transform);
     h.add(q.overlap);
   }
-  for (double e : d.bin_edges) h.add(e);
-  for (int n : d.pairs_per_bin) h.add(n);
-  for (int n : d.candidates_per_bin) h.add(n);
+  for (double e : d.bin_edges)
+    h.add(e);
+  for (int n : d.pairs_per_bin)
+    h.add(n);
+  for (int n : d.candidates_per_bin)
+    h.add(n);
   h.add(static_cast<std::uint64_t>(d.candidate_pairs));
 
   CHECK(!d.fragments.empty());
-  INFO("hash 0x" << std::hex << h.value() << ", " << d.fragments.size() << " fragments, " << d.pairs.size() << " pairs");
+  INFO("hash 0x" << std::hex << h.value() << ", " << d.fragments.size() << " fragments, " << d.pairs.size()
+                 << " pairs");
   CHECK(h.value() == 0xa5eec2c0df439a44ull);
 }

@@ -43,7 +43,8 @@ const ObjectScanDataset& tinyDataset(bool noise)
 
 bool samePoints(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b)
 {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Eigen::Vector3f)) == 0);
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Eigen::Vector3f)) == 0);
 }
 
 void requireIdentical(const ObjectScanDataset& a, const ObjectScanDataset& b)
@@ -62,7 +63,8 @@ void requireIdentical(const ObjectScanDataset& a, const ObjectScanDataset& b)
     REQUIRE(a.pairs[i].transform == b.pairs[i].transform);
     REQUIRE(a.pairs[i].overlap == b.pairs[i].overlap);
   }
-  for (std::size_t o = 0; o < a.objects.size(); ++o) REQUIRE(a.objects[o].size == b.objects[o].size);
+  for (std::size_t o = 0; o < a.objects.size(); ++o)
+    REQUIRE(a.objects[o].size == b.objects[o].size);
 }
 
 } // namespace
@@ -78,12 +80,24 @@ TEST_CASE("object scans: validate() accepts the defaults and rejects bad paramet
   CHECK(bad([](ObjectScanParams& p) { p.num_objects = 0; }));
   CHECK(bad([](ObjectScanParams& p) { p.views_per_object = 1; }));
   CHECK(bad([](ObjectScanParams& p) { p.min_size = 0; }));
-  CHECK(bad([](ObjectScanParams& p) { p.min_size = 0.5; p.max_size = 0.2; }));
-  CHECK(bad([](ObjectScanParams& p) { p.min_overlap = 0.9; p.max_overlap = 0.3; }));
+  CHECK(bad([](ObjectScanParams& p) {
+    p.min_size = 0.5;
+    p.max_size = 0.2;
+  }));
+  CHECK(bad([](ObjectScanParams& p) {
+    p.min_overlap = 0.9;
+    p.max_overlap = 0.3;
+  }));
   CHECK(bad([](ObjectScanParams& p) { p.max_overlap = 1.5; }));
   CHECK(bad([](ObjectScanParams& p) { p.num_pairs = -1; }));
-  CHECK(bad([](ObjectScanParams& p) { p.min_elevation_deg = 50; p.max_elevation_deg = 10; }));
-  CHECK(bad([](ObjectScanParams& p) { p.min_fill = 0.9; p.max_fill = 0.4; }));
+  CHECK(bad([](ObjectScanParams& p) {
+    p.min_elevation_deg = 50;
+    p.max_elevation_deg = 10;
+  }));
+  CHECK(bad([](ObjectScanParams& p) {
+    p.min_fill = 0.9;
+    p.max_fill = 0.4;
+  }));
   CHECK(bad([](ObjectScanParams& p) { p.frames_per_view = 0; }));
   CHECK(bad([](ObjectScanParams& p) { p.build_size = 5; }));
   CHECK(bad([](ObjectScanParams& p) { p.camera.width = 2; }));
@@ -175,7 +189,8 @@ TEST_CASE("object scans: exact ground truth without noise", "[synth][objects]")
     const Fragment& t = d.views[pr.target];
     REQUIRE(s.scene == t.scene);
     CHECK((pr.transform - t.pose.inverse() * s.pose).cwiseAbs().maxCoeff() < 1e-12);
-    if (pr.overlap < 0.6) continue;
+    if (pr.overlap < 0.6)
+      continue;
     // Median nearest-neighbour distance after T: below 1.5 x the spacing (the median source
     // point lies in the overlap, where the views sample the same surface).
     const double spacing = d.objects[s.scene].spacing;

@@ -82,14 +82,16 @@ TEST_CASE("BVH ray casting agrees with brute force on generated rooms", "[synth]
   for (int si = 0; si < 2; ++si) {
     const Scene scene = gen.makeScene(si);
     std::vector<Scene> singles;
-    for (const Primitive& p : scene.primitives) singles.push_back(single(p));
+    for (const Primitive& p : scene.primitives)
+      singles.push_back(single(p));
     Rng rng(si + 100);
     int hits = 0;
     for (int k = 0; k < 600; ++k) {
       const Eigen::Vector3f o(static_cast<float>(rng.uniform(0.3, scene.room_size.x() - 0.3)),
                               static_cast<float>(rng.uniform(0.3, scene.room_size.y() - 0.3)),
                               static_cast<float>(rng.uniform(1.0, 2.0)));
-      const Eigen::Vector3f d(static_cast<float>(rng.normal()), static_cast<float>(rng.normal()), static_cast<float>(rng.normal()));
+      const Eigen::Vector3f d(static_cast<float>(rng.normal()), static_cast<float>(rng.normal()),
+                              static_cast<float>(rng.normal()));
       RayHit h;
       const bool hit = scene.intersect(o, d, 1e-3f, 50.f, h);
       float best = 50.f;
@@ -102,7 +104,8 @@ TEST_CASE("BVH ray casting agrees with brute force on generated rooms", "[synth]
         }
       }
       REQUIRE(hit == (best_i >= 0));
-      if (!hit) continue;
+      if (!hit)
+        continue;
       ++hits;
       CHECK(h.t == Approx(best).margin(1e-5));
       CHECK(scene.occluded(o, d, 1e-3f, h.t * 1.001f));
@@ -137,7 +140,8 @@ TEST_CASE("Room generation is deterministic, varied and stays inside the room", 
     CHECK(s.num_objects >= 5);
     for (const Primitive& p : s.primitives) {
       shapes.insert(p.shape);
-      if (p.object_id < 0) continue; // the shell (corridors behind doors lie outside the room)
+      if (p.object_id < 0)
+        continue; // the shell (corridors behind doors lie outside the room)
       const Eigen::AlignedBox3d bb = p.bounds();
       CHECK(bb.min().x() > -0.05);
       CHECK(bb.min().y() > -0.05);

@@ -35,7 +35,8 @@ TEST_CASE("Axial noise follows sigma(z) and depths lie on disparity levels", "[s
     for (int f = 0; f < 4; ++f) {
       const DepthFrame fr = renderDepth(room, synth_test::frontalPose(4.0 - dist), cam, sp, hashKey(9, f));
       for (std::size_t i = 0; i < fr.depth.size(); ++i) {
-        if (fr.depth[i] <= 0 || fr.cos_incidence[i] < 0.97 || fr.primitive[i] != 3) continue; // the far wall, frontal
+        if (fr.depth[i] <= 0 || fr.cos_incidence[i] < 0.97 || fr.primitive[i] != 3)
+          continue; // the far wall, frontal
         const double r = fr.depth[i] - fr.true_depth[i];
         s1 += r;
         s2 += r * r;
@@ -57,7 +58,8 @@ TEST_CASE("Axial noise follows sigma(z) and depths lie on disparity levels", "[s
   ideal.enable_noise = false;
   ideal.enable_dropout = false;
   const DepthFrame fr = renderDepth(room, synth_test::frontalPose(1.5), cam, ideal, 1);
-  for (std::size_t i = 0; i < fr.depth.size(); ++i) REQUIRE(fr.depth[i] == fr.true_depth[i]);
+  for (std::size_t i = 0; i < fr.depth.size(); ++i)
+    REQUIRE(fr.depth[i] == fr.true_depth[i]);
 }
 
 TEST_CASE("Missing data: range limits, projector shadow on the left of objects, plausible totals", "[synth][sensor]")
@@ -78,7 +80,8 @@ TEST_CASE("Missing data: range limits, projector shadow on the left of objects, 
   int box_l = -1, box_r = -1;
   for (int u = 0; u < cam.width; ++u)
     if (fr.primitive[v * cam.width + u] == 6) {
-      if (box_l < 0) box_l = u;
+      if (box_l < 0)
+        box_l = u;
       box_r = u;
     }
   REQUIRE(box_l > 10);
@@ -92,7 +95,8 @@ TEST_CASE("Missing data: range limits, projector shadow on the left of objects, 
   CHECK(left_missing >= 6);
   CHECK(right_missing == 0);
   for (std::size_t i = 0; i < fr.depth.size(); ++i)
-    if (fr.depth[i] > 0) REQUIRE((fr.depth[i] >= sp.min_range && fr.depth[i] <= sp.max_range));
+    if (fr.depth[i] > 0)
+      REQUIRE((fr.depth[i] >= sp.min_range && fr.depth[i] <= sp.max_range));
 
   // All effects on a generated kitchen view: a realistic share of missing pixels (real 7-Scenes
   // frames: about 10 %).
@@ -102,7 +106,8 @@ TEST_CASE("Missing data: range limits, projector shadow on the left of objects, 
   dp.frames_per_fragment = 1;
   const auto clips = planClips(scene, dp, 2);
   double invalid = 0;
-  for (const auto& c : clips) invalid += 1.0 - renderDepth(scene, c[0], cam, SensorParams(), 5).validFraction();
+  for (const auto& c : clips)
+    invalid += 1.0 - renderDepth(scene, c[0], cam, SensorParams(), 5).validFraction();
   invalid /= clips.size();
   CHECK(invalid > 0.03);
   CHECK(invalid < 0.35);
@@ -123,7 +128,8 @@ TEST_CASE("The static distortion is a fixed per-sensor bias", "[synth][sensor]")
   double s2 = 0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < a.depth.size(); ++i) {
-    if (a.depth[i] <= 0 || b.depth[i] <= 0 || a.primitive[i] != 3 || b.primitive[i] != 3) continue;
+    if (a.depth[i] <= 0 || b.depth[i] <= 0 || a.primitive[i] != 3 || b.primitive[i] != 3)
+      continue;
     REQUIRE(std::abs(a.depth[i] - b.depth[i]) < 1e-4f); // same bias in two frames with different noise keys
     const double r = a.depth[i] - a.true_depth[i];
     s2 += r * r;

@@ -57,7 +57,8 @@ std::vector<LogEntry> parseLog(const std::string& text)
   LogEntry e;
   while (in >> e.a >> e.b >> e.n) {
     for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) in >> e.m(r, c);
+      for (int c = 0; c < 4; ++c)
+        in >> e.m(r, c);
     REQUIRE(in);
     out.push_back(e);
   }

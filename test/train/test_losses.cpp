@@ -37,8 +37,9 @@ TEST_CASE("BCE on logits: value and gradient, plain and balanced", "[train][loss
       lp[i] += static_cast<float>(h);
       lm[i] -= static_cast<float>(h);
       std::vector<double> unused;
-      const double numeric = (binaryCrossEntropy(lp, labels, balanced, unused) -
-                              binaryCrossEntropy(lm, labels, balanced, unused)) / (2 * h);
+      const double numeric =
+          (binaryCrossEntropy(lp, labels, balanced, unused) - binaryCrossEntropy(lm, labels, balanced, unused)) /
+          (2 * h);
       CHECK(g[i] == Approx(numeric).epsilon(1e-4).margin(1e-6));
     }
   }
@@ -98,7 +99,8 @@ TEST_CASE("Procrustes loss gradient in the logits matches finite differences", "
     lm[static_cast<std::size_t>(i)] -= static_cast<float>(h);
     std::vector<double> unused;
     const double numeric = (procrustesLoss(src, tgt, lp, T, 0.05, 1.0, 1.0, unused).loss -
-                            procrustesLoss(src, tgt, lm, T, 0.05, 1.0, 1.0, unused).loss) / (2 * h);
+                            procrustesLoss(src, tgt, lm, T, 0.05, 1.0, 1.0, unused).loss) /
+                           (2 * h);
     // The loss is smooth in the logits away from the clip; h = 1e-3 on float logits bounds the
     // finite-difference error near 1e-6 relative.
     CHECK(grad[static_cast<std::size_t>(i)] == Approx(numeric).epsilon(2e-3).margin(1e-6));

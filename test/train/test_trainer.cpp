@@ -27,7 +27,9 @@ CorrespondenceSet makeSet(std::uint64_t seed, int n, double inlier_ratio)
   s.source.resize(3, n);
   s.target.resize(3, n);
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(2.0 * rng.uniform(), Eigen::Vector3d(rng.uniform(), rng.uniform(), 1).normalized()).toRotationMatrix();
+  T.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(2.0 * rng.uniform(), Eigen::Vector3d(rng.uniform(), rng.uniform(), 1).normalized())
+          .toRotationMatrix();
   T.topRightCorner<3, 1>() << rng.uniform(), rng.uniform(), rng.uniform();
   s.ground_truth = T;
   for (int i = 0; i < n; ++i) {
@@ -36,10 +38,10 @@ CorrespondenceSet makeSet(std::uint64_t seed, int n, double inlier_ratio)
     const Eigen::Vector3d p(x, y, 0.2 * std::sin(2 * x) * std::cos(3 * y));
     s.source.col(i) = p.cast<float>();
     const bool inlier = rng.uniform() < inlier_ratio;
-    const Eigen::Vector3d q = inlier ? Eigen::Vector3d(T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>())
-                                     : Eigen::Vector3d(T.topLeftCorner<3, 3>() *
-                                                           Eigen::Vector3d(3 * rng.uniform(), 3 * rng.uniform(), 0.0) +
-                                                       T.topRightCorner<3, 1>());
+    const Eigen::Vector3d q =
+        inlier ? Eigen::Vector3d(T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>())
+               : Eigen::Vector3d(T.topLeftCorner<3, 3>() * Eigen::Vector3d(3 * rng.uniform(), 3 * rng.uniform(), 0.0) +
+                                 T.topRightCorner<3, 1>());
     s.target.col(i) = q.cast<float>();
   }
   return s;
@@ -163,9 +165,10 @@ TEST_CASE("pairs scaled automatically train as the inference voxelises them: obj
   const double expected = fe.voxel_size / automatic;
   const auto scaled = buildFromPairs(one, fe, kAutomaticScale);
   REQUIRE(scaled.size() == 1);
-  const double t_ratio = scaled[0].ground_truth.topRightCorner<3, 1>().norm() / one[0].ground_truth.topRightCorner<3, 1>().norm();
+  const double t_ratio =
+      scaled[0].ground_truth.topRightCorner<3, 1>().norm() / one[0].ground_truth.topRightCorner<3, 1>().norm();
   CHECK(t_ratio == Approx(expected).epsilon(0.011)); // the scale is rounded to 1 %
-  CHECK(scaled[0].size() > 1000); // thousands of voxels at 5 cm, not the handful unscaled
+  CHECK(scaled[0].size() > 1000);                    // thousands of voxels at 5 cm, not the handful unscaled
   const auto unscaled = buildFromPairs(one, fe, 1.0);
   CHECK(unscaled[0].size() < 100);
 

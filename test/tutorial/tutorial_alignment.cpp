@@ -97,7 +97,8 @@ int main(int argc, char** argv)
 
   PointCloudT::Ptr object(new PointCloudT), object_aligned(new PointCloudT), scene(new PointCloudT);
   FeatureCloudT::Ptr object_features(new FeatureCloudT), scene_features(new FeatureCloudT);
-  if (pcl::io::loadPCDFile<PointNT>(dir + "chef.pcd", *object) < 0 || pcl::io::loadPCDFile<PointNT>(dir + "rs1.pcd", *scene) < 0) {
+  if (pcl::io::loadPCDFile<PointNT>(dir + "chef.pcd", *object) < 0 ||
+      pcl::io::loadPCDFile<PointNT>(dir + "rs1.pcd", *scene) < 0) {
     std::fprintf(stderr, "cannot load %schef.pcd / rs1.pcd\n", dir.c_str());
     return 2;
   }
@@ -169,8 +170,9 @@ int main(int argc, char** argv)
   const Eigen::Vector4f c(centroid.x(), centroid.y(), centroid.z(), 1.0f);
   const double centroid_error = ((transformation * c) - (reference * c)).head<3>().norm();
   std::printf("aligner %s%s: converged %d, rotation error %.2f deg, centroid error %.4f m, inliers %zu/%zu, %.3f s\n",
-              TUTORIAL_STRINGIFY(TUTORIAL_ALIGNER), default_registration ? " (default, through pcl::Registration&)" : "",
-              converged ? 1 : 0, rotation_error, centroid_error, inliers, object->size(), seconds);
+              TUTORIAL_STRINGIFY(TUTORIAL_ALIGNER),
+              default_registration ? " (default, through pcl::Registration&)" : "", converged ? 1 : 0, rotation_error,
+              centroid_error, inliers, object->size(), seconds);
   const bool right = !check_pose || (rotation_error < 5.0 && centroid_error < 0.01);
   if ((!converged && !pose_only) || !right) {
     std::printf("FAILED: %s\n", !converged ? "not converged" : "the pose is not the reference's");

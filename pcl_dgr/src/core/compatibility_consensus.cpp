@@ -161,8 +161,8 @@ CompatibilityConsensusResult compatibilityConsensus(const Eigen::Matrix3Xd& sour
     return result;
   const std::vector<int> nodes = chooseCandidates(source.cols(), std::max(3, options.max_candidates), weights);
   const CompatibilityGraph graph(source, target, nodes,
-                                options.compatibility_tolerance > 0.0 ? options.compatibility_tolerance
-                                                                      : options.inlier_threshold);
+                                 options.compatibility_tolerance > 0.0 ? options.compatibility_tolerance
+                                                                       : options.inlier_threshold);
   const int n = graph.size();
   result.candidates = n;
 
@@ -174,8 +174,9 @@ CompatibilityConsensusResult compatibilityConsensus(const Eigen::Matrix3Xd& sour
       triangles[static_cast<std::size_t>(a)] += graph.shared(a, b);
   std::vector<int> by_triangles(static_cast<std::size_t>(n));
   std::iota(by_triangles.begin(), by_triangles.end(), 0);
-  std::stable_sort(by_triangles.begin(), by_triangles.end(),
-                   [&](int a, int b) { return triangles[static_cast<std::size_t>(a)] > triangles[static_cast<std::size_t>(b)]; });
+  std::stable_sort(by_triangles.begin(), by_triangles.end(), [&](int a, int b) {
+    return triangles[static_cast<std::size_t>(a)] > triangles[static_cast<std::size_t>(b)];
+  });
 
   const int group_size = std::max(2, options.group_size);
   const auto groupOf = [&](int seed) {

@@ -30,9 +30,8 @@ typedef int IntLanes __attribute__((vector_size(kLanes * sizeof(int))));
 // inliers (far away, weight 0): scoring is the hot loop and runs eight correspondences at a time.
 struct PointsSoA {
   std::vector<float> x, y, z;
-  int padded = 0;  ///< the number of points rounded up to whole lanes
-  PointsSoA(const Eigen::Matrix3Xd& m, float pad)
-      : padded((static_cast<int>(m.cols()) + kLanes - 1) / kLanes * kLanes)
+  int padded = 0; ///< the number of points rounded up to whole lanes
+  PointsSoA(const Eigen::Matrix3Xd& m, float pad) : padded((static_cast<int>(m.cols()) + kLanes - 1) / kLanes * kLanes)
   {
     x.assign(static_cast<size_t>(padded), pad);
     y.assign(static_cast<size_t>(padded), pad);
@@ -84,8 +83,8 @@ struct ChunkSums {
   double sse = 0.0, weight = 0.0;
 };
 
-inline ChunkSums sumChunk(const PointsSoA& src, const PointsSoA& tgt, const float* r, const float* t, float threshold_sq,
-                          const float* weights, int begin, int end)
+inline ChunkSums sumChunk(const PointsSoA& src, const PointsSoA& tgt, const float* r, const float* t,
+                          float threshold_sq, const float* weights, int begin, int end)
 {
   IntLanes count = {};
   Lanes sse = {}, weight = {};
@@ -104,9 +103,9 @@ inline ChunkSums sumChunk(const PointsSoA& src, const PointsSoA& tgt, const floa
     const Lanes ey = r[3] * sx + r[4] * sy + r[5] * sz + t[1] - ty;
     const Lanes ez = r[6] * sx + r[7] * sy + r[8] * sz + t[2] - tz;
     const Lanes d2 = ex * ex + ey * ey + ez * ez;
-    const IntLanes in = d2 < threshold_sq;  // all bits set where an inlier
+    const IntLanes in = d2 < threshold_sq; // all bits set where an inlier
     count -= in;
-    sse += (Lanes)((IntLanes)d2 & in);  // a vector cast reinterprets the bits: d2 or +0
+    sse += (Lanes)((IntLanes)d2 & in); // a vector cast reinterprets the bits: d2 or +0
     if (weights) {
       std::memcpy(&w, weights + i, sizeof w);
       weight += (Lanes)((IntLanes)w & in);
@@ -158,8 +157,8 @@ SumChunkFunction chooseSumChunk()
 // `must_reach` only grows. `remaining[c]` bounds what the chunks from c on can still add.
 // `weights`, when given, is padded like the points.
 bool scoreHypothesis(SumChunkFunction sum_chunk, const PointsSoA& src, const PointsSoA& tgt, const Eigen::Matrix3d& R,
-                     const Eigen::Vector3d& t, float threshold_sq, const float* weights, float weight_score, const std::vector<double>& remaining,
-                     const std::atomic<double>& must_reach, Score& out)
+                     const Eigen::Vector3d& t, float threshold_sq, const float* weights, float weight_score,
+                     const std::vector<double>& remaining, const std::atomic<double>& must_reach, Score& out)
 {
   const float r[9] = {static_cast<float>(R(0, 0)), static_cast<float>(R(0, 1)), static_cast<float>(R(0, 2)),
                       static_cast<float>(R(1, 0)), static_cast<float>(R(1, 1)), static_cast<float>(R(1, 2)),
@@ -168,11 +167,13 @@ bool scoreHypothesis(SumChunkFunction sum_chunk, const PointsSoA& src, const Poi
   int count = 0;
   double sse = 0.0, weight = 0.0;
   for (int begin = 0, c = 0; begin < src.padded; begin += kChunk, ++c) {
-    const ChunkSums chunk = sum_chunk(src, tgt, r, tf, threshold_sq, weights, begin, std::min(src.padded, begin + kChunk));
+    const ChunkSums chunk =
+        sum_chunk(src, tgt, r, tf, threshold_sq, weights, begin, std::min(src.padded, begin + kChunk));
     count += chunk.count;
     sse += chunk.sse;
     weight += chunk.weight;
-    if (count + weight_score * weight + remaining[static_cast<std::size_t>(c) + 1] < must_reach.load(std::memory_order_relaxed))
+    if (count + weight_score * weight + remaining[static_cast<std::size_t>(c) + 1] <
+        must_reach.load(std::memory_order_relaxed))
       return false;
   }
   out.score = count + weight_score * weight;
@@ -366,16 +367,16 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
         }
         if (pretest_needed > 0.0) {
           Score pre;
-          scoreHypothesis(sum_chunk, *pre_src, *pre_tgt, fit.transform.rotation, fit.transform.translation, thr2, nullptr, 0.0f,
-                          pre_remaining, pre_no_bound, pre);
+          scoreHypothesis(sum_chunk, *pre_src, *pre_tgt, fit.transform.rotation, fit.transform.translation, thr2,
+                          nullptr, 0.0f, pre_remaining, pre_no_bound, pre);
           if (pre.inliers < pretest_needed)
             continue;
         }
         ++local_scored;
         Score s;
         s.index = h;
-        if (!scoreHypothesis(sum_chunk, src, tgt, fit.transform.rotation, fit.transform.translation, thr2, score_weights, weight_score,
-                             remaining, must_reach, s))
+        if (!scoreHypothesis(sum_chunk, src, tgt, fit.transform.rotation, fit.transform.translation, thr2,
+                             score_weights, weight_score, remaining, must_reach, s))
           continue;
         if (s.betterThan(local)) {
           local = s;
@@ -435,8 +436,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
         break;
       double new_sse = 0.0;
       std::vector<int> new_inliers = inliersOf(source, target, fit.transform, options.inlier_threshold, &new_sse);
-      if (new_inliers.size() < result.inliers.size() ||
-          (new_inliers.size() == result.inliers.size() && new_sse >= sse))
+      if (new_inliers.size() < result.inliers.size() || (new_inliers.size() == result.inliers.size() && new_sse >= sse))
         break;
       result.transform = fit.transform;
       result.inliers = std::move(new_inliers);

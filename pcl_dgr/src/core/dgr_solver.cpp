@@ -87,8 +87,7 @@ void verifyAgainstSafeguard(const Eigen::Matrix3Xd& source, const Eigen::Matrix3
   }
   if (!safeguard)
     challengeWithCompatibility(source, target, options, guide, sol);
-  const int safeguard_inliers =
-      sol.safeguard.ok ? countInliers(source, target, sol.safeguard.transform, threshold) : 0;
+  const int safeguard_inliers = sol.safeguard.ok ? countInliers(source, target, sol.safeguard.transform, threshold) : 0;
   std::ostringstream why;
   why << "; DGR pose supported by " << dgr_inliers << " correspondences (< " << needed << "), safeguard pose by "
       << safeguard_inliers;
@@ -172,9 +171,8 @@ DgrSolution solveDgr(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& tar
       sol.converged = true;
       if (options.consensus_hypotheses > 0) {
         ScopedStageTimer t(sol.timings, "consensus");
-        const WeightedConsensusResult wc =
-            weightedConsensus(source, target, w, options.consensus_threshold, options.consensus_hypotheses, 3,
-                              options.ransac.seed);
+        const WeightedConsensusResult wc = weightedConsensus(source, target, w, options.consensus_threshold,
+                                                             options.consensus_hypotheses, 3, options.ransac.seed);
         if (wc.ok && wc.support > weightedSupport(source, target, w, pr.transform, options.consensus_threshold)) {
           sol.transform = wc.transform;
           sol.consensus_start = true;

@@ -37,8 +37,8 @@ InlierNetwork::InlierNetwork(sparse::ModelFile model) : model_(std::move(model))
   const sparse::ModelMetadata& m = model_.metadata();
   const sparse::ResUNetConfig& a = m.architecture;
   if (a.dimension != 6 || a.in_channels != 1 || a.out_channels != 1)
-    throw sparse::ModelFileError("not a 6D inlier network: architecture has D=" + std::to_string(a.dimension) +
-                                 ", " + std::to_string(a.in_channels) + " input and " + std::to_string(a.out_channels) +
+    throw sparse::ModelFileError("not a 6D inlier network: architecture has D=" + std::to_string(a.dimension) + ", " +
+                                 std::to_string(a.in_channels) + " input and " + std::to_string(a.out_channels) +
                                  " output channels (expected 6, 1, 1)");
   if (m.input_feature_type != "ones")
     throw sparse::ModelFileError("unsupported input feature type '" + m.input_feature_type + "' (expected 'ones')");

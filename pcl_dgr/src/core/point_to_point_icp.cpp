@@ -13,7 +13,7 @@ namespace core {
 namespace {
 
 struct Matches {
-  std::vector<int> target;  // -1 where no target lies within the distance
+  std::vector<int> target; // -1 where no target lies within the distance
   double fitness = 0.0, rmse = 0.0;
   int count = 0;
 };
@@ -21,8 +21,8 @@ struct Matches {
 // `order`: the source points in the cell order of the grid under the level's initial pose; the pose
 // moves little from one iteration to the next, so each thread's share stays cell-coherent.
 // `previous`: the last iteration's matches (or null), which bound each point's search.
-Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const RigidTransform& T, const std::vector<int>& order,
-              const Matches* previous)
+Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const RigidTransform& T,
+              const std::vector<int>& order, const Matches* previous)
 {
   const Eigen::Index n = source.cols();
   Matches m;
@@ -51,8 +51,8 @@ Matches match(const Eigen::Matrix3Xd& source, const RadiusGrid& grid, const Rigi
 
 } // namespace
 
-IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                          const RigidTransform& initial, const IcpOptions& options)
+IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const RigidTransform& initial,
+                          const IcpOptions& options)
 {
   IcpResult result;
   result.transform = initial;
@@ -89,7 +89,8 @@ IcpResult pointToPointIcp(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd
     // A rigid map's largest displacement over a box is at one of its corners.
     double motion = 0.0;
     for (int corner = 0; corner < 8; ++corner) {
-      const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(), (corner & 4) ? hi.z() : lo.z());
+      const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                              (corner & 4) ? hi.z() : lo.z());
       motion = std::max(motion, (fit.transform.apply(p) - result.transform.apply(p)).norm());
     }
     result.transform = fit.transform;

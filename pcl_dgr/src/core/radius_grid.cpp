@@ -39,8 +39,9 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
   entries.reserve(static_cast<std::size_t>(points.cols()));
   for (Eigen::Index i = 0; i < points.cols(); ++i)
     if (points.col(i).allFinite())
-      entries.push_back({{cellIndex(points(0, i), radius), cellIndex(points(1, i), radius), cellIndex(points(2, i), radius)},
-                         static_cast<int>(i)});
+      entries.push_back(
+          {{cellIndex(points(0, i), radius), cellIndex(points(1, i), radius), cellIndex(points(2, i), radius)},
+           static_cast<int>(i)});
   points_.resize(entries.size());
   indices_.resize(entries.size());
   stored_at_.assign(static_cast<std::size_t>(points.cols()), kNoBlock);
@@ -60,7 +61,9 @@ RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(
   if (dense_) {
     offsets_.assign(static_cast<std::size_t>(box) + 1, 0);
     for (const Entry& e : entries)
-      ++offsets_[static_cast<std::size_t>(((e.cell.z - lo_.z) * size_.y + (e.cell.y - lo_.y)) * size_.x + (e.cell.x - lo_.x)) + 1];
+      ++offsets_[static_cast<std::size_t>(((e.cell.z - lo_.z) * size_.y + (e.cell.y - lo_.y)) * size_.x +
+                                          (e.cell.x - lo_.x)) +
+                 1];
     std::partial_sum(offsets_.begin(), offsets_.end(), offsets_.begin());
     std::vector<std::uint32_t> fill(offsets_.begin(), offsets_.end() - 1);
     for (const Entry& e : entries) {
@@ -146,7 +149,8 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, double* squared_distance) 
   const Cell c{cellIndex(query.x(), radius_), cellIndex(query.y(), radius_), cellIndex(query.z(), radius_)};
   if (dense_)
     return nearestDense(query, c, radius_ * radius_, -1, squared_distance);
-  return nearestIn(query, c, [&](const Cell& n) { return find(n); }, radius_ * radius_, -1, squared_distance);
+  return nearestIn(
+      query, c, [&](const Cell& n) { return find(n); }, radius_ * radius_, -1, squared_distance);
 }
 
 void RadiusGrid::faceGaps(const Eigen::Vector3d& query, const Cell& c, double* below, double* above) const
@@ -182,7 +186,8 @@ int RadiusGrid::nearestDense(const Eigen::Vector3d& query, const Cell& c, double
     if (ry < 0 || rz < 0 || ry >= size_.y || rz >= size_.z)
       return;
     const std::size_t row = static_cast<std::size_t>((rz * size_.y + ry) * size_.x);
-    const std::uint32_t begin = offsets_[row + static_cast<std::size_t>(x0)], end = offsets_[row + static_cast<std::size_t>(x1) + 1];
+    const std::uint32_t begin = offsets_[row + static_cast<std::size_t>(x0)],
+                        end = offsets_[row + static_cast<std::size_t>(x1) + 1];
     for (std::uint32_t k = begin; k < end; ++k) {
       const double d2 = (points_[k] - query).squaredNorm();
       const int i = indices_[k];
@@ -216,8 +221,8 @@ int RadiusGrid::nearest(const Eigen::Vector3d& query, int known, Cursor& cursor,
 {
   double best = radius_ * radius_;
   int best_index = -1;
-  if (known >= 0 && static_cast<std::size_t>(known) < stored_at_.size() && stored_at_[static_cast<std::size_t>(known)] != kNoBlock &&
-      query.allFinite()) {
+  if (known >= 0 && static_cast<std::size_t>(known) < stored_at_.size() &&
+      stored_at_[static_cast<std::size_t>(known)] != kNoBlock && query.allFinite()) {
     // Computed as the scans compute it, so that the known point ties with itself exactly.
     const double d2 = (points_[stored_at_[static_cast<std::size_t>(known)]] - query).squaredNorm();
     if (d2 < best) {
@@ -237,8 +242,9 @@ int RadiusGrid::nearestWithCursor(const Eigen::Vector3d& query, Cursor& cursor, 
   if (dense_) // no lookups to cache
     return nearestDense(query, c, best, best_index, squared_distance);
   auto cached = [&](const Cell& n) {
-    const std::uint64_t slot =
-        (static_cast<std::uint64_t>(n.x) * 7u + static_cast<std::uint64_t>(n.y) * 31u + static_cast<std::uint64_t>(n.z)) & 127u;
+    const std::uint64_t slot = (static_cast<std::uint64_t>(n.x) * 7u + static_cast<std::uint64_t>(n.y) * 31u +
+                                static_cast<std::uint64_t>(n.z)) &
+                               127u;
     Cursor::Entry& e = cursor.entries_[slot];
     if (!e.used || !(e.cell == n)) {
       e.cell = n;
@@ -274,8 +280,15 @@ int RadiusGrid::nearestIn(const Eigen::Vector3d& query, const Cell& c, Lookup&& 
       for (int dz = -1; dz <= 1; ++dz) {
         if (dx == 0 && dy == 0 && dz == 0)
           continue;
-        const double gap = (dx < 0 ? below[0] : dx > 0 ? above[0] : 0.0) + (dy < 0 ? below[1] : dy > 0 ? above[1] : 0.0) +
-                           (dz < 0 ? below[2] : dz > 0 ? above[2] : 0.0);
+        const double gap = (dx < 0   ? below[0]
+                            : dx > 0 ? above[0]
+                                     : 0.0) +
+                           (dy < 0   ? below[1]
+                            : dy > 0 ? above[1]
+                                     : 0.0) +
+                           (dz < 0   ? below[2]
+                            : dz > 0 ? above[2]
+                                     : 0.0);
         if (gap > best * (1.0 + 1e-9)) // slack for the rounding of cell faces and cell assignment
           continue;
         scan(lookup(Cell{c.x + dx, c.y + dy, c.z + dz}));
@@ -321,7 +334,8 @@ std::vector<int> RadiusGrid::cellOrder(const Eigen::Matrix3Xd& queries) const
     k.index = static_cast<int>(i);
     k.finite = queries.col(i).allFinite();
     if (k.finite)
-      k.cell = {cellIndex(queries(0, i), radius_), cellIndex(queries(1, i), radius_), cellIndex(queries(2, i), radius_)};
+      k.cell = {cellIndex(queries(0, i), radius_), cellIndex(queries(1, i), radius_),
+                cellIndex(queries(2, i), radius_)};
   }
   std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
     if (a.finite != b.finite)

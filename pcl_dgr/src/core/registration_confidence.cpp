@@ -20,16 +20,15 @@ constexpr double kSmallestConstraint = 1e-6;
 
 std::array<double, ConfidenceFeatures::kCount> ConfidenceFeatures::values() const
 {
-  return {inlier_ratio,   log_inliers,
-          fitness,        weighted_inlier_ratio,
-          log_weight_sum, std::log(std::max(constraint, kSmallestConstraint)),
-          inlier_rmse,    safeguard_path};
+  return {inlier_ratio,          log_inliers,    fitness,
+          weighted_inlier_ratio, log_weight_sum, std::log(std::max(constraint, kSmallestConstraint)),
+          inlier_rmse,           safeguard_path};
 }
 
 std::array<const char*, ConfidenceFeatures::kCount> ConfidenceFeatures::names()
 {
-  return {"inlier_ratio", "log_inliers", "fitness", "weighted_inlier_ratio", "log_weight_sum", "log_constraint",
-          "inlier_rmse", "safeguard_path"};
+  return {"inlier_ratio",   "log_inliers",    "fitness",     "weighted_inlier_ratio",
+          "log_weight_sum", "log_constraint", "inlier_rmse", "safeguard_path"};
 }
 
 double ConfidenceModel::predict(const ConfidenceFeatures& features) const
@@ -68,7 +67,8 @@ ConfidenceModel ConfidenceModel::defaultModel()
   return m;
 }
 
-ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxels, const Eigen::Matrix3Xd& target_voxels,
+ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxels,
+                                             const Eigen::Matrix3Xd& target_voxels,
                                              const std::vector<Eigen::Vector3f>& target_normals,
                                              const Eigen::Matrix3Xd& corr_source, const Eigen::Matrix3Xd& corr_target,
                                              const std::vector<float>& weights, const RigidTransform& pose,

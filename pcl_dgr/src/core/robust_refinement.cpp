@@ -148,7 +148,8 @@ RefinementResult refineAdam(const ActiveSet& set, const RigidTransform& initial,
   result.iterations = it;
   result.transform.rotation = rotationOf(params);
   result.transform.translation = params.tail<3>();
-  result.final_loss = evaluate(set, result.transform.rotation, result.transform.translation, o.quantization_size, false).loss;
+  result.final_loss =
+      evaluate(set, result.transform.rotation, result.transform.translation, o.quantization_size, false).loss;
   return result;
 }
 
@@ -205,8 +206,7 @@ const char* toString(RefinementSolver solver)
 }
 
 double robustRegistrationLoss(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                              const Eigen::VectorXd& weights, const RigidTransform& transform,
-                              double quantization_size)
+                              const Eigen::VectorXd& weights, const RigidTransform& transform, double quantization_size)
 {
   const ActiveSet set = activeCorrespondences(source, target, weights);
   if (set.weights.size() == 0)

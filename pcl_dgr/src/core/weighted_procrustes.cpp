@@ -79,8 +79,7 @@ ProcrustesResult weightedProcrustes(const Eigen::Matrix3Xd& source, const Eigen:
 Eigen::VectorXd weightedProcrustesBackward(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                                            const Eigen::VectorXd& weights, const ProcrustesResult& forward,
                                            const Eigen::Matrix3d& grad_rotation,
-                                           const Eigen::Vector3d& grad_translation,
-                                           const ProcrustesOptions& options)
+                                           const Eigen::Vector3d& grad_translation, const ProcrustesOptions& options)
 {
   const Eigen::Index n = source.cols();
   Eigen::VectorXd grad_w = Eigen::VectorXd::Zero(n);

@@ -90,7 +90,8 @@ FeatureMatches matchFeaturesKNearest(const FeatureMatrix& source, const FeatureM
   if (ns == 0 || nt == 0)
     return matches;
   const int kk = static_cast<int>(std::min<Eigen::Index>(k, nt));
-  flann::Matrix<float> data(const_cast<float*>(t.rows.data()), static_cast<size_t>(nt), static_cast<size_t>(t.rows.cols()));
+  flann::Matrix<float> data(const_cast<float*>(t.rows.data()), static_cast<size_t>(nt),
+                            static_cast<size_t>(t.rows.cols()));
   flann::Index<flann::L2_Simple<float>> index(data, flann::KDTreeSingleIndexParams(15));
   index.buildIndex();
   const flann::SearchParams params(-1, 0.0f);

@@ -88,7 +88,7 @@ struct NeighbourBatch {
 // keep GCC from vectorising the loop, so the SPFH pass goes without).
 template <bool kFeatures>
 inline __attribute__((always_inline)) void binPairs(const Eigen::Vector3f& n1, NeighbourBatch& b, int k,
-                                                     bool coplanar_rule, const ThetaEdges& edges)
+                                                    bool coplanar_rule, const ThetaEdges& edges)
 {
   const float n1x = n1.x(), n1y = n1.y(), n1z = n1.z();
   const float* __restrict dx = b.dx.data();
@@ -162,7 +162,7 @@ inline __attribute__((always_inline)) void binPairs(const Eigen::Vector3f& n1, N
 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2,fma"))) void binPairsAvx2(const Eigen::Vector3f& n1, NeighbourBatch& b, int k,
-                                                        bool coplanar_rule, const ThetaEdges& edges)
+                                                      bool coplanar_rule, const ThetaEdges& edges)
 {
   binPairs<false>(n1, b, k, coplanar_rule, edges);
 }
@@ -251,11 +251,7 @@ void orientTowardNeighbourhood(const std::vector<Eigen::Vector3f>& points, std::
   normals = std::move(decided);
 }
 
-namespace {
-
-
-
-} // namespace
+namespace {} // namespace
 
 namespace {
 
@@ -265,7 +261,7 @@ constexpr int kStride = 40;
 // h[0..kStride) = sum over the neighbours j of spfh_j / d_ij^2 (PCL's FPFH weights); the point's
 // own SPFH is not added (d = 0).
 inline __attribute__((always_inline)) void weightedSpfhSum(const float* spfh, const int* nb, const float* d2, int k,
-                                                            float* h)
+                                                           float* h)
 {
   for (int b = 0; b < kStride; ++b)
     h[b] = 0.0f;
@@ -281,7 +277,7 @@ inline __attribute__((always_inline)) void weightedSpfhSum(const float* spfh, co
 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2,fma"))) void weightedSpfhSumAvx2(const float* spfh, const int* nb, const float* d2, int k,
-                                                               float* h)
+                                                             float* h)
 {
   weightedSpfhSum(spfh, nb, d2, k, h);
 }
@@ -358,7 +354,8 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
     const std::size_t i = static_cast<std::size_t>(s);
     alignas(32) float h[kStride];
     if (normals[i].allFinite())
-      weighted_sum(spfh.data(), neighbourhoods.indices(i), neighbourhoods.squaredDistances(i), neighbourhoods.size(i), h);
+      weighted_sum(spfh.data(), neighbourhoods.indices(i), neighbourhoods.squaredDistances(i), neighbourhoods.size(i),
+                   h);
     else
       std::fill(h, h + kStride, 0.0f);
     float sum[3] = {0.0f, 0.0f, 0.0f};
@@ -405,9 +402,9 @@ bool copyInputNormals(const pcl::PointCloud<PointT>& cloud, std::vector<Eigen::V
 } // namespace
 
 template <typename PointT>
-pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
-                                                       const FpfhOptions& options, std::vector<char>* valid,
-                                                       FeatureMatrix* descriptors, std::vector<Eigen::Vector3f>* normals_out)
+pcl::PointCloud<pcl::FPFHSignature33>::Ptr
+computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud, const FpfhOptions& options,
+            std::vector<char>* valid, FeatureMatrix* descriptors, std::vector<Eigen::Vector3f>* normals_out)
 {
   if (!cloud)
     throw std::invalid_argument("computeFpfh: null cloud");
@@ -478,10 +475,14 @@ computeFpfh<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>::ConstPtr&
 template PCL_DGR_INSTANTIATION pcl::PointCloud<pcl::FPFHSignature33>::Ptr
 computeFpfh<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>::ConstPtr&, const FpfhOptions&,
                               std::vector<char>*, FeatureMatrix*, std::vector<Eigen::Vector3f>*);
-template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>&, double);
-template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>&, double);
-template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>&, double);
-template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f> voxelNormals<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f>
+voxelNormals<pcl::PointXYZ>(const pcl::PointCloud<pcl::PointXYZ>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f>
+voxelNormals<pcl::PointXYZI>(const pcl::PointCloud<pcl::PointXYZI>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f>
+voxelNormals<pcl::PointXYZRGB>(const pcl::PointCloud<pcl::PointXYZRGB>&, double);
+template PCL_DGR_INSTANTIATION std::vector<Eigen::Vector3f>
+voxelNormals<pcl::PointNormal>(const pcl::PointCloud<pcl::PointNormal>&, double);
 
 } // namespace frontend
 } // namespace pcl_dgr

@@ -31,7 +31,7 @@ constexpr int kRows = 6;
 // infinite norm and never win.
 struct Columns {
   std::vector<float> bt, norm;
-  std::vector<int> index;        // input row of each sorted column (INT_MAX for padding)
+  std::vector<int> index;         // input row of each sorted column (INT_MAX for padding)
   std::vector<double> projection; // sorted, ascending (padding repeats the last)
   std::int64_t cols = 0, blocks = 0;
 };
@@ -172,14 +172,15 @@ __attribute__((target("avx2,fma"))) inline void updateBestAvx2(__m256 d, __m256i
 {
   const __m256 old = _mm256_load_ps(score);
   const __m256i old_j = _mm256_load_si256(reinterpret_cast<const __m256i*>(index));
-  const __m256 tie = _mm256_and_ps(_mm256_cmp_ps(d, old, _CMP_EQ_OQ), _mm256_castsi256_ps(_mm256_cmpgt_epi32(old_j, j)));
+  const __m256 tie =
+      _mm256_and_ps(_mm256_cmp_ps(d, old, _CMP_EQ_OQ), _mm256_castsi256_ps(_mm256_cmpgt_epi32(old_j, j)));
   const __m256 better = _mm256_or_ps(_mm256_cmp_ps(d, old, _CMP_LT_OQ), tie);
   _mm256_store_ps(score, _mm256_blendv_ps(old, d, better));
   _mm256_store_si256(reinterpret_cast<__m256i*>(index), _mm256_blendv_epi8(old_j, j, _mm256_castps_si256(better)));
 }
 
 __attribute__((target("avx2,fma"))) void blockAvx2(const float* const* rows, int dims, const Columns& c,
-                                                    std::int64_t block, Best& best)
+                                                   std::int64_t block, Best& best)
 {
   // Summation over k runs in order for every (row, column), so a score does not depend on the
   // blocking (and equals the generic kernel's up to FMA rounding).
@@ -215,7 +216,8 @@ __attribute__((target("avx2,fma"))) void blockAvx2(const float* const* rows, int
   const __m256 norm0 = _mm256_loadu_ps(&c.norm[static_cast<std::size_t>(j0)]);
   const __m256 norm1 = _mm256_loadu_ps(&c.norm[static_cast<std::size_t>(j0 + kLanes)]);
   const __m256i j_0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&c.index[static_cast<std::size_t>(j0)]));
-  const __m256i j_1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&c.index[static_cast<std::size_t>(j0 + kLanes)]));
+  const __m256i j_1 =
+      _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&c.index[static_cast<std::size_t>(j0 + kLanes)]));
   for (int r = 0; r < kRows; ++r) {
     updateBestAvx2(_mm256_fnmadd_ps(_mm256_set1_ps(2.0f), acc[r][0], norm0), j_0, best.score[r], best.index[r]);
     updateBestAvx2(_mm256_fnmadd_ps(_mm256_set1_ps(2.0f), acc[r][1], norm1), j_1, best.score[r] + kLanes,
@@ -236,9 +238,9 @@ void searchRowBlock(const float* const* rows, int n_rows, const double* q, const
   for (int r = 0; r < n_rows; ++r)
     centre += q[r];
   centre /= n_rows;
-  const std::int64_t first =
-      std::min<std::int64_t>(c.blocks - 1, (std::lower_bound(c.projection.begin(), c.projection.end(), centre) -
-                                            c.projection.begin()) / kColumns);
+  const std::int64_t first = std::min<std::int64_t>(
+      c.blocks - 1,
+      (std::lower_bound(c.projection.begin(), c.projection.end(), centre) - c.projection.begin()) / kColumns);
   block(rows, dims, c, first, best);
   // Scores are |b|^2 - 2 a.b in float; the bound compares squared distances, with a margin far
   // above the rounding of either side.

@@ -152,8 +152,8 @@ struct PackTable {
 
 // Appends the lanes of `mask` of eight candidates from m on, packed to the front.
 __attribute__((target("avx2"))) inline std::size_t packAvx2(const PackTable& table, const int* index, const float* d,
-                                                              std::size_t m, int mask, int* out_index,
-                                                              float* out_distance, std::size_t kept)
+                                                            std::size_t m, int mask, int* out_index,
+                                                            float* out_distance, std::size_t kept)
 {
   const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(table.lanes[mask]));
   const __m256i idx = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(index + m));
@@ -165,8 +165,8 @@ __attribute__((target("avx2"))) inline std::size_t packAvx2(const PackTable& tab
 // The same selection eight candidates at a time. Without FMA (target avx2 only), so that the
 // distances round exactly as the generic ones.
 __attribute__((target("avx2"))) std::size_t keepAvx2(const Candidates& c, float px, float py, float pz, float inner2,
-                                                      float r2, float* d, int* out_index, float* out_distance,
-                                                      std::size_t& inner)
+                                                     float r2, float* d, int* out_index, float* out_distance,
+                                                     std::size_t& inner)
 {
   static const PackTable table;
   const std::size_t n = c.index.size(); // a multiple of 8
@@ -181,8 +181,9 @@ __attribute__((target("avx2"))) std::size_t keepAvx2(const Candidates& c, float 
   const __m256 in2 = _mm256_set1_ps(inner2), out2 = _mm256_set1_ps(r2);
   std::size_t kept = 0;
   for (std::size_t m = 0; m < n; m += 8)
-    kept = packAvx2(table, c.index.data(), d, m, _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(d + m), in2, _CMP_LE_OQ)),
-                    out_index, out_distance, kept);
+    kept = packAvx2(table, c.index.data(), d, m,
+                    _mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(d + m), in2, _CMP_LE_OQ)), out_index, out_distance,
+                    kept);
   inner = kept;
   for (std::size_t m = 0; m < n; m += 8) {
     const __m256 d2 = _mm256_loadu_ps(d + m);
@@ -314,9 +315,11 @@ RadiusNeighbourhoods::RadiusNeighbourhoods(const std::vector<Eigen::Vector3f>& p
   for (std::int64_t c = 0; c < static_cast<std::int64_t>(cells); ++c) {
     const auto& src_index = cell_index[static_cast<std::size_t>(c)];
     const auto& src_distance = cell_distance[static_cast<std::size_t>(c)];
-    for (std::uint32_t q = cell_first[static_cast<std::size_t>(c)]; q < cell_first[static_cast<std::size_t>(c) + 1]; ++q) {
+    for (std::uint32_t q = cell_first[static_cast<std::size_t>(c)]; q < cell_first[static_cast<std::size_t>(c) + 1];
+         ++q) {
       const std::size_t i = order[q];
-      std::copy_n(src_index.begin() + local_begin[q], count[i], index_.begin() + static_cast<std::ptrdiff_t>(begin_[i]));
+      std::copy_n(src_index.begin() + local_begin[q], count[i],
+                  index_.begin() + static_cast<std::ptrdiff_t>(begin_[i]));
       std::copy_n(src_distance.begin() + local_begin[q], count[i],
                   squared_distance_.begin() + static_cast<std::ptrdiff_t>(begin_[i]));
     }

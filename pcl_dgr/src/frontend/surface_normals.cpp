@@ -58,4 +58,3 @@ void orientTowardViewpoint(const std::vector<Eigen::Vector3f>& points, std::vect
 
 } // namespace frontend
 } // namespace pcl_dgr
-

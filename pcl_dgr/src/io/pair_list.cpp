@@ -124,7 +124,8 @@ void writeGtLog(const std::string& path, const std::vector<GtLogEntry>& entries)
   for (const GtLogEntry& e : entries) {
     out << e.i << "\t" << e.j << "\t" << e.n << "\n";
     for (int r = 0; r < 4; ++r)
-      out << e.transform(r, 0) << " " << e.transform(r, 1) << " " << e.transform(r, 2) << " " << e.transform(r, 3) << "\n";
+      out << e.transform(r, 0) << " " << e.transform(r, 1) << " " << e.transform(r, 2) << " " << e.transform(r, 3)
+          << "\n";
   }
   if (!out)
     throw IoError("write failed: '" + path + "'");

@@ -46,17 +46,49 @@ double decode(const char* p, const Field& f)
   switch (f.type) {
   case 'I':
     switch (f.size) {
-    case 1: { std::int8_t v; std::memcpy(&v, p, 1); return v; }
-    case 2: { std::int16_t v; std::memcpy(&v, p, 2); return v; }
-    case 4: { std::int32_t v; std::memcpy(&v, p, 4); return v; }
-    default: { std::int64_t v; std::memcpy(&v, p, 8); return static_cast<double>(v); }
+    case 1: {
+      std::int8_t v;
+      std::memcpy(&v, p, 1);
+      return v;
+    }
+    case 2: {
+      std::int16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case 4: {
+      std::int32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    default: {
+      std::int64_t v;
+      std::memcpy(&v, p, 8);
+      return static_cast<double>(v);
+    }
     }
   case 'U':
     switch (f.size) {
-    case 1: { std::uint8_t v; std::memcpy(&v, p, 1); return v; }
-    case 2: { std::uint16_t v; std::memcpy(&v, p, 2); return v; }
-    case 4: { std::uint32_t v; std::memcpy(&v, p, 4); return v; }
-    default: { std::uint64_t v; std::memcpy(&v, p, 8); return static_cast<double>(v); }
+    case 1: {
+      std::uint8_t v;
+      std::memcpy(&v, p, 1);
+      return v;
+    }
+    case 2: {
+      std::uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case 4: {
+      std::uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    default: {
+      std::uint64_t v;
+      std::memcpy(&v, p, 8);
+      return static_cast<double>(v);
+    }
     }
   default:
     if (f.size == 8) {
@@ -171,7 +203,8 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
     throw IoError("'" + path + "' is not a PCD file (no DATA line within its first 64 KiB)");
   if (fields.empty())
     throw IoError("'" + path + "': PCD header without FIELDS");
-  if (sizes.size() != fields.size() || types.size() != fields.size() || (!counts.empty() && counts.size() != fields.size()))
+  if (sizes.size() != fields.size() || types.size() != fields.size() ||
+      (!counts.empty() && counts.size() != fields.size()))
     throw IoError("'" + path + "': FIELDS, SIZE, TYPE and COUNT differ in length");
   std::uint64_t step = 0;
   for (std::size_t k = 0; k < fields.size(); ++k) {
@@ -184,7 +217,8 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
       throw IoError("'" + path + "': field '" + f.name + "' has an unsupported SIZE " + sizes[k]);
     const std::uint64_t count = counts.empty() ? 1 : parseCount(counts[k], path, "COUNT");
     if (count == 0 || count > 65536)
-      throw IoError("'" + path + "': field '" + f.name + "' has COUNT " + std::to_string(count) + " (1 to 65536 allowed)");
+      throw IoError("'" + path + "': field '" + f.name + "' has COUNT " + std::to_string(count) +
+                    " (1 to 65536 allowed)");
     f.count = static_cast<std::uint32_t>(count);
     f.offset = step;
     step += static_cast<std::uint64_t>(f.size) * count; // at most 65536 fields x 8 x 65536: no overflow
@@ -201,7 +235,9 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
   if (declared > options.max_points || declared > std::numeric_limits<std::uint32_t>::max())
     throw IoError("'" + path + "' declares " + std::to_string(declared) + " points, more than the limit of " +
                   std::to_string(options.max_points) + " (ReadOptions::max_points)");
-  auto has = [&](const char* n) { return std::any_of(fields.begin(), fields.end(), [&](const Field& f) { return f.name == n; }); };
+  auto has = [&](const char* n) {
+    return std::any_of(fields.begin(), fields.end(), [&](const Field& f) { return f.name == n; });
+  };
   if (!has("x") || !has("y") || !has("z"))
     throw IoError("'" + path + "' has no x, y, z fields");
 
@@ -217,8 +253,9 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
     g.name = f.name;
     g.offset = out_step;
     g.count = f.count;
-    g.datatype = isPackedColour(f.name) && f.size == 4 ? (f.type == 'F' ? pcl::PCLPointField::FLOAT32 : pcl::PCLPointField::UINT32)
-                                                       : pcl::PCLPointField::FLOAT32;
+    g.datatype = isPackedColour(f.name) && f.size == 4
+                     ? (f.type == 'F' ? pcl::PCLPointField::FLOAT32 : pcl::PCLPointField::UINT32)
+                     : pcl::PCLPointField::FLOAT32;
     out_field[k] = static_cast<int>(blob.fields.size());
     blob.fields.push_back(g);
     out_step += 4 * f.count;
@@ -236,7 +273,8 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
   };
   auto store = [&](std::size_t k, std::uint64_t i, std::uint32_t c, const char* src) {
     const Field& f = fields[k];
-    std::uint8_t* dst = blob.data.data() + i * out_step + blob.fields[static_cast<std::size_t>(out_field[k])].offset + 4 * c;
+    std::uint8_t* dst =
+        blob.data.data() + i * out_step + blob.fields[static_cast<std::size_t>(out_field[k])].offset + 4 * c;
     if (isPackedColour(f.name) && f.size == 4) {
       std::memcpy(dst, src, 4);
     } else {
@@ -310,8 +348,8 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
     std::uint32_t compressed = 0, uncompressed = 0;
     std::memcpy(&compressed, bytes.data() + pos, 4);
     std::memcpy(&uncompressed, bytes.data() + pos + 4, 4);
-    const std::uint64_t expected = checkedProduct(n, step, std::numeric_limits<std::uint32_t>::max(), path,
-                                                  "the uncompressed point data");
+    const std::uint64_t expected =
+        checkedProduct(n, step, std::numeric_limits<std::uint32_t>::max(), path, "the uncompressed point data");
     if (uncompressed != expected)
       throw IoError("'" + path + "': the compressed block holds " + std::to_string(uncompressed) + " bytes, " +
                     std::to_string(expected) + " expected");
@@ -331,7 +369,8 @@ void readPcd(const std::string& path, const std::vector<char>& bytes, const Read
       if (out_field[k] >= 0)
         for (std::uint64_t i = 0; i < n; ++i)
           for (std::uint32_t c = 0; c < fields[k].count; ++c)
-            store(k, i, c, plain.data() + field_start * n + i * field_bytes + static_cast<std::uint64_t>(c) * fields[k].size);
+            store(k, i, c,
+                  plain.data() + field_start * n + i * field_bytes + static_cast<std::uint64_t>(c) * fields[k].size);
       field_start += field_bytes;
     }
     return;

@@ -29,10 +29,12 @@ enum class Scalar { Int8, UInt8, Int16, UInt16, Int32, UInt32, Float32, Float64 
 bool parseScalar(const std::string& name, Scalar& s)
 {
   static const std::pair<const char*, Scalar> names[] = {
-      {"char", Scalar::Int8},     {"int8", Scalar::Int8},     {"uchar", Scalar::UInt8},   {"uint8", Scalar::UInt8},
-      {"short", Scalar::Int16},   {"int16", Scalar::Int16},   {"ushort", Scalar::UInt16}, {"uint16", Scalar::UInt16},
-      {"int", Scalar::Int32},     {"int32", Scalar::Int32},   {"uint", Scalar::UInt32},   {"uint32", Scalar::UInt32},
-      {"float", Scalar::Float32}, {"float32", Scalar::Float32}, {"double", Scalar::Float64}, {"float64", Scalar::Float64}};
+      {"char", Scalar::Int8},      {"int8", Scalar::Int8},       {"uchar", Scalar::UInt8},
+      {"uint8", Scalar::UInt8},    {"short", Scalar::Int16},     {"int16", Scalar::Int16},
+      {"ushort", Scalar::UInt16},  {"uint16", Scalar::UInt16},   {"int", Scalar::Int32},
+      {"int32", Scalar::Int32},    {"uint", Scalar::UInt32},     {"uint32", Scalar::UInt32},
+      {"float", Scalar::Float32},  {"float32", Scalar::Float32}, {"double", Scalar::Float64},
+      {"float64", Scalar::Float64}};
   for (const auto& n : names)
     if (name == n.first) {
       s = n.second;
@@ -64,14 +66,46 @@ double decode(const char* p, Scalar s, bool swap)
   if (swap)
     std::reverse(b, b + n);
   switch (s) {
-  case Scalar::Int8: { std::int8_t v; std::memcpy(&v, b, 1); return v; }
-  case Scalar::UInt8: { std::uint8_t v; std::memcpy(&v, b, 1); return v; }
-  case Scalar::Int16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-  case Scalar::UInt16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-  case Scalar::Int32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
-  case Scalar::UInt32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-  case Scalar::Float32: { float v; std::memcpy(&v, b, 4); return v; }
-  case Scalar::Float64: { double v; std::memcpy(&v, b, 8); return v; }
+  case Scalar::Int8: {
+    std::int8_t v;
+    std::memcpy(&v, b, 1);
+    return v;
+  }
+  case Scalar::UInt8: {
+    std::uint8_t v;
+    std::memcpy(&v, b, 1);
+    return v;
+  }
+  case Scalar::Int16: {
+    std::int16_t v;
+    std::memcpy(&v, b, 2);
+    return v;
+  }
+  case Scalar::UInt16: {
+    std::uint16_t v;
+    std::memcpy(&v, b, 2);
+    return v;
+  }
+  case Scalar::Int32: {
+    std::int32_t v;
+    std::memcpy(&v, b, 4);
+    return v;
+  }
+  case Scalar::UInt32: {
+    std::uint32_t v;
+    std::memcpy(&v, b, 4);
+    return v;
+  }
+  case Scalar::Float32: {
+    float v;
+    std::memcpy(&v, b, 4);
+    return v;
+  }
+  case Scalar::Float64: {
+    double v;
+    std::memcpy(&v, b, 8);
+    return v;
+  }
   }
   return 0.0;
 }
@@ -102,7 +136,7 @@ struct Element {
 
 // Where each vertex property goes in the blob (-1: nowhere), and the colour channels.
 struct Layout {
-  std::vector<int> float_slot;      // per vertex property: index of its float field, or -1
+  std::vector<int> float_slot;                     // per vertex property: index of its float field, or -1
   int red = -1, green = -1, blue = -1, alpha = -1; // vertex property indices
   std::vector<std::string> float_names;
   bool colour() const { return red >= 0 && green >= 0 && blue >= 0; }
@@ -110,9 +144,12 @@ struct Layout {
 
 std::string pclName(const std::string& ply)
 {
-  if (ply == "nx") return "normal_x";
-  if (ply == "ny") return "normal_y";
-  if (ply == "nz") return "normal_z";
+  if (ply == "nx")
+    return "normal_x";
+  if (ply == "ny")
+    return "normal_y";
+  if (ply == "nz")
+    return "normal_z";
   return ply;
 }
 
@@ -122,10 +159,14 @@ Layout layoutOf(const Element& vertex)
   for (std::size_t k = 0; k < vertex.properties.size(); ++k) {
     const std::string& n = vertex.properties[k].name;
     int slot = -1;
-    if (n == "red" || n == "r" || n == "diffuse_red") l.red = static_cast<int>(k);
-    else if (n == "green" || n == "g" || n == "diffuse_green") l.green = static_cast<int>(k);
-    else if (n == "blue" || n == "b" || n == "diffuse_blue") l.blue = static_cast<int>(k);
-    else if (n == "alpha" || n == "a") l.alpha = static_cast<int>(k);
+    if (n == "red" || n == "r" || n == "diffuse_red")
+      l.red = static_cast<int>(k);
+    else if (n == "green" || n == "g" || n == "diffuse_green")
+      l.green = static_cast<int>(k);
+    else if (n == "blue" || n == "b" || n == "diffuse_blue")
+      l.blue = static_cast<int>(k);
+    else if (n == "alpha" || n == "a")
+      l.alpha = static_cast<int>(k);
     else {
       slot = static_cast<int>(l.float_names.size());
       l.float_names.push_back(pclName(n));
@@ -225,10 +266,14 @@ void readPly(const std::string& path, const std::vector<char>& bytes, const Read
     if (word == "format") {
       std::string kind, version;
       ss >> kind >> version;
-      if (kind == "ascii") encoding = Encoding::Ascii;
-      else if (kind == "binary_little_endian") encoding = Encoding::Little;
-      else if (kind == "binary_big_endian") encoding = Encoding::Big;
-      else throw IoError("'" + path + "': unknown PLY format '" + kind + "'");
+      if (kind == "ascii")
+        encoding = Encoding::Ascii;
+      else if (kind == "binary_little_endian")
+        encoding = Encoding::Little;
+      else if (kind == "binary_big_endian")
+        encoding = Encoding::Big;
+      else
+        throw IoError("'" + path + "': unknown PLY format '" + kind + "'");
       have_format = true;
     } else if (word == "element") {
       Element e;
@@ -274,7 +319,8 @@ void readPly(const std::string& path, const std::vector<char>& bytes, const Read
     throw IoError("'" + path + "' has no vertex element");
   const Element& vertex = elements[vertex_index];
   auto has = [&](const char* n) {
-    return std::any_of(vertex.properties.begin(), vertex.properties.end(), [&](const Property& p) { return p.name == n; });
+    return std::any_of(vertex.properties.begin(), vertex.properties.end(),
+                       [&](const Property& p) { return p.name == n; });
   };
   if (!has("x") || !has("y") || !has("z"))
     throw IoError("'" + path + "' has no x, y, z fields");
@@ -396,9 +442,12 @@ void writePly(const std::string& path, const pcl::PCLPointCloud2& blob)
       columns.push_back({f.offset, true});
     } else if (f.datatype == pcl::PCLPointField::FLOAT32) {
       std::string name = f.name;
-      if (name == "normal_x") name = "nx";
-      else if (name == "normal_y") name = "ny";
-      else if (name == "normal_z") name = "nz";
+      if (name == "normal_x")
+        name = "nx";
+      else if (name == "normal_y")
+        name = "ny";
+      else if (name == "normal_z")
+        name = "nz";
       out << "property float " << name << "\n";
       columns.push_back({f.offset, false});
     }

@@ -157,8 +157,8 @@ void savePointCloud(const std::string& path, const pcl::PointCloud<PointT>& clou
   }
 }
 
-#define PCL_DGR_INSTANTIATE_IO(T)                                                                       \
-  template PCL_DGR_INSTANTIATION void loadPointCloud<T>(const std::string&, pcl::PointCloud<T>&, const ReadOptions&);        \
+#define PCL_DGR_INSTANTIATE_IO(T)                                                                                      \
+  template PCL_DGR_INSTANTIATION void loadPointCloud<T>(const std::string&, pcl::PointCloud<T>&, const ReadOptions&);  \
   template PCL_DGR_INSTANTIATION void savePointCloud<T>(const std::string&, const pcl::PointCloud<T>&);
 
 PCL_DGR_INSTANTIATE_IO(pcl::PointXYZ)

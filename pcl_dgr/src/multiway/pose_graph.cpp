@@ -26,7 +26,8 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 template <typename T>
 Eigen::Matrix<T, 6, 1> errorTwist(const Eigen::Quaternion<T>& q_i, const Eigen::Matrix<T, 3, 1>& t_i,
                                   const Eigen::Quaternion<T>& q_j, const Eigen::Matrix<T, 3, 1>& t_j,
-                                  const Eigen::Quaternion<T>& q_measured_inverse, const Eigen::Matrix<T, 3, 1>& t_measured)
+                                  const Eigen::Quaternion<T>& q_measured_inverse,
+                                  const Eigen::Matrix<T, 3, 1>& t_measured)
 {
   const Eigen::Quaternion<T> q_rel = q_i.conjugate() * q_j;
   const Eigen::Matrix<T, 3, 1> t_rel = q_i.conjugate() * (t_j - t_i);
@@ -43,16 +44,15 @@ struct EdgeCost {
   EdgeCost(const Eigen::Matrix4d& T_ij, const Matrix6d& sqrt_information)
       : q_measured_inverse(Eigen::Quaterniond(T_ij.topLeftCorner<3, 3>()).normalized().conjugate()),
         t_measured(T_ij.topRightCorner<3, 1>()), sqrt_information(sqrt_information)
-  {
-  }
+  {}
 
   template <typename T>
   bool operator()(const T* q_i, const T* t_i, const T* q_j, const T* t_j, T* residual) const
   {
     const Eigen::Map<const Eigen::Quaternion<T>> Qi(q_i), Qj(q_j);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> Ti(t_i), Tj(t_j);
-    const Eigen::Matrix<T, 6, 1> delta = errorTwist<T>(Qi, Ti, Qj, Tj, q_measured_inverse.template cast<T>(),
-                                                        t_measured.template cast<T>());
+    const Eigen::Matrix<T, 6, 1> delta =
+        errorTwist<T>(Qi, Ti, Qj, Tj, q_measured_inverse.template cast<T>(), t_measured.template cast<T>());
     Eigen::Map<Eigen::Matrix<T, 6, 1>> r(residual);
     r = sqrt_information.template cast<T>() * delta;
     return true;
@@ -172,9 +172,9 @@ double edgeSquaredDisplacement(const PoseGraphEdge& edge, const Eigen::Matrix4d&
 {
   const Eigen::Quaterniond q_i(T_i.topLeftCorner<3, 3>()), q_j(T_j.topLeftCorner<3, 3>());
   const Eigen::Quaterniond q_m(edge.transform.topLeftCorner<3, 3>());
-  const Vector6d delta = errorTwist<double>(q_i.normalized(), T_i.topRightCorner<3, 1>(), q_j.normalized(),
-                                            T_j.topRightCorner<3, 1>(), q_m.normalized().conjugate(),
-                                            edge.transform.topRightCorner<3, 1>());
+  const Vector6d delta =
+      errorTwist<double>(q_i.normalized(), T_i.topRightCorner<3, 1>(), q_j.normalized(), T_j.topRightCorner<3, 1>(),
+                         q_m.normalized().conjugate(), edge.transform.topRightCorner<3, 1>());
   const double n = std::max(edge.information(5, 5), 1e-12);
   return delta.dot(edge.information * delta) / n;
 }
@@ -294,8 +294,8 @@ PoseGraphSummary optimizePoseGraph(PoseGraph& graph, const PoseGraphOptions& opt
         continue;
       NodeParameters& pi = parameters[static_cast<std::size_t>(edge.i)];
       NodeParameters& pj = parameters[static_cast<std::size_t>(edge.j)];
-      auto* cost = new ceres::AutoDiffCostFunction<EdgeCost, 6, 4, 3, 4, 3>(
-          new EdgeCost(edge.transform, sqrt_information[e]));
+      auto* cost =
+          new ceres::AutoDiffCostFunction<EdgeCost, 6, 4, 3, 4, 3>(new EdgeCost(edge.transform, sqrt_information[e]));
       problem.AddResidualBlock(cost, robust && edge.uncertain ? &loss : nullptr, pi.q, pi.t, pj.q, pj.t);
     }
     for (std::size_t k = 0; k < n; ++k)
@@ -309,11 +309,10 @@ PoseGraphSummary optimizePoseGraph(PoseGraph& graph, const PoseGraphOptions& opt
     if (problem.NumResidualBlocks() == 0)
       return;
     ceres::Solver::Options solver_options;
-    solver_options.linear_solver_type =
-        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
-                ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
-            ? ceres::SPARSE_NORMAL_CHOLESKY
-            : ceres::DENSE_QR;
+    solver_options.linear_solver_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
+                                                ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
+                                            ? ceres::SPARSE_NORMAL_CHOLESKY
+                                            : ceres::DENSE_QR;
     solver_options.max_num_iterations = options.max_iterations;
     solver_options.num_threads = std::max(1, options.threads);
     solver_options.logging_type = ceres::SILENT;
@@ -377,7 +376,8 @@ PoseGraphSummary optimizePoseGraph(PoseGraph& graph, const PoseGraphOptions& opt
   for (std::size_t k = 0; k < n; ++k)
     if (summary.connected[k])
       graph.nodes[k] = toMatrix(parameters[k]);
-  const std::size_t placed = static_cast<std::size_t>(std::count(summary.connected.begin(), summary.connected.end(), 1));
+  const std::size_t placed =
+      static_cast<std::size_t>(std::count(summary.connected.begin(), summary.connected.end(), 1));
   summary.success = placed == n;
   summary.message = summary.success ? "all " + std::to_string(n) + " fragments placed"
                                     : std::to_string(n - placed) + " of " + std::to_string(n) +

@@ -5,10 +5,7 @@
 namespace pcl_dgr {
 namespace sparse {
 
-SparseTensor relu(const SparseTensor& x)
-{
-  return x.withFeatures(x.features().cwiseMax(0.0f));
-}
+SparseTensor relu(const SparseTensor& x) { return x.withFeatures(x.features().cwiseMax(0.0f)); }
 
 FeatureMatrix reluBackward(const FeatureMatrix& grad_output, const FeatureMatrix& output)
 {

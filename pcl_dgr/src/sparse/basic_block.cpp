@@ -19,12 +19,11 @@ ConvolutionSpec blockConv(int dimension, int channels, int kernel_size)
 
 BasicBlock::BasicBlock(const std::string& name, int dimension, int channels, int kernel_size, float bn_eps,
                        float bn_momentum, bool allocate)
-  : conv1(name + ".conv1", blockConv(dimension, channels, kernel_size), allocate),
-    norm1(name + ".norm1", channels, bn_eps, bn_momentum, allocate),
-    conv2(name + ".conv2", blockConv(dimension, channels, kernel_size), allocate),
-    norm2(name + ".norm2", channels, bn_eps, bn_momentum, allocate)
-{
-}
+    : conv1(name + ".conv1", blockConv(dimension, channels, kernel_size), allocate),
+      norm1(name + ".norm1", channels, bn_eps, bn_momentum, allocate),
+      conv2(name + ".conv2", blockConv(dimension, channels, kernel_size), allocate),
+      norm2(name + ".norm2", channels, bn_eps, bn_momentum, allocate)
+{}
 
 void BasicBlock::collectParameters(std::vector<Parameter*>& out)
 {

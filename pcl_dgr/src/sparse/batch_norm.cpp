@@ -52,11 +52,10 @@ void forRows(int64_t n, int C, Fn fn)
 } // namespace
 
 BatchNorm::BatchNorm(const std::string& name, int channels, float eps, float momentum, bool allocate)
-  : weight(name + ".bn.weight", {channels}, true, allocate),
-    bias(name + ".bn.bias", {channels}, true, allocate),
-    running_mean(name + ".bn.running_mean", {channels}, false, allocate),
-    running_var(name + ".bn.running_var", {channels}, false, allocate),
-    channels_(channels), eps_(eps), momentum_(momentum)
+    : weight(name + ".bn.weight", {channels}, true, allocate), bias(name + ".bn.bias", {channels}, true, allocate),
+      running_mean(name + ".bn.running_mean", {channels}, false, allocate),
+      running_var(name + ".bn.running_var", {channels}, false, allocate), channels_(channels), eps_(eps),
+      momentum_(momentum)
 {
   if (channels < 1)
     throw std::invalid_argument("BatchNorm '" + name + "': channels must be >= 1");
@@ -107,8 +106,8 @@ SparseTensor BatchNorm::forward(const SparseTensor& x, bool training, BatchNormC
     inv_std[static_cast<size_t>(c)] = static_cast<float>(1.0 / std::sqrt(vb + static_cast<double>(eps_)));
     meanf[static_cast<size_t>(c)] = static_cast<float>(mean[static_cast<size_t>(c)]);
     const double vu = n > 1 ? var[static_cast<size_t>(c)] / static_cast<double>(n - 1) : vb;
-    running_mean.data()[c] = static_cast<float>((1.0 - momentum_) * running_mean.data()[c] +
-                                                momentum_ * mean[static_cast<size_t>(c)]);
+    running_mean.data()[c] =
+        static_cast<float>((1.0 - momentum_) * running_mean.data()[c] + momentum_ * mean[static_cast<size_t>(c)]);
     running_var.data()[c] = static_cast<float>((1.0 - momentum_) * running_var.data()[c] + momentum_ * vu);
   }
   FeatureMatrix xh(n, C), Y(n, C);

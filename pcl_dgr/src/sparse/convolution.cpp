@@ -43,8 +43,8 @@ std::vector<int64_t> balancedRowSplit(const PairList& pairs, int64_t n_rows, int
   for (int t = 1; t < parts; ++t) {
     const int64_t target = total * t / parts;
     bounds[static_cast<size_t>(t)] = std::lower_bound(count.begin(), count.end(), target) - count.begin();
-    bounds[static_cast<size_t>(t)] = std::min(n_rows, std::max(bounds[static_cast<size_t>(t) - 1],
-                                                               bounds[static_cast<size_t>(t)]));
+    bounds[static_cast<size_t>(t)] =
+        std::min(n_rows, std::max(bounds[static_cast<size_t>(t) - 1], bounds[static_cast<size_t>(t)]));
   }
   return bounds;
 }
@@ -66,8 +66,7 @@ void pointwiseForward(const FeatureMatrix& X, const float* W, int cin, int cout,
 }
 
 // One weight-gradient task: pairs [p0, p1) of offset k (src/dst null = identity rows).
-struct GradTask
-{
+struct GradTask {
   int64_t k, p0, p1;
   int64_t partial; // index into partial buffers, -1 = accumulate directly into dW_k
 };
@@ -106,8 +105,7 @@ void weightGradImpl(int64_t K, const int64_t* begin, const int32_t* src, const i
     if (src) {
       weightGradAccumulate(n, src + task.p0, dst + task.p0, X.data(), cx, G.data(), cg, cx, cg, out);
     } else {
-      weightGradAccumulate(n, nullptr, nullptr, X.data() + task.p0 * cx, cx, G.data() + task.p0 * cg, cg, cx, cg,
-                           out);
+      weightGradAccumulate(n, nullptr, nullptr, X.data() + task.p0 * cx, cx, G.data() + task.p0 * cg, cg, cx, cg, out);
     }
   }
   // Chunks of one offset are added in chunk order.
@@ -217,14 +215,12 @@ ConvolutionSpec checkedSpec(const std::string& name, const ConvolutionSpec& s)
 } // namespace
 
 Convolution::Convolution(const std::string& name, const ConvolutionSpec& spec, bool allocate)
-  : spec_(checkedSpec(name, spec)),
-    pointwise_(spec.kernel_size == 1 && spec.stride == 1 && !spec.transposed),
-    volume_(kernelVolume(spec.kernel_size, spec.dimension)),
-    weight_(name + ".kernel", kernelShape(spec, pointwise_), true, allocate),
-    bias_(name + ".bias", spec.bias ? std::vector<int64_t>{1, spec.out_channels} : std::vector<int64_t>{0}, true,
-          allocate)
-{
-}
+    : spec_(checkedSpec(name, spec)), pointwise_(spec.kernel_size == 1 && spec.stride == 1 && !spec.transposed),
+      volume_(kernelVolume(spec.kernel_size, spec.dimension)),
+      weight_(name + ".kernel", kernelShape(spec, pointwise_), true, allocate),
+      bias_(name + ".bias", spec.bias ? std::vector<int64_t>{1, spec.out_channels} : std::vector<int64_t>{0}, true,
+            allocate)
+{}
 
 void Convolution::collectParameters(std::vector<Parameter*>& out)
 {
@@ -252,9 +248,8 @@ SparseTensor Convolution::forward(const SparseTensor& input, ConvolutionCache* c
                                 std::to_string(input.dimension()) + ", layer dimension " +
                                 std::to_string(spec_.dimension));
   if (input.channels() != spec_.in_channels)
-    throw std::invalid_argument("Convolution '" + weight_.name() + "': input has " +
-                                std::to_string(input.channels()) + " channels, layer expects " +
-                                std::to_string(spec_.in_channels));
+    throw std::invalid_argument("Convolution '" + weight_.name() + "': input has " + std::to_string(input.channels()) +
+                                " channels, layer expects " + std::to_string(spec_.in_channels));
   if (!weight_.data())
     throw std::logic_error("Convolution '" + weight_.name() + "': weights not allocated");
   const int cin = spec_.in_channels, cout = spec_.out_channels;
@@ -280,9 +275,10 @@ SparseTensor Convolution::forward(const SparseTensor& input, ConvolutionCache* c
                                   std::to_string(s_in));
     s_out = s_in / spec_.stride;
     if (!mgr.hasStride(s_out))
-      throw std::invalid_argument("Convolution '" + weight_.name() + "': transposed convolution needs the "
-                                  "coordinate set at tensor stride " + std::to_string(s_out) +
-                                  " (it reuses the encoder's coordinates)");
+      throw std::invalid_argument("Convolution '" + weight_.name() +
+                                  "': transposed convolution needs the "
+                                  "coordinate set at tensor stride " +
+                                  std::to_string(s_out) + " (it reuses the encoder's coordinates)");
     // ME: the transposed map is the strided map from the fine set to the coarse set, swapped.
     const KernelMap& map = mgr.kernelMap(s_out, s_in, spec_.kernel_size);
     Y = FeatureMatrix::Zero(map.numInputs(), cout);

@@ -8,8 +8,7 @@ namespace pcl_dgr {
 namespace sparse {
 
 namespace {
-struct Stopwatch
-{
+struct Stopwatch {
   double& acc;
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   explicit Stopwatch(double& a) : acc(a) {}
@@ -27,7 +26,8 @@ int32_t floorToStride(int32_t c, int32_t s)
 }
 } // namespace
 
-CoordinateManager::CoordinateManager(int dimension) : dimension_(dimension), subspace_dims_(dimension < 3 ? dimension : 3)
+CoordinateManager::CoordinateManager(int dimension)
+    : dimension_(dimension), subspace_dims_(dimension < 3 ? dimension : 3)
 {
   if (dimension < 1 || dimension > kMaxDimension)
     throw std::invalid_argument("CoordinateManager: dimension must be in 1.." + std::to_string(kMaxDimension));

@@ -20,8 +20,8 @@ std::shared_ptr<const CoordinateSet> CoordinateSet::build(int dimension, int ten
                                                           int64_t n, std::vector<int32_t>* inverse)
 {
   if (dimension < 1 || dimension > kMaxDimension)
-    throw std::invalid_argument("CoordinateSet: dimension must be in 1.." + std::to_string(kMaxDimension) +
-                                ", got " + std::to_string(dimension));
+    throw std::invalid_argument("CoordinateSet: dimension must be in 1.." + std::to_string(kMaxDimension) + ", got " +
+                                std::to_string(dimension));
   if (tensor_stride < 1)
     throw std::invalid_argument("CoordinateSet: tensor stride must be >= 1");
   if (n < 0 || n > (int64_t(1) << 30))

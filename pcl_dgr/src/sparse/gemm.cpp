@@ -23,8 +23,8 @@ namespace {
 
 inline int64_t rowOf(const int32_t* idx, int64_t p) { return idx ? static_cast<int64_t>(idx[p]) : p; }
 
-void ggsGeneric(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx,
-                const float* W, int cin, int cout, float* Y, int64_t ldy)
+void ggsGeneric(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx, const float* W, int cin,
+                int cout, float* Y, int64_t ldy)
 {
   for (int64_t p = 0; p < n; ++p) {
     const float* __restrict x = X + rowOf(src, p) * ldx;
@@ -38,8 +38,8 @@ void ggsGeneric(int64_t n, const int32_t* src, const int32_t* dst, const float* 
   }
 }
 
-void wgaGeneric(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx,
-                const float* G, int64_t ldg, int cin, int cout, float* dW)
+void wgaGeneric(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx, const float* G,
+                int64_t ldg, int cin, int cout, float* dW)
 {
   for (int64_t p = 0; p < n; ++p) {
     const float* __restrict x = X + rowOf(src, p) * ldx;
@@ -58,9 +58,8 @@ void wgaGeneric(int64_t n, const int32_t* src, const int32_t* dst, const float* 
 // Row blocks of 4 x 16 output columns: 8 accumulators, 2 weight loads and 4 broadcasts per input
 // channel. Remainder rows use the same per-row operation sequence, so a row's result is bitwise
 // independent of its position in the batch.
-__attribute__((target("avx2,fma"))) void ggsAvx2(int64_t n, const int32_t* src, const int32_t* dst,
-                                                 const float* X, int64_t ldx, const float* W, int cin,
-                                                 int cout, float* Y, int64_t ldy)
+__attribute__((target("avx2,fma"))) void ggsAvx2(int64_t n, const int32_t* src, const int32_t* dst, const float* X,
+                                                 int64_t ldx, const float* W, int cin, int cout, float* Y, int64_t ldy)
 {
   int j = 0;
   for (; j + 16 <= cout; j += 16) {
@@ -169,9 +168,8 @@ __attribute__((target("avx2,fma"))) void ggsAvx2(int64_t n, const int32_t* src, 
 
 // dW rows in blocks of 4 x 16 columns kept in registers while the pairs stream through; pairs are
 // visited in order, so every dW element sums its terms in pair order (deterministic).
-__attribute__((target("avx2,fma"))) void wgaAvx2(int64_t n, const int32_t* src, const int32_t* dst,
-                                                 const float* X, int64_t ldx, const float* G, int64_t ldg,
-                                                 int cin, int cout, float* dW)
+__attribute__((target("avx2,fma"))) void wgaAvx2(int64_t n, const int32_t* src, const int32_t* dst, const float* X,
+                                                 int64_t ldx, const float* G, int64_t ldg, int cin, int cout, float* dW)
 {
   // Pairs in chunks so that the chunk's rows of X and G stay in cache across the dW blocks.
   constexpr int64_t kChunk = 128;
@@ -263,9 +261,8 @@ __attribute__((target("avx2,fma"))) void wgaAvx2(int64_t n, const int32_t* src, 
 
 // AVX-512: the AVX2 kernel's structure, twice as wide (4 rows x 32 columns of accumulators), with
 // masked loads and stores for the last columns instead of a scalar tail.
-__attribute__((target("avx512f"))) void ggsAvx512(int64_t n, const int32_t* src, const int32_t* dst,
-                                                  const float* X, int64_t ldx, const float* W, int cin,
-                                                  int cout, float* Y, int64_t ldy)
+__attribute__((target("avx512f"))) void ggsAvx512(int64_t n, const int32_t* src, const int32_t* dst, const float* X,
+                                                  int64_t ldx, const float* W, int cin, int cout, float* Y, int64_t ldy)
 {
   int j = 0;
   for (; j + 32 <= cout; j += 32) {
@@ -323,8 +320,8 @@ __attribute__((target("avx512f"))) void ggsAvx512(int64_t n, const int32_t* src,
     }
   }
   for (; j < cout; j += 16) {
-    const __mmask16 mask = cout - j >= 16 ? static_cast<__mmask16>(0xFFFF)
-                                          : static_cast<__mmask16>((1u << (cout - j)) - 1u);
+    const __mmask16 mask =
+        cout - j >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << (cout - j)) - 1u);
     int64_t p = 0;
     for (; p + 4 <= n; p += 4) {
       const float* x0 = X + rowOf(src, p) * ldx;
@@ -362,9 +359,9 @@ __attribute__((target("avx512f"))) void ggsAvx512(int64_t n, const int32_t* src,
   }
 }
 
-__attribute__((target("avx512f"))) void wgaAvx512(int64_t n, const int32_t* src, const int32_t* dst,
-                                                  const float* X, int64_t ldx, const float* G, int64_t ldg,
-                                                  int cin, int cout, float* dW)
+__attribute__((target("avx512f"))) void wgaAvx512(int64_t n, const int32_t* src, const int32_t* dst, const float* X,
+                                                  int64_t ldx, const float* G, int64_t ldg, int cin, int cout,
+                                                  float* dW)
 {
   constexpr int64_t kChunk = 128;
   for (int64_t p0 = 0; p0 < n; p0 += kChunk) {
@@ -372,8 +369,8 @@ __attribute__((target("avx512f"))) void wgaAvx512(int64_t n, const int32_t* src,
     int c = 0;
     for (; c + 4 <= cin; c += 4) {
       for (int j = 0; j < cout; j += 16) {
-        const __mmask16 mask = cout - j >= 16 ? static_cast<__mmask16>(0xFFFF)
-                                              : static_cast<__mmask16>((1u << (cout - j)) - 1u);
+        const __mmask16 mask =
+            cout - j >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << (cout - j)) - 1u);
         float* w0 = dW + static_cast<int64_t>(c) * cout + j;
         __m512 a0 = _mm512_maskz_loadu_ps(mask, w0), a1 = _mm512_maskz_loadu_ps(mask, w0 + cout);
         __m512 a2 = _mm512_maskz_loadu_ps(mask, w0 + 2 * cout), a3 = _mm512_maskz_loadu_ps(mask, w0 + 3 * cout);
@@ -393,8 +390,8 @@ __attribute__((target("avx512f"))) void wgaAvx512(int64_t n, const int32_t* src,
     }
     for (; c < cin; ++c) {
       for (int j = 0; j < cout; j += 16) {
-        const __mmask16 mask = cout - j >= 16 ? static_cast<__mmask16>(0xFFFF)
-                                              : static_cast<__mmask16>((1u << (cout - j)) - 1u);
+        const __mmask16 mask =
+            cout - j >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << (cout - j)) - 1u);
         float* w0 = dW + static_cast<int64_t>(c) * cout + j;
         __m512 a0 = _mm512_maskz_loadu_ps(mask, w0);
         for (int64_t p = p0; p < p1; ++p)
@@ -454,8 +451,8 @@ const char* kernelIsaName()
   }
 }
 
-void gatherGemmScatter(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx,
-                       const float* W, int cin, int cout, float* Y, int64_t ldy)
+void gatherGemmScatter(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx, const float* W,
+                       int cin, int cout, float* Y, int64_t ldy)
 {
   if (n <= 0 || cin <= 0 || cout <= 0)
     return;

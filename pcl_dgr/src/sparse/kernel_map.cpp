@@ -56,7 +56,7 @@ uint64_t capacityFor(int64_t n)
 } // namespace
 
 SubspaceIndex::SubspaceIndex(const CoordinateSet& set, int subspace_dims)
-  : dimension_(set.dimension()), m_(std::max(1, std::min(subspace_dims, set.dimension())))
+    : dimension_(set.dimension()), m_(std::max(1, std::min(subspace_dims, set.dimension())))
 {
   const int D = dimension_, m = m_, rest = D - m;
   const int64_t n = set.size();
@@ -135,19 +135,16 @@ SubspaceIndex::SubspaceIndex(const CoordinateSet& set, int subspace_dims)
 
 // ------------------------------------------------------------------------------------------------
 KernelMap::KernelMap(int64_t num_inputs, int64_t num_outputs, PairList by_output)
-  : num_inputs_(num_inputs), num_outputs_(num_outputs), by_output_(std::move(by_output))
-{
-}
+    : num_inputs_(num_inputs), num_outputs_(num_outputs), by_output_(std::move(by_output))
+{}
 
 namespace {
-struct Triple
-{
+struct Triple {
   int32_t k, in, out;
 };
 
 // Exact division test and quotient for the filtered axes; strides are powers of two in practice.
-struct StrideDiv
-{
+struct StrideDiv {
   int32_t s;
   int shift;
   bool pow2;
@@ -293,11 +290,10 @@ namespace {
 // All coordinates are multiples of the region stride s (input stride s, output stride a multiple
 // of it), so a difference only needs a shift (or division) and a range test; the three tests are
 // combined without branches, leaving one well-predicted branch per candidate.
-struct ScanContext
-{
+struct ScanContext {
   int r;
   uint32_t k;
-  int shift;      // log2(s) when s is a power of two, else -1
+  int shift; // log2(s) when s is a power of two, else -1
   int32_t s;
   int64_t pow_k[kMaxDimension + 1];
   int m;
@@ -455,8 +451,8 @@ void buildCells(const ScanContext& cx, const SubspaceIndex& in_idx, const Subspa
 } // namespace
 
 std::unique_ptr<KernelMap> KernelMap::build(const CoordinateSet& in, const SubspaceIndex& in_index,
-                                            const CoordinateSet& out, const SubspaceIndex& out_index,
-                                            int kernel_size, int region_stride)
+                                            const CoordinateSet& out, const SubspaceIndex& out_index, int kernel_size,
+                                            int region_stride)
 {
   const int D = in.dimension();
   if (out.dimension() != D)
@@ -496,7 +492,7 @@ std::unique_ptr<KernelMap> KernelMap::build(const CoordinateSet& in, const Subsp
     const int64_t c0 = n_cells * t / threads, c1 = n_cells * (t + 1) / threads;
     std::vector<Triple> pairs; // the thread's own, as in buildPerPoint
     pairs.reserve(static_cast<size_t>((in_index.cellBegin(c1) - in_index.cellBegin(c0)) * 3));
-#define PCL_DGR_BUILD_CELLS(R)                                                                                 \
+#define PCL_DGR_BUILD_CELLS(R)                                                                                         \
   buildCells<R>(cx, in_index, out_index, symmetric, K, sub_off, sub_cells, out_stride, c0, c1, pairs)
     switch (D - m) {
     case 0: PCL_DGR_BUILD_CELLS(0); break;

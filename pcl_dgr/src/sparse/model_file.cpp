@@ -67,10 +67,9 @@ void writeModel(const ResUNet& net, const ModelMetadata& meta_in, const std::fun
     if (!p->isAllocated())
       throw ModelFileError("ModelFile::save: tensor '" + p->name() + "' is not allocated");
   std::vector<uint8_t> meta;
-  std::vector<std::pair<std::string, std::string>> kv = {
-      {"architecture", net.config().toString()},
-      {"input_feature_type", meta_in.input_feature_type},
-      {"voxel_size", formatDouble(meta_in.voxel_size)}};
+  std::vector<std::pair<std::string, std::string>> kv = {{"architecture", net.config().toString()},
+                                                         {"input_feature_type", meta_in.input_feature_type},
+                                                         {"voxel_size", formatDouble(meta_in.voxel_size)}};
   for (const auto& t : meta_in.training)
     kv.emplace_back("train." + t.first, t.second);
   putU32(meta, static_cast<uint32_t>(kv.size()));
@@ -132,8 +131,7 @@ void writeModel(const ResUNet& net, const ModelMetadata& meta_in, const std::fun
 }
 
 // ---- reading -------------------------------------------------------------------------------------
-struct Reader
-{
+struct Reader {
   const uint8_t* base;
   uint64_t size;
   uint64_t pos;
@@ -143,8 +141,8 @@ struct Reader
   void need(uint64_t n) const
   {
     if (n > end - pos)
-      throw ModelFileError(std::string("model file: truncated or corrupt ") + what + " (needs " +
-                           std::to_string(n) + " more bytes at offset " + std::to_string(pos) + ")");
+      throw ModelFileError(std::string("model file: truncated or corrupt ") + what + " (needs " + std::to_string(n) +
+                           " more bytes at offset " + std::to_string(pos) + ")");
   }
   uint32_t u32()
   {
@@ -175,15 +173,13 @@ struct Reader
   }
 };
 
-struct TensorEntry
-{
+struct TensorEntry {
   std::string name;
   std::vector<int64_t> shape;
   uint64_t offset = 0, bytes = 0, checksum = 0;
 };
 
-struct Layout
-{
+struct Layout {
   ModelMetadata meta;
   std::vector<TensorEntry> tensors;
   uint64_t file_size = 0;
@@ -320,8 +316,7 @@ Layout parseLayout(const uint8_t* base, uint64_t size, uint64_t actual_file_size
   return out;
 }
 
-struct Mapping
-{
+struct Mapping {
   void* addr = nullptr;
   size_t length = 0;
   ~Mapping()
@@ -338,8 +333,8 @@ void checkExpectations(const ModelMetadata& meta, const LoadOptions& options)
                          std::to_string(meta.architecture.dimension) + ", expected " +
                          std::to_string(options.expected_dimension));
   if (options.expected_architecture && *options.expected_architecture != meta.architecture)
-    throw ModelFileError("model file: wrong architecture: file has '" + meta.architecture.toString() +
-                         "', expected '" + options.expected_architecture->toString() + "'");
+    throw ModelFileError("model file: wrong architecture: file has '" + meta.architecture.toString() + "', expected '" +
+                         options.expected_architecture->toString() + "'");
 }
 
 // Builds the network from a validated layout over [base, base + size). With @p owner the tensors

@@ -48,8 +48,7 @@ std::string getStr(std::istream& i)
 
 // Element-wise updates of all parameters in one parallel region (one barrier per step instead of one
 // per tensor), in fixed blocks; elements are independent, so results never depend on the threads.
-struct Block
-{
+struct Block {
   size_t param;
   int64_t begin, end;
 };
@@ -79,7 +78,7 @@ void forAllElements(const std::vector<Parameter*>& params, const std::vector<cha
 } // namespace
 
 Optimizer::Optimizer(std::vector<Parameter*> params, double lr)
-  : params_(std::move(params)), lr_(lr), state_(params_.size()), steps_(params_.size(), 0)
+    : params_(std::move(params)), lr_(lr), state_(params_.size()), steps_(params_.size(), 0)
 {
   for (Parameter* p : params_)
     if (!p)
@@ -150,8 +149,8 @@ void Optimizer::loadState(std::istream& in)
 
 SGD::SGD(std::vector<Parameter*> params, double lr, double momentum, double weight_decay, double dampening,
          bool nesterov)
-  : Optimizer(std::move(params), lr), momentum_(momentum), weight_decay_(weight_decay), dampening_(dampening),
-    nesterov_(nesterov)
+    : Optimizer(std::move(params), lr), momentum_(momentum), weight_decay_(weight_decay), dampening_(dampening),
+      nesterov_(nesterov)
 {
   if (lr < 0 || momentum < 0 || weight_decay < 0)
     throw std::invalid_argument("SGD: negative hyper-parameter");
@@ -200,7 +199,8 @@ void SGD::step()
 }
 
 Adam::Adam(std::vector<Parameter*> params, double lr, std::pair<double, double> betas, double eps, double weight_decay)
-  : Optimizer(std::move(params), lr), beta1_(betas.first), beta2_(betas.second), eps_(eps), weight_decay_(weight_decay)
+    : Optimizer(std::move(params), lr), beta1_(betas.first), beta2_(betas.second), eps_(eps),
+      weight_decay_(weight_decay)
 {
   if (lr < 0 || beta1_ < 0 || beta1_ >= 1 || beta2_ < 0 || beta2_ >= 1 || eps < 0 || weight_decay < 0)
     throw std::invalid_argument("Adam: hyper-parameter out of range");

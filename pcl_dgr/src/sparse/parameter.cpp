@@ -34,7 +34,7 @@ bool retainFreedMemory(size_t max_retained_bytes)
 }
 
 Parameter::Parameter(std::string name, std::vector<int64_t> shape, bool trainable, bool allocate_now)
-  : name_(std::move(name)), shape_(std::move(shape)), trainable_(trainable)
+    : name_(std::move(name)), shape_(std::move(shape)), trainable_(trainable)
 {
   numel_ = 1;
   for (int64_t d : shape_) {

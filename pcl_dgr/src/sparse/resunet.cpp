@@ -162,8 +162,9 @@ std::string ResUNetConfig::toString() const
   std::ostringstream s;
   s << "name=" << name << ";D=" << dimension << ";in=" << in_channels << ";out=" << out_channels
     << ";conv1=" << conv1_kernel << ";enc=" << joinInts(encoder_channels) << ";dec=" << joinInts(decoder_channels)
-    << ";block_kernels=" << joinInts(block_kernels) << ";down_kernels=" << joinInts(down_kernels) << ";normalize=" << (normalize_output ? 1 : 0)
-    << ";bn_eps=" << formatFloat(bn_eps) << ";bn_momentum=" << formatFloat(bn_momentum);
+    << ";block_kernels=" << joinInts(block_kernels) << ";down_kernels=" << joinInts(down_kernels)
+    << ";normalize=" << (normalize_output ? 1 : 0) << ";bn_eps=" << formatFloat(bn_eps)
+    << ";bn_momentum=" << formatFloat(bn_momentum);
   return s.str();
 }
 
@@ -212,8 +213,8 @@ ResUNetConfig ResUNetConfig::fromString(const std::string& text)
 
 bool ResUNetConfig::operator==(const ResUNetConfig& o) const
 {
-  return name == o.name && dimension == o.dimension && in_channels == o.in_channels &&
-         out_channels == o.out_channels && conv1_kernel == o.conv1_kernel && encoder_channels == o.encoder_channels &&
+  return name == o.name && dimension == o.dimension && in_channels == o.in_channels && out_channels == o.out_channels &&
+         conv1_kernel == o.conv1_kernel && encoder_channels == o.encoder_channels &&
          decoder_channels == o.decoder_channels && block_kernels == o.block_kernels && down_kernels == o.down_kernels &&
          normalize_output == o.normalize_output && bn_eps == o.bn_eps && bn_momentum == o.bn_momentum;
 }
@@ -272,10 +273,8 @@ ResUNetConfig ResUNetConfig::small(int dimension, int in_channels, int out_chann
 // ------------------------------------------------------------------------------------------------
 // Network
 
-struct ResUNet::Tape
-{
-  struct LevelTape
-  {
+struct ResUNet::Tape {
+  struct LevelTape {
     ConvolutionCache conv;
     BatchNormCache norm;
     BasicBlockCache block;
@@ -325,17 +324,15 @@ ResUNet::ResUNet(const ResUNetConfig& config, bool allocate) : config_(config)
     const std::string n = std::to_string(l + 1);
     const int cin = l == L - 1 ? E[L - 1] : T[l + 1] + E[l];
     Level& lv = dec_[static_cast<size_t>(l)];
-    lv.conv = std::make_unique<Convolution>("conv" + n + "_tr",
-                                            convSpec(D, cin, T[l], config_.down_kernels[static_cast<size_t>(l - 1)], 2, true),
-                                            allocate);
+    lv.conv = std::make_unique<Convolution>(
+        "conv" + n + "_tr", convSpec(D, cin, T[l], config_.down_kernels[static_cast<size_t>(l - 1)], 2, true),
+        allocate);
     lv.norm = std::make_unique<BatchNorm>("norm" + n + "_tr", T[l], eps, mom, allocate);
-    lv.block =
-        std::make_unique<BasicBlock>("block" + n + "_tr", D, T[l], config_.block_kernels[static_cast<size_t>(l - 1)], eps,
-                                     mom, allocate);
+    lv.block = std::make_unique<BasicBlock>("block" + n + "_tr", D, T[l],
+                                            config_.block_kernels[static_cast<size_t>(l - 1)], eps, mom, allocate);
   }
   conv1_tr_ = std::make_unique<Convolution>("conv1_tr", convSpec(D, T[1] + E[0], T[0], 1, 1, false), allocate);
-  final_ =
-      std::make_unique<Convolution>("final", convSpec(D, T[0], config_.out_channels, 1, 1, false, true), allocate);
+  final_ = std::make_unique<Convolution>("final", convSpec(D, T[0], config_.out_channels, 1, 1, false, true), allocate);
 }
 
 ResUNet::~ResUNet() = default;
@@ -567,8 +564,8 @@ FeatureMatrix ResUNet::backward(const FeatureMatrix& grad_output)
   Tape& tape = *tape_;
   if (grad_output.rows() != tape.output_rows || grad_output.cols() != config_.out_channels)
     throw std::invalid_argument("ResUNet::backward: gradient is " + std::to_string(grad_output.rows()) + " x " +
-                                std::to_string(grad_output.cols()) + ", output is " +
-                                std::to_string(tape.output_rows) + " x " + std::to_string(config_.out_channels));
+                                std::to_string(grad_output.cols()) + ", output is " + std::to_string(tape.output_rows) +
+                                " x " + std::to_string(config_.out_channels));
   const int L = config_.levels();
   const auto& E = config_.encoder_channels;
   const auto& T = config_.decoder_channels;

@@ -6,7 +6,7 @@ namespace pcl_dgr {
 namespace sparse {
 
 SparseTensor::SparseTensor(std::shared_ptr<CoordinateManager> manager, int tensor_stride, FeatureMatrix features)
-  : manager_(std::move(manager)), stride_(tensor_stride)
+    : manager_(std::move(manager)), stride_(tensor_stride)
 {
   if (!manager_)
     throw std::invalid_argument("SparseTensor: null coordinate manager");
@@ -20,8 +20,8 @@ SparseTensor::SparseTensor(std::shared_ptr<CoordinateManager> manager, int tenso
 SparseTensor SparseTensor::fromCoordinates(int dimension, const std::vector<int32_t>& coords, FeatureMatrix features)
 {
   if (dimension < 1 || dimension > kMaxDimension)
-    throw std::invalid_argument("SparseTensor: dimension must be in 1.." + std::to_string(kMaxDimension) +
-                                ", got " + std::to_string(dimension));
+    throw std::invalid_argument("SparseTensor: dimension must be in 1.." + std::to_string(kMaxDimension) + ", got " +
+                                std::to_string(dimension));
   if (coords.size() % static_cast<size_t>(dimension) != 0)
     throw std::invalid_argument("SparseTensor: coordinate array size " + std::to_string(coords.size()) +
                                 " is not a multiple of D = " + std::to_string(dimension));

@@ -36,9 +36,11 @@ int fragmentsPerScene(const DatasetParams& p)
 Eigen::AlignedBox3d worldBounds(const Fragment& f)
 {
   Eigen::AlignedBox3d local;
-  for (const Eigen::Vector3f& p : f.points) local.extend(p.cast<double>());
+  for (const Eigen::Vector3f& p : f.points)
+    local.extend(p.cast<double>());
   Eigen::AlignedBox3d world;
-  if (local.isEmpty()) return world;
+  if (local.isEmpty())
+    return world;
   for (int c = 0; c < 8; ++c) {
     const Eigen::Vector3d corner = local.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c));
     world.extend((f.pose * corner.homogeneous()).head<3>());
@@ -50,7 +52,8 @@ Eigen::Matrix4d smallMotion(Rng& rng, double sigma_t, double sigma_r)
 {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   const Eigen::Vector3d w(rng.normal(0, sigma_r), rng.normal(0, sigma_r), rng.normal(0, sigma_r));
-  if (w.norm() > 0) m.topLeftCorner<3, 3>() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  if (w.norm() > 0)
+    m.topLeftCorner<3, 3>() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
   m.topRightCorner<3, 1>() = Eigen::Vector3d(rng.normal(0, sigma_t), rng.normal(0, sigma_t), rng.normal(0, sigma_t));
   return m;
 }
@@ -65,24 +68,36 @@ struct Candidate {
 std::string validate(const DatasetParams& p)
 {
   std::ostringstream e;
-  if (p.num_scenes < 1) e << "num_scenes must be >= 1; ";
-  if (p.fragments_per_scene < 0 || p.fragments_per_scene == 1) e << "fragments_per_scene must be 0 (auto) or >= 2; ";
-  if (p.frames_per_fragment < 1 || p.frames_per_fragment > 1000) e << "frames_per_fragment must be in [1, 1000]; ";
-  if (p.num_pairs < 0) e << "num_pairs must be >= 0; ";
+  if (p.num_scenes < 1)
+    e << "num_scenes must be >= 1; ";
+  if (p.fragments_per_scene < 0 || p.fragments_per_scene == 1)
+    e << "fragments_per_scene must be 0 (auto) or >= 2; ";
+  if (p.frames_per_fragment < 1 || p.frames_per_fragment > 1000)
+    e << "frames_per_fragment must be in [1, 1000]; ";
+  if (p.num_pairs < 0)
+    e << "num_pairs must be >= 0; ";
   if (!(p.min_overlap >= 0 && p.max_overlap <= 1 && p.min_overlap < p.max_overlap))
     e << "need 0 <= min_overlap < max_overlap <= 1; ";
-  if (!(p.bin_width > 0)) e << "bin_width must be > 0; ";
-  if (!(p.overlap_threshold > 0)) e << "overlap_threshold must be > 0; ";
-  if (!(p.fusion.voxel_size >= 0.001 && p.fusion.voxel_size <= 0.2)) e << "fusion voxel must be in [0.001, 0.2] m; ";
-  if (p.camera.width < 8 || p.camera.height < 8 || !(p.camera.fx > 0) || !(p.camera.fy > 0)) e << "bad camera intrinsics; ";
-  if (p.threads < 0) e << "threads must be >= 0; ";
+  if (!(p.bin_width > 0))
+    e << "bin_width must be > 0; ";
+  if (!(p.overlap_threshold > 0))
+    e << "overlap_threshold must be > 0; ";
+  if (!(p.fusion.voxel_size >= 0.001 && p.fusion.voxel_size <= 0.2))
+    e << "fusion voxel must be in [0.001, 0.2] m; ";
+  if (p.camera.width < 8 || p.camera.height < 8 || !(p.camera.fx > 0) || !(p.camera.fy > 0))
+    e << "bad camera intrinsics; ";
+  if (p.threads < 0)
+    e << "threads must be >= 0; ";
   for (int a = 0; a < 3; ++a)
-    if (!(p.scene.min_size[a] > 0 && p.scene.min_size[a] <= p.scene.max_size[a])) e << "bad room size range; ";
+    if (!(p.scene.min_size[a] > 0 && p.scene.min_size[a] <= p.scene.max_size[a]))
+      e << "bad room size range; ";
   if (p.scene.min_size.x() < 2.0 || p.scene.min_size.y() < 2.0 || p.scene.min_size.z() < 2.0)
     e << "rooms must be at least 2 m in every dimension; ";
-  if (p.trajectory.min_height > p.trajectory.max_height) e << "camera min_height > max_height; ";
+  if (p.trajectory.min_height > p.trajectory.max_height)
+    e << "camera min_height > max_height; ";
   std::string s = e.str();
-  if (s.size() >= 2) s.resize(s.size() - 2);
+  if (s.size() >= 2)
+    s.resize(s.size() - 2);
   return s;
 }
 
@@ -103,7 +118,8 @@ std::vector<std::vector<Eigen::Matrix4d>> planClips(const Scene& scene, const Da
   const int m = fragmentsPerScene(p);
   std::vector<std::vector<Eigen::Matrix4d>> clips;
   std::vector<Eigen::Matrix4d> starts;
-  if (kinds) kinds->clear();
+  if (kinds)
+    kinds->clear();
   const TrajectoryParams relaxed = relaxedViewChecks(p.trajectory);
   for (int k = 0; k < m; ++k) {
     Eigen::Matrix4d start = Eigen::Matrix4d::Identity();
@@ -112,7 +128,8 @@ std::vector<std::vector<Eigen::Matrix4d>> planClips(const Scene& scene, const Da
     if (k > 0 && rng.bernoulli(p.revisit_probability)) {
       const int base = rng.uniformInt(0, k - 1);
       const double magnitude = rng.uniform(0.02, 1.0);
-      ok = perturbViewpoint(scene, starts[base], magnitude, p.revisit_max_shift, p.revisit_max_turn_deg, p.trajectory, rng, start);
+      ok = perturbViewpoint(scene, starts[base], magnitude, p.revisit_max_shift, p.revisit_max_turn_deg, p.trajectory,
+                            rng, start);
       kind = "revisit";
     } else if (k > 0 && rng.bernoulli(p.continue_probability)) {
       start = clips.back().back();
@@ -123,7 +140,8 @@ std::vector<std::vector<Eigen::Matrix4d>> planClips(const Scene& scene, const Da
       ok = sampleViewpoint(scene, p.trajectory, rng, start);
       kind = "fresh";
     }
-    if (!ok) ok = sampleViewpoint(scene, relaxed, rng, start, 2000);
+    if (!ok)
+      ok = sampleViewpoint(scene, relaxed, rng, start, 2000);
     if (!ok) {
       std::ostringstream e;
       e << "synth: no acceptable camera viewpoint in scene " << scene.index << " (room " << scene.room_size.transpose()
@@ -132,7 +150,8 @@ std::vector<std::vector<Eigen::Matrix4d>> planClips(const Scene& scene, const Da
     }
     starts.push_back(start);
     clips.push_back(makeClip(scene, start, p.frames_per_fragment, p.trajectory, rng));
-    if (kinds) kinds->push_back(kind);
+    if (kinds)
+      kinds->push_back(kind);
   }
   return clips;
 }
@@ -140,7 +159,8 @@ std::vector<std::vector<Eigen::Matrix4d>> planClips(const Scene& scene, const Da
 Fragment scanFragment(const Scene& scene, int fragment_index, const std::vector<Eigen::Matrix4d>& poses,
                       const DatasetParams& p, std::uint64_t seed)
 {
-  if (poses.empty()) throw std::invalid_argument("scanFragment: no frames");
+  if (poses.empty())
+    throw std::invalid_argument("scanFragment: no frames");
   const std::size_t nf = poses.size();
   SensorParams sensor = p.sensor;
   sensor.sensor_seed = hashKey(p.sensor.sensor_seed, seed); // one physical sensor per dataset
@@ -149,7 +169,8 @@ Fragment scanFragment(const Scene& scene, int fragment_index, const std::vector<
   const std::uint64_t frag_id = static_cast<std::uint64_t>(fragment_index);
 #pragma omp parallel for schedule(dynamic, 1) if (!detail::inParallel())
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(nf); ++k)
-    frames[k] = renderDepth(scene, poses[k], p.camera, sensor, hashKey(seed, scene_id, frag_id, static_cast<std::uint64_t>(k)));
+    frames[k] =
+        renderDepth(scene, poses[k], p.camera, sensor, hashKey(seed, scene_id, frag_id, static_cast<std::uint64_t>(k)));
 
   // Tracking drift: the fusion uses P_k * E_k with E_0 = I and E_k a random walk.
   Rng drift(hashKey(seed, scene_id, frag_id, 0xD71F7));
@@ -157,7 +178,8 @@ Fragment scanFragment(const Scene& scene, int fragment_index, const std::vector<
   Eigen::Matrix4d err = Eigen::Matrix4d::Identity();
   const Eigen::Matrix4d ref_inv = poses[0].inverse();
   for (std::size_t k = 0; k < nf; ++k) {
-    if (k > 0) err = err * smallMotion(drift, p.drift_translation, p.drift_rotation_deg * kDeg);
+    if (k > 0)
+      err = err * smallMotion(drift, p.drift_translation, p.drift_rotation_deg * kDeg);
     to_ref[k] = ref_inv * poses[k] * err;
   }
   Fragment f;
@@ -166,7 +188,8 @@ Fragment scanFragment(const Scene& scene, int fragment_index, const std::vector<
   f.pose = poses[0];
   f.frame_poses = poses;
   double valid = 0;
-  for (const DepthFrame& fr : frames) valid += fr.validFraction();
+  for (const DepthFrame& fr : frames)
+    valid += fr.validFraction();
   f.valid_fraction = valid / nf;
   FusionParams fusion = p.fusion;
   fusion.max_depth = std::min(fusion.max_depth, sensor.max_range);
@@ -184,7 +207,8 @@ Fragment scanFragment(const Scene& scene, int fragment_index, const std::vector<
     std::sort(idx.begin(), idx.end());
     std::vector<Eigen::Vector3f> kept;
     kept.reserve(idx.size());
-    for (std::uint32_t i : idx) kept.push_back(f.points[i]);
+    for (std::uint32_t i : idx)
+      kept.push_back(f.points[i]);
     f.points.swap(kept);
   }
   return f;
@@ -221,42 +245,51 @@ std::vector<FragmentPair> makePairs(const std::vector<Fragment>& frags, const Da
   const int nb = std::max(1, static_cast<int>(std::lround((p.max_overlap - p.min_overlap) / p.bin_width)));
   const double bw = (p.max_overlap - p.min_overlap) / nb;
   auto binOf = [&](double o) -> int {
-    if (o < p.min_overlap || o > p.max_overlap) return -1;
+    if (o < p.min_overlap || o > p.max_overlap)
+      return -1;
     return std::min(nb - 1, static_cast<int>((o - p.min_overlap) / bw));
   };
   std::map<int, std::vector<int>> by_scene;
-  for (std::size_t i = 0; i < frags.size(); ++i) by_scene[frags[i].scene].push_back(static_cast<int>(i));
+  for (std::size_t i = 0; i < frags.size(); ++i)
+    by_scene[frags[i].scene].push_back(static_cast<int>(i));
   std::vector<Eigen::AlignedBox3d> bounds(frags.size());
-  for (std::size_t i = 0; i < frags.size(); ++i) bounds[i] = worldBounds(frags[i]);
+  for (std::size_t i = 0; i < frags.size(); ++i)
+    bounds[i] = worldBounds(frags[i]);
 
   // 1. Estimated overlap of every ordered pair in each scene (every k-th source point).
   std::vector<Candidate> cands;
   std::size_t tested_pairs = 0, total_pairs = 0;
-  for (const auto& sc : by_scene) total_pairs += sc.second.size() * (sc.second.size() - 1);
+  for (const auto& sc : by_scene)
+    total_pairs += sc.second.size() * (sc.second.size() - 1);
   for (const auto& sc : by_scene) {
     const std::vector<int>& ids = sc.second;
     std::vector<PointGrid> grids(ids.size());
 #pragma omp parallel for schedule(dynamic, 1) if (!detail::inParallel())
-    for (std::int64_t a = 0; a < static_cast<std::int64_t>(ids.size()); ++a) grids[a] = PointGrid(frags[ids[a]].points, thr);
+    for (std::int64_t a = 0; a < static_cast<std::int64_t>(ids.size()); ++a)
+      grids[a] = PointGrid(frags[ids[a]].points, thr);
     std::vector<std::pair<int, int>> jobs;
     for (std::size_t a = 0; a < ids.size(); ++a)
       for (std::size_t b = 0; b < ids.size(); ++b)
-        if (a != b) jobs.push_back({static_cast<int>(a), static_cast<int>(b)});
+        if (a != b)
+          jobs.push_back({static_cast<int>(a), static_cast<int>(b)});
     std::vector<double> est(jobs.size(), 0.0);
 #pragma omp parallel for schedule(dynamic, 4) if (!detail::inParallel())
     for (std::int64_t j = 0; j < static_cast<std::int64_t>(jobs.size()); ++j) {
       const Fragment& s = frags[ids[jobs[j].first]];
       const Fragment& t = frags[ids[jobs[j].second]];
       Eigen::AlignedBox3d bs = bounds[ids[jobs[j].first]], bt = bounds[ids[jobs[j].second]];
-      if (bs.isEmpty() || bt.isEmpty()) continue;
+      if (bs.isEmpty() || bt.isEmpty())
+        continue;
       bs.min().array() -= thr;
       bs.max().array() += thr;
-      if (!bs.intersects(bt)) continue;
+      if (!bs.intersects(bt))
+        continue;
       const std::size_t stride = std::max<std::size_t>(1, s.points.size() / 8000);
       est[j] = computeOverlap(s.points, grids[jobs[j].second], relativeTransform(s, t), thr, stride);
     }
     for (std::size_t j = 0; j < jobs.size(); ++j)
-      if (est[j] > 0) cands.push_back({ids[jobs[j].first], ids[jobs[j].second], sc.first, est[j]});
+      if (est[j] > 0)
+        cands.push_back({ids[jobs[j].first], ids[jobs[j].second], sc.first, est[j]});
     tested_pairs += jobs.size();
     report(progress, "overlaps", tested_pairs, total_pairs);
   }
@@ -265,24 +298,29 @@ std::vector<FragmentPair> makePairs(const std::vector<Fragment>& frags, const Da
   std::vector<std::vector<int>> bin_cands(nb);
   for (std::size_t c = 0; c < cands.size(); ++c) {
     const int b = binOf(cands[c].estimate);
-    if (b >= 0) bin_cands[b].push_back(static_cast<int>(c));
+    if (b >= 0)
+      bin_cands[b].push_back(static_cast<int>(c));
   }
   for (int b = 0; b < nb; ++b) {
     std::vector<int>& v = bin_cands[b];
     Rng rng(hashKey(seed, 0xB1B5, static_cast<std::uint64_t>(b)));
-    for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[static_cast<std::size_t>(rng.uniformInt(0, static_cast<int>(i - 1)))]);
+    for (std::size_t i = v.size(); i > 1; --i)
+      std::swap(v[i - 1], v[static_cast<std::size_t>(rng.uniformInt(0, static_cast<int>(i - 1)))]);
     std::map<int, int> seen;
     std::vector<std::pair<int, int>> ranked; // (rank within its scene, position)
-    for (std::size_t i = 0; i < v.size(); ++i) ranked.push_back({seen[cands[v[i]].scene]++, static_cast<int>(i)});
+    for (std::size_t i = 0; i < v.size(); ++i)
+      ranked.push_back({seen[cands[v[i]].scene]++, static_cast<int>(i)});
     std::sort(ranked.begin(), ranked.end());
     std::vector<int> ordered;
-    for (const auto& r : ranked) ordered.push_back(v[r.second]);
+    for (const auto& r : ranked)
+      ordered.push_back(v[r.second]);
     v.swap(ordered);
   }
 
   // 3. Pick, verify with the exact overlap, and repeat for bins that are still short.
   std::vector<int> quota(nb, p.num_pairs / nb);
-  for (int b = 0; b < p.num_pairs % nb; ++b) ++quota[b]; // the first bins get the remainder
+  for (int b = 0; b < p.num_pairs % nb; ++b)
+    ++quota[b]; // the first bins get the remainder
   const std::vector<int> even_quota = quota;
   std::vector<std::size_t> cursor(nb, 0);
   std::vector<int> count(nb, 0);
@@ -296,7 +334,8 @@ std::vector<FragmentPair> makePairs(const std::vector<Fragment>& frags, const Da
       while (need > 0 && cursor[b] < bin_cands[b].size()) {
         const Candidate& c = cands[bin_cands[b][cursor[b]++]];
         const std::pair<int, int> key(std::min(c.source, c.target), std::max(c.source, c.target));
-        if (used.count(key)) continue;
+        if (used.count(key))
+          continue;
         used.insert(key);
         picks.push_back(bin_cands[b][cursor[b] - 1]);
         --need;
@@ -304,7 +343,8 @@ std::vector<FragmentPair> makePairs(const std::vector<Fragment>& frags, const Da
     }
     const int total = std::accumulate(count.begin(), count.end(), 0);
     if (picks.empty()) {
-      if (total >= p.num_pairs) break;
+      if (total >= p.num_pairs)
+        break;
       // Bins that ran dry hand their share to bins that still have candidates.
       bool any = false;
       int missing = p.num_pairs - total;
@@ -316,26 +356,31 @@ std::vector<FragmentPair> makePairs(const std::vector<Fragment>& frags, const Da
           any = true;
         }
       }
-      if (!any) break;
+      if (!any)
+        break;
       continue;
     }
     // Exact overlaps of the picks, grouped by target so that each grid is built once.
     std::map<int, std::vector<int>> by_target;
-    for (std::size_t i = 0; i < picks.size(); ++i) by_target[cands[picks[i]].target].push_back(static_cast<int>(i));
+    for (std::size_t i = 0; i < picks.size(); ++i)
+      by_target[cands[picks[i]].target].push_back(static_cast<int>(i));
     std::vector<int> targets;
-    for (const auto& t : by_target) targets.push_back(t.first);
+    for (const auto& t : by_target)
+      targets.push_back(t.first);
     std::vector<double> exact(picks.size(), 0.0);
 #pragma omp parallel for schedule(dynamic, 1) if (!detail::inParallel())
     for (std::int64_t ti = 0; ti < static_cast<std::int64_t>(targets.size()); ++ti) {
       const PointGrid grid(frags[targets[ti]].points, thr);
       for (int i : by_target.at(targets[ti])) {
         const Candidate& c = cands[picks[i]];
-        exact[i] = computeOverlap(frags[c.source].points, grid, relativeTransform(frags[c.source], frags[c.target]), thr, 1);
+        exact[i] =
+            computeOverlap(frags[c.source].points, grid, relativeTransform(frags[c.source], frags[c.target]), thr, 1);
       }
     }
     for (std::size_t i = 0; i < picks.size(); ++i) {
       const int b = binOf(exact[i]);
-      if (b < 0) continue;
+      if (b < 0)
+        continue;
       const Candidate& c = cands[picks[i]];
       FragmentPair fp;
       fp.source = c.source;
@@ -381,20 +426,25 @@ std::vector<FragmentPair> makePairs(const std::vector<Fragment>& frags, const Da
   std::vector<std::size_t> order(pairs.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    if (pair_bin[a] != pair_bin[b]) return pair_bin[a] < pair_bin[b];
-    if (pairs[a].source != pairs[b].source) return pairs[a].source < pairs[b].source;
+    if (pair_bin[a] != pair_bin[b])
+      return pair_bin[a] < pair_bin[b];
+    if (pairs[a].source != pairs[b].source)
+      return pairs[a].source < pairs[b].source;
     return pairs[a].target < pairs[b].target;
   });
   std::vector<FragmentPair> sorted;
   sorted.reserve(pairs.size());
-  for (std::size_t i : order) sorted.push_back(pairs[i]);
+  for (std::size_t i : order)
+    sorted.push_back(pairs[i]);
 
   if (stats) {
     stats->bin_edges.clear();
-    for (int b = 0; b <= nb; ++b) stats->bin_edges.push_back(p.min_overlap + b * bw);
+    for (int b = 0; b <= nb; ++b)
+      stats->bin_edges.push_back(p.min_overlap + b * bw);
     stats->pairs_per_bin = count;
     stats->candidates_per_bin.assign(nb, 0);
-    for (int b = 0; b < nb; ++b) stats->candidates_per_bin[b] = static_cast<int>(bin_cands[b].size());
+    for (int b = 0; b < nb; ++b)
+      stats->candidates_per_bin[b] = static_cast<int>(bin_cands[b].size());
     stats->candidate_pairs = cands.size();
     for (int b = 0; b < nb; ++b)
       if (count[b] < even_quota[b]) {
@@ -416,7 +466,8 @@ std::vector<FragmentPair> makePairs(const std::vector<Fragment>& frags, const Da
 Dataset generateDataset(const DatasetParams& p, std::uint64_t seed, const ProgressCallback& progress)
 {
   const std::string problem = validate(p);
-  if (!problem.empty()) throw std::invalid_argument("synth: " + problem);
+  if (!problem.empty())
+    throw std::invalid_argument("synth: " + problem);
   const ScopedOmpThreads guard(p.threads);
   Dataset d;
   auto t0 = std::chrono::steady_clock::now();
@@ -435,13 +486,15 @@ Dataset generateDataset(const DatasetParams& p, std::uint64_t seed, const Progre
     }
   }
   for (const std::string& e : errors)
-    if (!e.empty()) throw std::runtime_error(e);
+    if (!e.empty())
+      throw std::runtime_error(e);
   d.seconds_scenes = secondsSince(t0);
 
   t0 = std::chrono::steady_clock::now();
   std::vector<std::pair<int, int>> jobs;
   for (int s = 0; s < p.num_scenes; ++s)
-    for (std::size_t k = 0; k < clips[s].size(); ++k) jobs.push_back({s, static_cast<int>(k)});
+    for (std::size_t k = 0; k < clips[s].size(); ++k)
+      jobs.push_back({s, static_cast<int>(k)});
   d.fragments.resize(jobs.size());
   std::size_t done = 0;
   std::string first_error;
@@ -453,14 +506,16 @@ Dataset generateDataset(const DatasetParams& p, std::uint64_t seed, const Progre
       d.fragments[j].start_kind = kinds[s][k];
     } catch (const std::exception& e) {
 #pragma omp critical(pcl_dgr_synth_error)
-      if (first_error.empty()) first_error = e.what();
+      if (first_error.empty())
+        first_error = e.what();
     }
     std::size_t now;
 #pragma omp atomic capture
     now = ++done;
     report(progress, "fragments", now, jobs.size());
   }
-  if (!first_error.empty()) throw std::runtime_error(first_error);
+  if (!first_error.empty())
+    throw std::runtime_error(first_error);
   d.seconds_fragments = secondsSince(t0);
 
   t0 = std::chrono::steady_clock::now();

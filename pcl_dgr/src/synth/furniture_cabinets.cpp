@@ -48,8 +48,8 @@ Obj RoomBuilder::counter(double L, bool wall_cabinets)
   Obj o;
   const double D = 0.6, Hc = rng_.uniform(0.86, 0.92);
   o.half = Vec2(L / 2, D / 2);
-  boxMinMax(o, Vec3(-L / 2, -D / 2 + 0.06, 0), Vec3(L / 2, D / 2, 0.1));               // plinth
-  boxMinMax(o, Vec3(-L / 2, -D / 2 + 0.02, 0.1), Vec3(L / 2, D / 2, Hc - 0.04));        // carcass
+  boxMinMax(o, Vec3(-L / 2, -D / 2 + 0.06, 0), Vec3(L / 2, D / 2, 0.1));         // plinth
+  boxMinMax(o, Vec3(-L / 2, -D / 2 + 0.02, 0.1), Vec3(L / 2, D / 2, Hc - 0.04)); // carcass
   fronts(o, -L / 2, L / 2, -D / 2 + 0.02, 0.1, Hc - 0.04, rng_.uniform(0.4, 0.6), 0.3);
   boxMinMax(o, Vec3(-L / 2 - 0.005, -D / 2 - 0.02, Hc - 0.04), Vec3(L / 2 + 0.005, D / 2, Hc)); // worktop
   if (rng_.bernoulli(0.5))
@@ -64,7 +64,10 @@ Obj RoomBuilder::counter(double L, bool wall_cabinets)
     }
     cyl(o, Vec3(sx, sd + 0.06, Hc + 0.13), 0.015, 0.13);
     box(o, Vec3(sx, sd - 0.03, Hc + 0.25), Vec3(0.012, 0.09, 0.012));
-    if (sx < 0) free_x0 = sx + sw + 0.05; else free_x1 = sx - sw - 0.05;
+    if (sx < 0)
+      free_x0 = sx + sw + 0.05;
+    else
+      free_x1 = sx - sw - 0.05;
   }
   if (L > 1.2 && rng_.bernoulli(0.5)) {
     // Hob (glossy black: no depth) on the free side.
@@ -75,7 +78,10 @@ Obj RoomBuilder::counter(double L, bool wall_cabinets)
         boxMinMax(o, Vec3(hx - 0.3, D / 2 - 0.5, 1.55), Vec3(hx + 0.3, D / 2, 1.65)); // hood
         boxMinMax(o, Vec3(hx - 0.12, D / 2 - 0.3, 1.65), Vec3(hx + 0.12, D / 2, 2.1));
       }
-      if (hx - 0.35 - free_x0 > free_x1 - hx - 0.35) free_x1 = hx - 0.35; else free_x0 = hx + 0.35;
+      if (hx - 0.35 - free_x0 > free_x1 - hx - 0.35)
+        free_x1 = hx - 0.35;
+      else
+        free_x0 = hx + 0.35;
     }
   }
   o.height = Hc;
@@ -134,7 +140,8 @@ Obj RoomBuilder::shelf()
   const double sp = (h - 0.06 - t) / levels;
   for (int l = 0; l < levels; ++l) {
     const double zb = 0.06 + l * sp; // bottom of the level
-    if (l > 0) boxMinMax(o, Vec3(-w / 2 + t, -d / 2 + 0.005, zb - t), Vec3(w / 2 - t, d / 2 - 0.006, zb));
+    if (l > 0)
+      boxMinMax(o, Vec3(-w / 2 + t, -d / 2 + 0.005, zb - t), Vec3(w / 2 - t, d / 2 - 0.006, zb));
     const double free_h = sp - t;
     const double u = rng_.uniform();
     if (u < 0.65) {
@@ -142,7 +149,10 @@ Obj RoomBuilder::shelf()
       double x = -w / 2 + t + 0.003;
       const double xend = w / 2 - t - 0.003;
       while (x < xend - 0.015) {
-        if (rng_.bernoulli(0.08)) { x += rng_.uniform(0.04, 0.2); continue; }
+        if (rng_.bernoulli(0.08)) {
+          x += rng_.uniform(0.04, 0.2);
+          continue;
+        }
         const double bw = std::min(xend - x, rng_.uniform(0.015, 0.06));
         const double bh = std::min(free_h - 0.01, rng_.uniform(0.55, 0.95) * free_h);
         const double bd = rng_.uniform(0.6, 0.95) * (d - 0.01);
@@ -181,7 +191,8 @@ Obj RoomBuilder::desk()
   if (rng_.bernoulli(0.5)) {
     for (int s = -1; s <= 1; s += 2)
       if (!(pedestal && s == side))
-        boxMinMax(o, Vec3(s * w / 2 - (s > 0 ? 0.025 : 0.0), -d / 2 + 0.03, 0), Vec3(s * w / 2 + (s < 0 ? 0.025 : 0.0), d / 2 - 0.03, ht - 0.03));
+        boxMinMax(o, Vec3(s * w / 2 - (s > 0 ? 0.025 : 0.0), -d / 2 + 0.03, 0),
+                  Vec3(s * w / 2 + (s < 0 ? 0.025 : 0.0), d / 2 - 0.03, ht - 0.03));
   } else {
     for (int sx = -1; sx <= 1; sx += 2)
       for (int sy = -1; sy <= 1; sy += 2)
@@ -204,14 +215,15 @@ Obj RoomBuilder::desk()
     boxMinMax(o, Vec3(mx - mw / 2 + 0.015, 0.115, ht + 0.115), Vec3(mx + mw / 2 - 0.015, 0.12, ht + 0.085 + mh),
               Material::Absorbing);
     boxMinMax(o, Vec3(mx - 0.22, -0.25, ht), Vec3(mx + 0.22, -0.11, ht + 0.02), Material::Dark); // keyboard
-    ell(o, Vec3(mx + 0.32, -0.18, ht + 0.015), Vec3(0.03, 0.055, 0.018));               // mouse
+    ell(o, Vec3(mx + 0.32, -0.18, ht + 0.015), Vec3(0.03, 0.055, 0.018));                        // mouse
     if (w > 1.25) {
       Support s;
       const double xs = mx + mw / 2 + 0.1;
       s.top = Vec3(0.5 * (xs + w / 2 - 0.03), 0, ht);
       s.half = Vec2(0.5 * (w / 2 - 0.03 - xs), d / 2 - 0.04);
       s.clearance = 0.8;
-      if (s.half.x() > 0.08) o.supports.push_back(s);
+      if (s.half.x() > 0.08)
+        o.supports.push_back(s);
     }
   } else {
     Support s;
@@ -222,7 +234,8 @@ Obj RoomBuilder::desk()
   }
   if (!pedestal && rng_.bernoulli(0.5)) {
     const double x = -side * (w / 2 - 0.2);
-    boxMinMax(o, Vec3(x - 0.1, -0.1, 0.0), Vec3(x + 0.1, 0.32, 0.44), rng_.bernoulli(0.5) ? Material::Dark : Material::Diffuse);
+    boxMinMax(o, Vec3(x - 0.1, -0.1, 0.0), Vec3(x + 0.1, 0.32, 0.44),
+              rng_.bernoulli(0.5) ? Material::Dark : Material::Diffuse);
   }
   return o;
 }
@@ -246,7 +259,8 @@ Obj RoomBuilder::tvUnit()
       sp.top = Vec3(s * (tw / 2 + (w - tw) / 4), 0, h);
       sp.half = Vec2((w - tw) / 4 - 0.03, d / 2 - 0.03);
       sp.clearance = 0.6;
-      if (sp.half.x() > 0.06) o.supports.push_back(sp);
+      if (sp.half.x() > 0.06)
+        o.supports.push_back(sp);
     }
   }
   return o;

@@ -17,8 +17,10 @@ Obj RoomBuilder::floorLamp()
   cyl(o, Vec3(0, 0, 0.012), r, 0.012);
   cyl(o, Vec3(0, 0, ph / 2), 0.012, ph / 2);
   const double sr = rng_.uniform(0.14, 0.25), sh = rng_.uniform(0.2, 0.35);
-  if (rng_.bernoulli(0.7)) cyl(o, Vec3(0, 0, ph + sh / 2 - 0.05), sr, sh / 2);
-  else ell(o, Vec3(0, 0, ph + 0.05), Vec3(sr, sr, sh / 2));
+  if (rng_.bernoulli(0.7))
+    cyl(o, Vec3(0, 0, ph + sh / 2 - 0.05), sr, sh / 2);
+  else
+    ell(o, Vec3(0, 0, ph + 0.05), Vec3(sr, sr, sh / 2));
   o.half = Vec2(std::max(r, sr), std::max(r, sr));
   o.height = ph + sh;
   return o;

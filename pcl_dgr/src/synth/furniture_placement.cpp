@@ -33,9 +33,11 @@ bool RoomBuilder::footprintFits(const Footprint& f, int ignore_id, double margin
         return false;
     }
   for (const Footprint& k : keepouts_)
-    if (overlaps(f, k, 0.0)) return false;
+    if (overlaps(f, k, 0.0))
+      return false;
   for (const Footprint& p : placed_)
-    if (p.id != ignore_id && overlaps(f, p, margin)) return false;
+    if (p.id != ignore_id && overlaps(f, p, margin))
+      return false;
   return true;
 }
 
@@ -49,7 +51,8 @@ int RoomBuilder::commit(Obj o, const Vec2& pos, double yaw)
     p.center = r * p.center + p3;
     p.rotation = r * p.rotation;
     p.object_id = id;
-    if (dark && p.material == Material::Diffuse) p.material = Material::Dark;
+    if (dark && p.material == Material::Diffuse)
+      p.material = Material::Dark;
     scene_.primitives.push_back(p);
   }
   for (Support s : o.supports) {
@@ -72,25 +75,33 @@ int RoomBuilder::placeAgainstWall(const Obj& o, int tries, int wall_only, bool p
   for (int k = 0; k < tries; ++k) {
     const int w = wall_only >= 0 ? wall_only : rng_.uniformInt(0, 3);
     const double L = wall(w).length;
-    if (L < 2 * o.half.x() + 0.04) continue;
+    if (L < 2 * o.half.x() + 0.04)
+      continue;
     double s = rng_.uniform(o.half.x() + 0.02, L - o.half.x() - 0.02);
     if (prefer_corner && rng_.bernoulli(0.6))
       s = rng_.bernoulli(0.5) ? o.half.x() + 0.02 : L - o.half.x() - 0.02;
     bool ok = true;
     for (const Opening& op : openings_) {
-      if (op.wall != w) continue;
+      if (op.wall != w)
+        continue;
       const bool overlap_s = s - o.half.x() < op.s1 + 0.05 && s + o.half.x() > op.s0 - 0.05;
-      if (!overlap_s) continue;
-      if (op.kind == Opening::Door || o.height > op.z0 - 0.02) { ok = false; break; }
+      if (!overlap_s)
+        continue;
+      if (op.kind == Opening::Door || o.height > op.z0 - 0.02) {
+        ok = false;
+        break;
+      }
     }
-    if (!ok) continue;
+    if (!ok)
+      continue;
     const double gap = rng_.uniform(0.02, 0.05);
     const Vec3 c = wallPoint(w, s, 0, o.half.y() + gap);
     Footprint f;
     f.c = Vec2(c.x(), c.y());
     f.h = o.half;
     f.yaw = yawFacingFrom(w);
-    if (!footprintFits(f, -1, 0.03)) continue;
+    if (!footprintFits(f, -1, 0.03))
+      continue;
     return commit(o, f.c, f.yaw);
   }
   return -1;
@@ -110,7 +121,8 @@ int RoomBuilder::placeFree(const Obj& o, int tries, double margin)
     f.h = o.half;
     f.yaw = randomYaw();
     f.c = Vec2(rng_.uniform(0.1, W_ - 0.1), rng_.uniform(0.1, D_ - 0.1));
-    if (!footprintFits(f, -1, margin)) continue;
+    if (!footprintFits(f, -1, margin))
+      continue;
     return commit(o, f.c, f.yaw);
   }
   return -1;
@@ -120,8 +132,10 @@ void RoomBuilder::chairsAround(int table_id, const Obj& t, int count, bool offic
 {
   const Footprint* tf = nullptr;
   for (const Footprint& f : placed_)
-    if (f.id == table_id) tf = &f;
-  if (!tf) return;
+    if (f.id == table_id)
+      tf = &f;
+  if (!tf)
+    return;
   const Footprint table_fp = *tf;
   const Mat3 r = rotZ(table_fp.yaw);
   for (int k = 0; k < count; ++k) {
@@ -130,10 +144,22 @@ void RoomBuilder::chairsAround(int table_id, const Obj& t, int count, bool offic
     double yaw_local;
     const double push = rng_.uniform(-0.15, 0.15);
     switch (side) {
-    case 0: local = Vec2(rng_.uniform(-0.6, 0.6) * t.half.x(), -t.half.y() - 0.18 - push); yaw_local = kPi; break;
-    case 1: local = Vec2(rng_.uniform(-0.6, 0.6) * t.half.x(), t.half.y() + 0.18 + push); yaw_local = 0; break;
-    case 2: local = Vec2(t.half.x() + 0.18 + push, rng_.uniform(-0.5, 0.5) * t.half.y()); yaw_local = -kPi / 2; break;
-    default: local = Vec2(-t.half.x() - 0.18 - push, rng_.uniform(-0.5, 0.5) * t.half.y()); yaw_local = kPi / 2; break;
+    case 0:
+      local = Vec2(rng_.uniform(-0.6, 0.6) * t.half.x(), -t.half.y() - 0.18 - push);
+      yaw_local = kPi;
+      break;
+    case 1:
+      local = Vec2(rng_.uniform(-0.6, 0.6) * t.half.x(), t.half.y() + 0.18 + push);
+      yaw_local = 0;
+      break;
+    case 2:
+      local = Vec2(t.half.x() + 0.18 + push, rng_.uniform(-0.5, 0.5) * t.half.y());
+      yaw_local = -kPi / 2;
+      break;
+    default:
+      local = Vec2(-t.half.x() - 0.18 - push, rng_.uniform(-0.5, 0.5) * t.half.y());
+      yaw_local = kPi / 2;
+      break;
     }
     const Vec3 w3 = r * Vec3(local.x(), local.y(), 0);
     Obj c = office ? officeChair() : chair();
@@ -141,7 +167,8 @@ void RoomBuilder::chairsAround(int table_id, const Obj& t, int count, bool offic
     f.c = table_fp.c + Vec2(w3.x(), w3.y());
     f.h = c.half;
     f.yaw = table_fp.yaw + yaw_local + rng_.uniform(-0.25, 0.25);
-    if (!footprintFits(f, table_id, 0.05)) continue;
+    if (!footprintFits(f, table_id, 0.05))
+      continue;
     commit(c, f.c, f.yaw);
     placed_.back().id = table_id; // later chairs may also reach under the same table
   }

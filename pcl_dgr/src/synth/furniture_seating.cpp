@@ -39,8 +39,10 @@ Obj RoomBuilder::table(bool low)
   for (int sx = -1; sx <= 1; sx += 2)
     for (int sy = -1; sy <= 1; sy += 2) {
       const Vec3 c(sx * (w / 2 - inset - ls / 2), sy * (d / 2 - inset - ls / 2), (ht - th) / 2);
-      if (round_legs) cyl(o, c, ls / 2, (ht - th) / 2);
-      else box(o, c, Vec3(ls / 2, ls / 2, (ht - th) / 2));
+      if (round_legs)
+        cyl(o, c, ls / 2, (ht - th) / 2);
+      else
+        box(o, c, Vec3(ls / 2, ls / 2, (ht - th) / 2));
     }
   if (rng_.bernoulli(0.5)) {
     const double ah = rng_.uniform(0.05, 0.1);
@@ -71,15 +73,18 @@ Obj RoomBuilder::chair()
   for (int sx = -1; sx <= 1; sx += 2)
     for (int sy = -1; sy <= 1; sy += 2) {
       const Vec3 c(sx * (s / 2 - ls), sy * (s / 2 - ls), (hs - st) / 2);
-      if (round_legs) cyl(o, c, ls / 2, (hs - st) / 2);
-      else box(o, c, Vec3(ls / 2, ls / 2, (hs - st) / 2));
+      if (round_legs)
+        cyl(o, c, ls / 2, (hs - st) / 2);
+      else
+        box(o, c, Vec3(ls / 2, ls / 2, (hs - st) / 2));
     }
   const double bh = rng_.uniform(0.3, 0.5);
   if (rng_.bernoulli(0.5)) {
     boxMinMax(o, Vec3(-s / 2 + 0.01, s / 2 - 0.03, hs), Vec3(s / 2 - 0.01, s / 2, hs + bh));
   } else {
     for (int sx = -1; sx <= 1; sx += 2)
-      boxMinMax(o, Vec3(sx * (s / 2 - ls) - ls / 2, s / 2 - ls * 1.5, hs), Vec3(sx * (s / 2 - ls) + ls / 2, s / 2 - ls / 2, hs + bh));
+      boxMinMax(o, Vec3(sx * (s / 2 - ls) - ls / 2, s / 2 - ls * 1.5, hs),
+                Vec3(sx * (s / 2 - ls) + ls / 2, s / 2 - ls / 2, hs + bh));
     boxMinMax(o, Vec3(-s / 2 + 0.01, s / 2 - ls * 1.5, hs + bh - 0.1), Vec3(s / 2 - 0.01, s / 2 - ls / 2, hs + bh));
   }
   o.height = hs + bh;

@@ -40,10 +40,12 @@ public:
   KeySet() : keys_(1 << 12, kEmpty), mask_((1 << 12) - 1) {}
   void insert(std::uint64_t k)
   {
-    if (2 * (count_ + 1) > keys_.size()) grow();
+    if (2 * (count_ + 1) > keys_.size())
+      grow();
     std::uint64_t s = hash(k) & mask_;
     while (keys_[s] != kEmpty) {
-      if (keys_[s] == k) return;
+      if (keys_[s] == k)
+        return;
       s = (s + 1) & mask_;
     }
     keys_[s] = k;
@@ -54,7 +56,8 @@ public:
     std::vector<std::uint64_t> out;
     out.reserve(count_);
     for (std::uint64_t k : keys_)
-      if (k != kEmpty) out.push_back(k);
+      if (k != kEmpty)
+        out.push_back(k);
     std::sort(out.begin(), out.end());
     return out;
   }
@@ -75,7 +78,8 @@ private:
     mask_ = keys_.size() - 1;
     count_ = 0;
     for (std::uint64_t k : old)
-      if (k != kEmpty) insert(k);
+      if (k != kEmpty)
+        insert(k);
   }
   std::vector<std::uint64_t> keys_;
   std::uint64_t mask_;
@@ -107,15 +111,19 @@ std::vector<Eigen::Vector3f> fuseTsdf(const std::vector<DepthFrame>& frames, con
     for (int v = 0; v < H; v += stride)
       for (int u = 0; u < W; u += stride) {
         const float z = frames[k].depth[static_cast<std::size_t>(v) * W + u];
-        if (z <= 0 || z > p.max_depth) continue;
-        const Eigen::Vector3f ray(static_cast<float>((u - cam.cx) / cam.fx), static_cast<float>((v - cam.cy) / cam.fy), 1.0f);
+        if (z <= 0 || z > p.max_depth)
+          continue;
+        const Eigen::Vector3f ray(static_cast<float>((u - cam.cx) / cam.fx), static_cast<float>((v - cam.cy) / cam.fy),
+                                  1.0f);
         for (int s = -2; s <= 2; ++s) {
           const float zs = z + static_cast<float>(s * trunc / 2);
-          if (zs <= 0) continue;
+          if (zs <= 0)
+            continue;
           const Eigen::Vector3f q = (R * (ray * zs) + t) * inv_block;
           const std::uint64_t key = packKey(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
                                             static_cast<int>(std::floor(q.z())));
-          if (key != last) set.insert(key);
+          if (key != last)
+            set.insert(key);
           last = key;
         }
       }
@@ -152,16 +160,24 @@ std::vector<Eigen::Vector3f> fuseTsdf(const std::vector<DepthFrame>& frames, con
       float umin = 1e30f, umax = -1e30f, vmin = 1e30f, vmax = -1e30f, zmax = -1e30f;
       bool behind = false;
       for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3f corner = origin + Eigen::Vector3f((c & 1) ? kB * fvox : 0, (c & 2) ? kB * fvox : 0, (c & 4) ? kB * fvox : 0);
+        const Eigen::Vector3f corner =
+            origin + Eigen::Vector3f((c & 1) ? kB * fvox : 0, (c & 2) ? kB * fvox : 0, (c & 4) ? kB * fvox : 0);
         const Eigen::Vector3f pc = g.r * corner + g.t;
         zmax = std::max(zmax, pc.z());
-        if (pc.z() < 0.05f) { behind = true; continue; }
+        if (pc.z() < 0.05f) {
+          behind = true;
+          continue;
+        }
         const float uu = fx * pc.x() / pc.z() + cx, vv = fy * pc.y() / pc.z() + cy;
-        umin = std::min(umin, uu); umax = std::max(umax, uu);
-        vmin = std::min(vmin, vv); vmax = std::max(vmax, vv);
+        umin = std::min(umin, uu);
+        umax = std::max(umax, uu);
+        vmin = std::min(vmin, vv);
+        vmax = std::max(vmax, vv);
       }
-      if (zmax < 0.05f) continue;
-      if (!behind && (umax < -0.5f || vmax < -0.5f || umin > W - 0.5f || vmin > H - 0.5f)) continue;
+      if (zmax < 0.05f)
+        continue;
+      if (!behind && (umax < -0.5f || vmax < -0.5f || umin > W - 0.5f || vmin > H - 0.5f))
+        continue;
       const float* depth = frames[k].depth.data();
       const Eigen::Vector3f dx = g.r.col(0) * fvox, dy = g.r.col(1) * fvox, dz = g.r.col(2) * fvox;
       const Eigen::Vector3f p0 = g.r * origin + g.t;
@@ -170,17 +186,22 @@ std::vector<Eigen::Vector3f> fuseTsdf(const std::vector<DepthFrame>& frames, con
         for (int iy = 0; iy < kB; ++iy) {
           Eigen::Vector3f pc = p0 + dy * static_cast<float>(iy) + dz * static_cast<float>(iz);
           for (int ix = 0; ix < kB; ++ix, ++idx, pc += dx) {
-            if (pc.z() <= 0.05f) continue;
+            if (pc.z() <= 0.05f)
+              continue;
             // Nearest pixel (the 3DMatch code rounds the projection as well).
             const float iz = 1.0f / pc.z();
             const float uu = fx * pc.x() * iz + cx + 0.5f, vv = fy * pc.y() * iz + cy + 0.5f;
-            if (!(uu >= 0.0f && vv >= 0.0f)) continue;
+            if (!(uu >= 0.0f && vv >= 0.0f))
+              continue;
             const int ui = static_cast<int>(uu), vi = static_cast<int>(vv);
-            if (ui >= W || vi >= H) continue;
+            if (ui >= W || vi >= H)
+              continue;
             const float d = depth[vi * W + ui];
-            if (d <= 0 || d > max_depth) continue;
+            if (d <= 0 || d > max_depth)
+              continue;
             const float sdf = d - pc.z();
-            if (sdf <= -ftrunc) continue;
+            if (sdf <= -ftrunc)
+              continue;
             const float val = std::min(1.0f, sdf / ftrunc);
             const float w = weight[idx];
             tsdf[idx] = (tsdf[idx] * w + val) / (w + 1.0f);
@@ -197,15 +218,18 @@ std::vector<Eigen::Vector3f> fuseTsdf(const std::vector<DepthFrame>& frames, con
                                 static_cast<float>((bz * kB + iz) * vox));
   }
   std::size_t total = 0;
-  for (const auto& o : out) total += o.size();
+  for (const auto& o : out)
+    total += o.size();
   std::vector<Eigen::Vector3f> pts;
   pts.reserve(total);
-  for (const auto& o : out) pts.insert(pts.end(), o.begin(), o.end());
+  for (const auto& o : out)
+    pts.insert(pts.end(), o.begin(), o.end());
   return pts;
 }
 
-std::vector<Eigen::Vector3f> fuseAverage(const std::vector<DepthFrame>& frames, const std::vector<Eigen::Matrix4d>& to_ref,
-                                         const CameraIntrinsics& cam, const FusionParams& p)
+std::vector<Eigen::Vector3f> fuseAverage(const std::vector<DepthFrame>& frames,
+                                         const std::vector<Eigen::Matrix4d>& to_ref, const CameraIntrinsics& cam,
+                                         const FusionParams& p)
 {
   const double inv = 1.0 / p.voxel_size;
   std::vector<std::pair<std::uint64_t, Eigen::Vector3f>> samples;
@@ -215,9 +239,11 @@ std::vector<Eigen::Vector3f> fuseAverage(const std::vector<DepthFrame>& frames, 
     for (int v = 0; v < cam.height; ++v)
       for (int u = 0; u < cam.width; ++u) {
         const float z = frames[k].depth[static_cast<std::size_t>(v) * cam.width + u];
-        if (z <= 0 || z > p.max_depth) continue;
+        if (z <= 0 || z > p.max_depth)
+          continue;
         const Eigen::Vector3f q = R * Eigen::Vector3f(static_cast<float>((u - cam.cx) * z / cam.fx),
-                                                      static_cast<float>((v - cam.cy) * z / cam.fy), z) + t;
+                                                      static_cast<float>((v - cam.cy) * z / cam.fy), z) +
+                                  t;
         samples.push_back({packKey(static_cast<int>(std::floor(q.x() * inv)), static_cast<int>(std::floor(q.y() * inv)),
                                    static_cast<int>(std::floor(q.z() * inv))),
                            q});
@@ -225,15 +251,16 @@ std::vector<Eigen::Vector3f> fuseAverage(const std::vector<DepthFrame>& frames, 
   }
   // Stable sort: the summation order inside a voxel is the frame/pixel order.
   std::stable_sort(samples.begin(), samples.end(),
-                   [](const std::pair<std::uint64_t, Eigen::Vector3f>& a, const std::pair<std::uint64_t, Eigen::Vector3f>& b) {
-                     return a.first < b.first;
-                   });
+                   [](const std::pair<std::uint64_t, Eigen::Vector3f>& a,
+                      const std::pair<std::uint64_t, Eigen::Vector3f>& b) { return a.first < b.first; });
   std::vector<Eigen::Vector3f> pts;
   for (std::size_t i = 0; i < samples.size();) {
     std::size_t j = i;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    while (j < samples.size() && samples[j].first == samples[i].first) sum += samples[j++].second.cast<double>();
-    if (static_cast<double>(j - i) >= p.min_weight) pts.push_back((sum / static_cast<double>(j - i)).cast<float>());
+    while (j < samples.size() && samples[j].first == samples[i].first)
+      sum += samples[j++].second.cast<double>();
+    if (static_cast<double>(j - i) >= p.min_weight)
+      pts.push_back((sum / static_cast<double>(j - i)).cast<float>());
     i = j;
   }
   return pts;
@@ -241,14 +268,19 @@ std::vector<Eigen::Vector3f> fuseAverage(const std::vector<DepthFrame>& frames, 
 
 } // namespace
 
-std::vector<Eigen::Vector3f> fuseFrames(const std::vector<DepthFrame>& frames, const std::vector<Eigen::Matrix4d>& to_ref,
-                                        const CameraIntrinsics& cam, const FusionParams& p)
+std::vector<Eigen::Vector3f> fuseFrames(const std::vector<DepthFrame>& frames,
+                                        const std::vector<Eigen::Matrix4d>& to_ref, const CameraIntrinsics& cam,
+                                        const FusionParams& p)
 {
-  if (frames.size() != to_ref.size()) throw std::invalid_argument("fuseFrames: one pose per frame is required");
-  if (!(p.voxel_size > 0)) throw std::invalid_argument("fuseFrames: voxel_size must be positive");
+  if (frames.size() != to_ref.size())
+    throw std::invalid_argument("fuseFrames: one pose per frame is required");
+  if (!(p.voxel_size > 0))
+    throw std::invalid_argument("fuseFrames: voxel_size must be positive");
   for (const DepthFrame& f : frames)
-    if (f.width != cam.width || f.height != cam.height) throw std::invalid_argument("fuseFrames: frame size differs from intrinsics");
-  if (frames.empty()) return {};
+    if (f.width != cam.width || f.height != cam.height)
+      throw std::invalid_argument("fuseFrames: frame size differs from intrinsics");
+  if (frames.empty())
+    return {};
   return p.method == FusionMethod::Tsdf ? fuseTsdf(frames, to_ref, cam, p) : fuseAverage(frames, to_ref, cam, p);
 }
 

@@ -35,7 +35,7 @@ using Mat3 = Eigen::Matrix3d;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 constexpr std::uint64_t kObjectDomain = 0x0B1EC75CA7ull; // keeps object streams apart from the rooms'
-constexpr std::uint64_t kClutterDomain = 0xC1077E5ull;    // the clutter's objects and cameras
+constexpr std::uint64_t kClutterDomain = 0xC1077E5ull;   // the clutter's objects and cameras
 
 
 /// The cell of side 1 / inv holding x, as one key (21 bits per axis: an object's views span far less).
@@ -97,14 +97,17 @@ double exitDistance(const Primitive& p, const Vec3& dir)
   case Shape::Cylinder: {
     const double radial = std::hypot(d.x(), d.y());
     double t = std::numeric_limits<double>::infinity();
-    if (radial > 1e-12) t = h.x() / radial;
-    if (std::abs(d.z()) > 1e-12) t = std::min(t, h.z() / std::abs(d.z()));
+    if (radial > 1e-12)
+      t = h.x() / radial;
+    if (std::abs(d.z()) > 1e-12)
+      t = std::min(t, h.z() / std::abs(d.z()));
     return t;
   }
   default: {
     double t = std::numeric_limits<double>::infinity();
     for (int a = 0; a < 3; ++a)
-      if (std::abs(d[a]) > 1e-12) t = std::min(t, h[a] / std::abs(d[a]));
+      if (std::abs(d[a]) > 1e-12)
+        t = std::min(t, h[a] / std::abs(d[a]));
     return t;
   }
   }
@@ -140,7 +143,8 @@ Primitive attach(const Primitive& base, const Vec3& dir, Shape shape, double rad
   const double depth = std::min(sink * 2 * half_len, 0.8 * t);
   const Vec3 c = base.center + d * (t + half_len - depth);
   Vec3 h(radius_x, radius_y, half_len);
-  if (shape == Shape::Cylinder) h.y() = radius_x;
+  if (shape == Shape::Cylinder)
+    h.y() = radius_x;
   return prim(shape, c, h, frameAlong(d, twist));
 }
 
@@ -155,8 +159,10 @@ Vec3 directionWithZ(Rng& rng, double zlo, double zhi)
 Shape partShape(Rng& rng, double p_cyl, double p_box)
 {
   const double u = rng.uniform();
-  if (u < p_cyl) return Shape::Cylinder;
-  if (u < p_cyl + p_box) return Shape::Box;
+  if (u < p_cyl)
+    return Shape::Cylinder;
+  if (u < p_cyl + p_box)
+    return Shape::Box;
   return Shape::Ellipsoid;
 }
 
@@ -167,7 +173,8 @@ void buildStatue(Rng& rng, int target_parts, std::vector<Primitive>& out)
   const Shape body_shape = partShape(rng, 0.2, 0.2);
   const Vec3 body_h(rng.uniform(0.18, 0.32), rng.uniform(0.14, 0.26), rng.uniform(0.28, 0.45));
   Primitive body = prim(body_shape, Vec3::Zero(), body_h, randomTilt(rng, 12 * kDeg));
-  if (body_shape == Shape::Cylinder) body.half_size.y() = body.half_size.x();
+  if (body_shape == Shape::Cylinder)
+    body.half_size.y() = body.half_size.x();
   out.push_back(body);
   // Head (with a neck in 60 % of the statues), leaning off the vertical.
   const Vec3 up = (Vec3::UnitZ() + 0.35 * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), 0)).normalized();
@@ -198,8 +205,8 @@ void buildStatue(Rng& rng, int target_parts, std::vector<Primitive>& out)
         const Vec3 along = limb.rotation.col(2);
         const Vec3 bend = (along + 0.6 * randomDirection(rng)).normalized();
         const double rr = rng.uniform(0.04, 0.07);
-        out.push_back(attach(limb, bend, partShape(rng, 0.2, 0.4), rr, rr * rng.uniform(0.6, 1.0), rng.uniform(0.04, 0.09),
-                             0.4, rng.uniform(0, 2 * kPi)));
+        out.push_back(attach(limb, bend, partShape(rng, 0.2, 0.4), rr, rr * rng.uniform(0.6, 1.0),
+                             rng.uniform(0.04, 0.09), 0.4, rng.uniform(0, 2 * kPi)));
       }
     } else { // flat or round protrusion (a shield, a tail, a pack)
       const double r = rng.uniform(0.05, 0.14);
@@ -231,7 +238,8 @@ void buildVessel(Rng& rng, int target_parts, std::vector<Primitive>& out)
   const double z_hi = hz * rng.uniform(0.3, 0.6), z_lo = -hz * rng.uniform(0.1, 0.5);
   const Mat3 rot = Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatrix();
   auto surfaceAt = [&](double z) { // body surface distance from the axis at height z
-    if (!belly) return R;
+    if (!belly)
+      return R;
     return R * std::sqrt(std::max(0.05, 1.0 - (z / hz) * (z / hz)));
   };
   for (double z : {z_hi, z_lo}) {
@@ -239,12 +247,14 @@ void buildVessel(Rng& rng, int target_parts, std::vector<Primitive>& out)
     out.push_back(prim(Shape::Box, side * (s + reach / 2 - t) + Vec3(0, 0, z), Vec3(reach / 2 + t, w, t), rot));
   }
   const double outer = std::max(surfaceAt(z_hi), surfaceAt(z_lo)) + reach - t;
-  out.push_back(prim(Shape::Box, side * outer + Vec3(0, 0, 0.5 * (z_hi + z_lo)), Vec3(t, w, 0.5 * (z_hi - z_lo) + t), rot));
+  out.push_back(
+      prim(Shape::Box, side * outer + Vec3(0, 0, 0.5 * (z_hi + z_lo)), Vec3(t, w, 0.5 * (z_hi - z_lo) + t), rot));
   // Spout on the other side (half of them), then knobs/bands until the part count.
   if (rng.bernoulli(0.5) && static_cast<int>(out.size()) < target_parts) {
     const Vec3 d = (-side * std::cos(0.6) + Vec3::UnitZ() * std::sin(0.6)).normalized();
     const double rs = rng.uniform(0.025, 0.05);
-    out.push_back(attach(body, (d + Vec3(0, 0, 0.3)).normalized(), Shape::Cylinder, rs, rs, rng.uniform(0.06, 0.12), 0.4, 0));
+    out.push_back(
+        attach(body, (d + Vec3(0, 0, 0.3)).normalized(), Shape::Cylinder, rs, rs, rng.uniform(0.06, 0.12), 0.4, 0));
   }
   while (static_cast<int>(out.size()) < target_parts) {
     const double r = rng.uniform(0.02, 0.06);
@@ -258,16 +268,19 @@ void buildVessel(Rng& rng, int target_parts, std::vector<Primitive>& out)
 void buildGadget(Rng& rng, int target_parts, std::vector<Primitive>& out)
 {
   const Vec3 h(rng.uniform(0.2, 0.38), rng.uniform(0.12, 0.25), rng.uniform(0.1, 0.26));
-  out.push_back(prim(Shape::Box, Vec3::Zero(), h, Eigen::AngleAxisd(rng.uniform(-0.1, 0.1), Vec3::UnitZ()).toRotationMatrix()));
+  out.push_back(
+      prim(Shape::Box, Vec3::Zero(), h, Eigen::AngleAxisd(rng.uniform(-0.1, 0.1), Vec3::UnitZ()).toRotationMatrix()));
   const Primitive body = out.front();
   const Vec3 top_h(h.x() * rng.uniform(0.3, 0.6), h.y() * rng.uniform(0.4, 0.8), rng.uniform(0.04, 0.12));
   const Vec3 offset(rng.uniform(-1, 1) * (h.x() - top_h.x()), rng.uniform(-1, 1) * (h.y() - top_h.y()), 0);
-  out.push_back(prim(Shape::Box, body.center + body.rotation * (offset + Vec3(0, 0, h.z() + top_h.z() * 0.8)), top_h, body.rotation));
+  out.push_back(prim(Shape::Box, body.center + body.rotation * (offset + Vec3(0, 0, h.z() + top_h.z() * 0.8)), top_h,
+                     body.rotation));
   while (static_cast<int>(out.size()) < target_parts) {
     const double u = rng.uniform();
     const double r = rng.uniform(0.025, 0.08);
     if (u < 0.5) // knob or barrel on a face
-      out.push_back(attach(body, directionWithZ(rng, -0.3, 0.8), Shape::Cylinder, r, r, rng.uniform(0.02, 0.15), 0.4, 0));
+      out.push_back(
+          attach(body, directionWithZ(rng, -0.3, 0.8), Shape::Cylinder, r, r, rng.uniform(0.02, 0.15), 0.4, 0));
     else if (u < 0.8) // grip
       out.push_back(attach(body, directionWithZ(rng, -0.6, 0.3), Shape::Ellipsoid, r, r * rng.uniform(0.6, 1.0),
                            rng.uniform(0.06, 0.15), 0.4, rng.uniform(0, 2 * kPi)));
@@ -280,7 +293,8 @@ void buildGadget(Rng& rng, int target_parts, std::vector<Primitive>& out)
 Eigen::AlignedBox3d compoundBounds(const std::vector<Primitive>& prims)
 {
   Eigen::AlignedBox3d b;
-  for (const Primitive& p : prims) b.extend(tightBounds(p));
+  for (const Primitive& p : prims)
+    b.extend(tightBounds(p));
   return b;
 }
 
@@ -292,13 +306,15 @@ float nearestOther(const std::vector<Eigen::Vector3f>& pts, const std::vector<st
   for (std::size_t j = rank + 1; j < order.size(); ++j) {
     const Eigen::Vector3f& p = pts[order[j]];
     const float dx = p.x() - q.x();
-    if (dx * dx >= best) break;
+    if (dx * dx >= best)
+      break;
     best = std::min(best, (p - q).squaredNorm());
   }
   for (std::size_t j = rank; j-- > 0;) {
     const Eigen::Vector3f& p = pts[order[j]];
     const float dx = q.x() - p.x();
-    if (dx * dx >= best) break;
+    if (dx * dx >= best)
+      break;
     best = std::min(best, (p - q).squaredNorm());
   }
   return std::sqrt(best);
@@ -309,33 +325,49 @@ float nearestOther(const std::vector<Eigen::Vector3f>& pts, const std::vector<st
 std::string validate(const ObjectScanParams& p)
 {
   std::ostringstream e;
-  if (p.num_objects < 1) e << "num_objects must be >= 1; ";
-  if (p.views_per_object < 2 || p.views_per_object > 360) e << "views_per_object must be in [2, 360]; ";
+  if (p.num_objects < 1)
+    e << "num_objects must be >= 1; ";
+  if (p.views_per_object < 2 || p.views_per_object > 360)
+    e << "views_per_object must be in [2, 360]; ";
   if (!(p.min_elevation_deg >= -80 && p.max_elevation_deg <= 80 && p.min_elevation_deg <= p.max_elevation_deg))
     e << "need -80 <= min_elevation_deg <= max_elevation_deg <= 80; ";
-  if (!(p.min_fill > 0.05 && p.max_fill <= 1.5 && p.min_fill <= p.max_fill)) e << "need 0.05 < min_fill <= max_fill <= 1.5; ";
-  if (!(p.min_size > 0 && p.min_size <= p.max_size && p.max_size <= 100)) e << "need 0 < min_size <= max_size <= 100 m; ";
-  if (!(p.build_size >= 0.1 && p.build_size <= 2.0)) e << "build_size must be in [0.1, 2] m; ";
-  if (p.num_pairs < 0) e << "num_pairs must be >= 0; ";
+  if (!(p.min_fill > 0.05 && p.max_fill <= 1.5 && p.min_fill <= p.max_fill))
+    e << "need 0.05 < min_fill <= max_fill <= 1.5; ";
+  if (!(p.min_size > 0 && p.min_size <= p.max_size && p.max_size <= 100))
+    e << "need 0 < min_size <= max_size <= 100 m; ";
+  if (!(p.build_size >= 0.1 && p.build_size <= 2.0))
+    e << "build_size must be in [0.1, 2] m; ";
+  if (p.num_pairs < 0)
+    e << "num_pairs must be >= 0; ";
   if (!(p.min_overlap >= 0 && p.max_overlap <= 1 && p.min_overlap < p.max_overlap))
     e << "need 0 <= min_overlap < max_overlap <= 1; ";
-  if (!(p.bin_width > 0)) e << "bin_width must be > 0; ";
-  if (!(p.overlap_threshold_spacings > 0)) e << "overlap_threshold_spacings must be > 0; ";
-  if (p.frames_per_view < 1 || p.frames_per_view > 16) e << "frames_per_view must be in [1, 16]; ";
-  if (!(p.frame_jitter >= 0)) e << "frame_jitter must be >= 0; ";
-  if (p.frames_per_view > 1 && !(p.fusion_voxel >= 1e-4 && p.fusion_voxel <= 0.05)) e << "fusion_voxel must be in [1e-4, 0.05] m; ";
-  if (p.camera.width < 8 || p.camera.height < 8 || !(p.camera.fx > 0) || !(p.camera.fy > 0)) e << "bad camera intrinsics; ";
-  if (p.threads < 0) e << "threads must be >= 0; ";
+  if (!(p.bin_width > 0))
+    e << "bin_width must be > 0; ";
+  if (!(p.overlap_threshold_spacings > 0))
+    e << "overlap_threshold_spacings must be > 0; ";
+  if (p.frames_per_view < 1 || p.frames_per_view > 16)
+    e << "frames_per_view must be in [1, 16]; ";
+  if (!(p.frame_jitter >= 0))
+    e << "frame_jitter must be >= 0; ";
+  if (p.frames_per_view > 1 && !(p.fusion_voxel >= 1e-4 && p.fusion_voxel <= 0.05))
+    e << "fusion_voxel must be in [1e-4, 0.05] m; ";
+  if (p.camera.width < 8 || p.camera.height < 8 || !(p.camera.fx > 0) || !(p.camera.fy > 0))
+    e << "bad camera intrinsics; ";
+  if (p.threads < 0)
+    e << "threads must be >= 0; ";
   if (!(p.min_noise_scale >= 0 && p.min_noise_scale <= p.max_noise_scale && p.max_noise_scale <= 10))
     e << "need 0 <= min_noise_scale <= max_noise_scale <= 10; ";
   if (!(p.min_relief >= 0 && p.min_relief <= p.max_relief && p.max_relief <= 500))
     e << "need 0 <= min_relief <= max_relief <= 500; ";
-  if (p.clutter_objects < 0 || p.clutter_objects > 16) e << "clutter_objects must be in [0, 16]; ";
-  if (p.model_views < 1 || p.model_views > p.views_per_object) e << "model_views must be in [1, views_per_object]; ";
+  if (p.clutter_objects < 0 || p.clutter_objects > 16)
+    e << "clutter_objects must be in [0, 16]; ";
+  if (p.model_views < 1 || p.model_views > p.views_per_object)
+    e << "model_views must be in [1, views_per_object]; ";
   if (!(p.min_pullback >= 1 && p.min_pullback <= p.max_pullback && p.max_pullback <= 5))
     e << "need 1 <= min_pullback <= max_pullback <= 5; ";
   std::string s = e.str();
-  if (s.size() >= 2) s.resize(s.size() - 2);
+  if (s.size() >= 2)
+    s.resize(s.size() - 2);
   return s;
 }
 
@@ -489,7 +521,8 @@ std::vector<Eigen::Matrix4d> planObjectViews(const ScannedObject& object, const 
 
 double medianSpacing(const std::vector<Eigen::Vector3f>& pts, std::size_t samples)
 {
-  if (pts.size() < 2 || samples == 0) return 0;
+  if (pts.size() < 2 || samples == 0)
+    return 0;
   std::vector<std::uint32_t> order(pts.size());
   std::iota(order.begin(), order.end(), 0u);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
@@ -497,7 +530,8 @@ double medianSpacing(const std::vector<Eigen::Vector3f>& pts, std::size_t sample
   });
   const std::size_t n = std::min(samples, pts.size());
   std::vector<float> d(n);
-  for (std::size_t k = 0; k < n; ++k) d[k] = nearestOther(pts, order, k * pts.size() / n);
+  for (std::size_t k = 0; k < n; ++k)
+    d[k] = nearestOther(pts, order, k * pts.size() / n);
   std::nth_element(d.begin(), d.begin() + n / 2, d.end());
   return d[n / 2];
 }
@@ -505,7 +539,8 @@ double medianSpacing(const std::vector<Eigen::Vector3f>& pts, std::size_t sample
 ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t seed, const ProgressCallback& progress)
 {
   const std::string problem = validate(p);
-  if (!problem.empty()) throw std::invalid_argument("synth: " + problem);
+  if (!problem.empty())
+    throw std::invalid_argument("synth: " + problem);
   const ScopedOmpThreads guard(p.threads);
   ObjectScanDataset d;
 
@@ -531,7 +566,8 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
   base_sensor.sensor_seed = hashKey(p.sensor.sensor_seed, seed, kObjectDomain); // one physical sensor per dataset
   std::vector<std::pair<int, int>> jobs;
   for (int o = 0; o < p.num_objects; ++o)
-    for (int v = 0; v < p.views_per_object; ++v) jobs.push_back({o, v});
+    for (int v = 0; v < p.views_per_object; ++v)
+      jobs.push_back({o, v});
   std::vector<Fragment> raw(jobs.size());
   std::vector<double> spacing(jobs.size(), 0.0);
   std::size_t done = 0;
@@ -544,7 +580,8 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
     f.index = v;
     f.pose = pose;
     f.start_kind = "ring";
-    const std::uint64_t key = hashKey(seed, kObjectDomain, static_cast<std::uint64_t>(o), static_cast<std::uint64_t>(v));
+    const std::uint64_t key =
+        hashKey(seed, kObjectDomain, static_cast<std::uint64_t>(o), static_cast<std::uint64_t>(v));
     const SensorParams sensor = objectSensor(base_sensor, d.objects[o].noise_scale);
     if (p.frames_per_view == 1) {
       const DepthFrame frame = renderDepth(d.objects[o].scene, pose, p.camera, sensor, hashKey(key, 0));
@@ -601,12 +638,13 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
   for (const ScannedObject& obj : d.objects)
     if (obj.dropped_views > 0) {
       std::ostringstream w;
-      w << "object " << obj.scene.index << ": " << obj.dropped_views << " of " << p.views_per_object << " views had fewer than "
-        << p.min_points << " points and were dropped";
+      w << "object " << obj.scene.index << ": " << obj.dropped_views << " of " << p.views_per_object
+        << " views had fewer than " << p.min_points << " points and were dropped";
       d.warnings.push_back(w.str());
     }
   auto median = [](std::vector<double> v) {
-    if (v.empty()) return 0.0;
+    if (v.empty())
+      return 0.0;
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   };
@@ -654,8 +692,8 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
     for (std::int64_t j = 0; j < static_cast<std::int64_t>(targets.size()); ++j) {
       const Fragment& view = d.views[static_cast<std::size_t>(targets[j])];
       const ScannedObject& obj = d.objects[view.scene];
-      const std::uint64_t key = hashKey(seed, kClutterDomain, static_cast<std::uint64_t>(view.scene),
-                                        static_cast<std::uint64_t>(view.index));
+      const std::uint64_t key =
+          hashKey(seed, kClutterDomain, static_cast<std::uint64_t>(view.scene), static_cast<std::uint64_t>(view.index));
       Rng rng(key);
       const double pullback = rng.uniform(p.min_pullback, p.max_pullback);
       // Back along the view's optical axis from what it looks at (the object near the origin),
@@ -716,7 +754,8 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
           // Nearest first: the view, then +1, -1, +2, ... around the ring.
           for (int step = 0; step < std::min(p.model_views, n); ++step) {
             const int offset = (step + 1) / 2 * (step % 2 ? 1 : -1);
-            const Fragment& other = d.views[static_cast<std::size_t>(mine[static_cast<std::size_t>(((at + offset) % n + n) % n)])];
+            const Fragment& other =
+                d.views[static_cast<std::size_t>(mine[static_cast<std::size_t>(((at + offset) % n + n) % n)])];
             const Eigen::Matrix4f into = (to_view * other.pose).cast<float>();
             for (const Eigen::Vector3f& q : other.points) {
               const Eigen::Vector3f x = into.topLeftCorner<3, 3>() * q + into.topRightCorner<3, 1>();
@@ -738,11 +777,14 @@ ObjectScanDataset generateObjectScans(const ObjectScanParams& p, std::uint64_t s
   for (Fragment& f : d.views) {
     const double s = d.objects[f.scene].scale;
     const float sf = static_cast<float>(s);
-    for (Eigen::Vector3f& q : f.points) q *= sf;
+    for (Eigen::Vector3f& q : f.points)
+      q *= sf;
     f.pose.topRightCorner<3, 1>() *= s;
-    for (Eigen::Matrix4d& fp : f.frame_poses) fp.topRightCorner<3, 1>() *= s;
+    for (Eigen::Matrix4d& fp : f.frame_poses)
+      fp.topRightCorner<3, 1>() *= s;
   }
-  for (FragmentPair& pr : d.pairs) pr.transform = relativeTransform(d.views[pr.source], d.views[pr.target]);
+  for (FragmentPair& pr : d.pairs)
+    pr.transform = relativeTransform(d.views[pr.source], d.views[pr.target]);
   for (int o = 0; o < p.num_objects; ++o) {
     ScannedObject& obj = d.objects[o];
     obj.spacing = median(object_spacing[o]) * obj.scale;

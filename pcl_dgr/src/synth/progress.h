@@ -19,7 +19,8 @@ inline double secondsSince(std::chrono::steady_clock::time_point t0)
 /// Serialises progress reports coming from worker threads.
 inline void report(const ProgressCallback& cb, const char* stage, std::size_t done, std::size_t total)
 {
-  if (!cb) return;
+  if (!cb)
+    return;
 #pragma omp critical(pcl_dgr_synth_progress)
   cb(stage, done, total);
 }

@@ -131,10 +131,22 @@ private:
     const Vec2 p = wl.start + wl.t * s + wl.n * offset;
     return Vec3(p.x(), p.y(), z);
   }
-  Vec3 wallT(int w) const { const Wall wl = wall(w); return Vec3(wl.t.x(), wl.t.y(), 0); }
-  Vec3 wallN(int w) const { const Wall wl = wall(w); return Vec3(wl.n.x(), wl.n.y(), 0); }
+  Vec3 wallT(int w) const
+  {
+    const Wall wl = wall(w);
+    return Vec3(wl.t.x(), wl.t.y(), 0);
+  }
+  Vec3 wallN(int w) const
+  {
+    const Wall wl = wall(w);
+    return Vec3(wl.n.x(), wl.n.y(), 0);
+  }
   /// Yaw that turns an object's back (+y) towards wall w.
-  double yawFacingFrom(int w) const { const Vec2 n = wall(w).n; return std::atan2(n.x(), -n.y()); }
+  double yawFacingFrom(int w) const
+  {
+    const Vec2 n = wall(w).n;
+    return std::atan2(n.x(), -n.y());
+  }
 
   // room_shell.cpp: size, openings, floor, walls, ceiling, what lies behind the openings.
   void chooseRoom();

@@ -34,12 +34,16 @@ Primitive quad(const Vec3& c, const Vec3& u, const Vec3& v)
 void RoomBuilder::chooseRoom()
 {
   double total = 0;
-  for (double w : P_.room_type_weights) total += std::max(0.0, w);
+  for (double w : P_.room_type_weights)
+    total += std::max(0.0, w);
   double u = rng_.uniform() * (total > 0 ? total : 1.0);
   int type = 0;
   for (int k = 0; k < 4; ++k) {
     u -= std::max(0.0, P_.room_type_weights[k]);
-    if (u < 0) { type = k; break; }
+    if (u < 0) {
+      type = k;
+      break;
+    }
     type = k;
   }
   scene_.room_type = static_cast<RoomType>(type);
@@ -66,7 +70,8 @@ void RoomBuilder::chooseOpenings()
     for (int attempt = 0; attempt < 30; ++attempt) {
       o.wall = rng_.uniformInt(0, 3);
       const double L = wall(o.wall).length;
-      if (L < width + 0.5) continue;
+      if (L < width + 0.5)
+        continue;
       o.s0 = rng_.uniform(0.25, L - width - 0.25);
       o.s1 = o.s0 + width;
       o.z0 = z0;
@@ -92,7 +97,8 @@ void RoomBuilder::chooseOpenings()
     tryAdd(o, rng_.uniform(0.6, 1.8), sill, top);
   }
   for (int i = 0; i < 2; ++i) {
-    if (!rng_.bernoulli(P_.niche_probability)) continue;
+    if (!rng_.bernoulli(P_.niche_probability))
+      continue;
     Opening o;
     o.kind = Opening::Niche;
     o.depth = rng_.uniform(0.12, 0.45);
@@ -128,7 +134,8 @@ void RoomBuilder::buildShell()
         r.x1 = -(o.s0 - L / 2);
         r.y0 = o.z0 - H_ / 2;
         r.y1 = o.z1 - H_ / 2;
-        if (o.z0 <= 0) r.y0 = -H_ / 2 - 0.01; // doors reach the floor line
+        if (o.z0 <= 0)
+          r.y0 = -H_ / 2 - 0.01; // doors reach the floor line
         p.holes.push_back(r);
       }
     addShell(p);
@@ -145,15 +152,18 @@ void RoomBuilder::skirting(int w)
     skirting_h_ = rng_.uniform(0.06, 0.12);
     skirting_decided_ = true;
   }
-  if (!has_skirting_) return;
+  if (!has_skirting_)
+    return;
   const double L = wall(w).length;
   std::vector<std::pair<double, double>> cuts;
   for (const Opening& o : openings_)
-    if (o.wall == w && o.z0 <= 0.0) cuts.push_back({o.s0, o.s1});
+    if (o.wall == w && o.z0 <= 0.0)
+      cuts.push_back({o.s0, o.s1});
   std::sort(cuts.begin(), cuts.end());
   double s = 0.0;
   auto piece = [&](double a, double b) {
-    if (b - a < 0.05) return;
+    if (b - a < 0.05)
+      return;
     Primitive p = makePrim(Shape::Box, wallPoint(w, 0.5 * (a + b), skirting_h_ / 2, 0.008),
                            Vec3((b - a) / 2, skirting_h_ / 2, 0.008), rotZ(std::atan2(wall(w).t.y(), wall(w).t.x())),
                            Material::Diffuse);
@@ -194,8 +204,10 @@ void RoomBuilder::openingGeometry(const Opening& o)
     frameBar(o.s1 - fw / 2, zm, fw / 2, h / 2);
     frameBar(sm, o.z0 + fw / 2, w / 2, fw / 2);
     frameBar(sm, o.z1 - fw / 2, w / 2, fw / 2);
-    if (w > 0.9) frameBar(sm, zm, fw / 2, h / 2);
-    if (rng_.bernoulli(0.5)) frameBar(sm, o.z0 + h * rng_.uniform(0.55, 0.7), w / 2, fw / 2);
+    if (w > 0.9)
+      frameBar(sm, zm, fw / 2, h / 2);
+    if (rng_.bernoulli(0.5))
+      frameBar(sm, o.z0 + h * rng_.uniform(0.55, 0.7), w / 2, fw / 2);
     // Inner sill board.
     if (rng_.bernoulli(0.7))
       addShell(makePrim(Shape::Box, wallPoint(o.wall, sm, o.z0 - 0.01, 0.02 - d / 2),
@@ -205,11 +217,11 @@ void RoomBuilder::openingGeometry(const Opening& o)
   // Door: a corridor or next room behind it, and possibly an open door leaf.
   const double cw = w + rng_.uniform(0.6, 3.0), cd = rng_.uniform(1.0, 3.0), ch = std::min(H_, 2.6);
   const double cs = sm + rng_.uniform(-0.3, 0.3) * (cw - w);
-  addShell(quad(wallPoint(o.wall, cs, 0, -d - cd / 2), t * (cw / 2), n * (cd / 2)));       // floor
-  addShell(quad(wallPoint(o.wall, cs, ch / 2, -d - cd), t * (cw / 2), ez * (ch / 2)));     // back wall
+  addShell(quad(wallPoint(o.wall, cs, 0, -d - cd / 2), t * (cw / 2), n * (cd / 2)));   // floor
+  addShell(quad(wallPoint(o.wall, cs, ch / 2, -d - cd), t * (cw / 2), ez * (ch / 2))); // back wall
   addShell(quad(wallPoint(o.wall, cs - cw / 2, ch / 2, -d - cd / 2), n * (cd / 2), ez * (ch / 2)));
   addShell(quad(wallPoint(o.wall, cs + cw / 2, ch / 2, -d - cd / 2), n * (cd / 2), ez * (ch / 2)));
-  addShell(quad(wallPoint(o.wall, cs, ch, -d - cd / 2), t * (cw / 2), n * (cd / 2)));      // ceiling
+  addShell(quad(wallPoint(o.wall, cs, ch, -d - cd / 2), t * (cw / 2), n * (cd / 2))); // ceiling
   // Keep the space in front of the door clear of furniture.
   Footprint k;
   k.c = Vec2(wallPoint(o.wall, sm, 0, 0.55).x(), wallPoint(o.wall, sm, 0, 0.55).y());

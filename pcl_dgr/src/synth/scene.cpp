@@ -83,10 +83,14 @@ double Primitive::surfaceDistance(const Eigen::Vector3d& p) const
           // Inside the opening: the nearest solid part is across the nearest edge that is not
           // on the quad's border (a door's bottom edge lies on the floor line).
           double e = std::numeric_limits<double>::infinity();
-          if (h.x0 > -hx + 1e-9) e = std::min(e, q.x() - h.x0);
-          if (h.x1 < hx - 1e-9) e = std::min(e, h.x1 - q.x());
-          if (h.y0 > -hy + 1e-9) e = std::min(e, q.y() - h.y0);
-          if (h.y1 < hy - 1e-9) e = std::min(e, h.y1 - q.y());
+          if (h.x0 > -hx + 1e-9)
+            e = std::min(e, q.x() - h.x0);
+          if (h.x1 < hx - 1e-9)
+            e = std::min(e, h.x1 - q.x());
+          if (h.y0 > -hy + 1e-9)
+            e = std::min(e, q.y() - h.y0);
+          if (h.y1 < hy - 1e-9)
+            e = std::min(e, h.y1 - q.y());
           in_plane = std::isfinite(e) ? e : 1e3;
           break;
         }
@@ -121,7 +125,8 @@ int Scene::buildNode(std::vector<int>& idx, int begin, int end, const std::vecto
   }
   const int count = end - begin;
   auto area = [](const Eigen::AlignedBox3f& b) {
-    if (b.isEmpty()) return 0.0f;
+    if (b.isEmpty())
+      return 0.0f;
     const Eigen::Vector3f e = b.sizes();
     return 2.0f * (e.x() * e.y() + e.y() * e.z() + e.z() * e.x());
   };
@@ -134,7 +139,8 @@ int Scene::buildNode(std::vector<int>& idx, int begin, int end, const std::vecto
   if (count > 2) {
     for (int axis = 0; axis < 3; ++axis) {
       const float lo = cbox.min()[axis], ext = cbox.max()[axis] - lo;
-      if (ext <= 1e-9f) continue;
+      if (ext <= 1e-9f)
+        continue;
       Eigen::AlignedBox3f bin_box[kBins];
       int bin_count[kBins] = {0};
       for (int i = begin; i < end; ++i) {
@@ -157,7 +163,8 @@ int Scene::buildNode(std::vector<int>& idx, int begin, int end, const std::vecto
       for (int b = 0; b < kBins - 1; ++b) {
         acc.extend(bin_box[b]);
         c += bin_count[b];
-        if (c == 0 || right_count[b + 1] == 0) continue;
+        if (c == 0 || right_count[b + 1] == 0)
+          continue;
         const float cost = 0.3f + (area(acc) * c + right_area[b + 1] * right_count[b + 1]) / parent_area;
         if (cost < best_cost) {
           best_cost = cost;
@@ -171,8 +178,10 @@ int Scene::buildNode(std::vector<int>& idx, int begin, int end, const std::vecto
     // Degenerate centroids: fall back to a median split so that leaves stay small.
     best_axis = 0;
     const Eigen::Vector3f ext = cbox.sizes();
-    if (ext.y() > ext[best_axis]) best_axis = 1;
-    if (ext.z() > ext[best_axis]) best_axis = 2;
+    if (ext.y() > ext[best_axis])
+      best_axis = 1;
+    if (ext.z() > ext[best_axis])
+      best_axis = 2;
     best_split = -1;
   }
   if (best_axis < 0) {
@@ -194,9 +203,11 @@ int Scene::buildNode(std::vector<int>& idx, int begin, int end, const std::vecto
       return ca < cb || (ca == cb && a < b);
     });
     mid = begin;
-    while (mid < end && std::min(kBins - 1, static_cast<int>(kBins * (centroids[idx[mid]][axis] - lo) / ext)) <= best_split)
+    while (mid < end &&
+           std::min(kBins - 1, static_cast<int>(kBins * (centroids[idx[mid]][axis] - lo) / ext)) <= best_split)
       ++mid;
-    if (mid == begin || mid == end) mid = begin + count / 2;
+    if (mid == begin || mid == end)
+      mid = begin + count / 2;
   } else {
     mid = begin + count / 2;
     std::nth_element(idx.begin() + begin, idx.begin() + mid, idx.begin() + end, [&](int a, int b) {
@@ -283,7 +294,8 @@ inline bool slab(const float bmin[3], const float bmax[3], const float o[3], con
   for (int a = 0; a < 3; ++a) {
     float ta = (bmin[a] - o[a]) * inv[a];
     float tb = (bmax[a] - o[a]) * inv[a];
-    if (ta > tb) std::swap(ta, tb);
+    if (ta > tb)
+      std::swap(ta, tb);
     t0 = ta > t0 ? ta : t0;
     t1 = tb < t1 ? tb : t1;
     if (t0 > t1)
@@ -321,7 +333,8 @@ bool Scene::intersectPrim(int p, const float o[3], const float d[3], float t_min
       const float inv = 1.0f / dl[a];
       float t1 = (-h[a] - ol[a]) * inv;
       float t2 = (h[a] - ol[a]) * inv;
-      if (t1 > t2) std::swap(t1, t2);
+      if (t1 > t2)
+        std::swap(t1, t2);
       if (t1 > tn) {
         tn = t1;
         axis = a;
@@ -462,7 +475,8 @@ bool Scene::intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
         float t = best;
         float nw[3];
         float te;
-        if (!slab(data_[p].bmin, data_[p].bmax, o, inv, t_min, best, te)) continue;
+        if (!slab(data_[p].bmin, data_[p].bmax, o, inv, t_min, best, te))
+          continue;
         if (intersectPrim(p, o, d, t_min, t, nw) && (t < best || best_prim < 0 || p < best_prim)) {
           best = t;
           best_prim = p;
@@ -545,7 +559,8 @@ bool Scene::occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, 
         float t = t_max;
         float nw[3];
         float te;
-        if (!slab(data_[p].bmin, data_[p].bmax, o, inv, t_min, t_max, te)) continue;
+        if (!slab(data_[p].bmin, data_[p].bmax, o, inv, t_min, t_max, te))
+          continue;
         if (intersectPrim(p, o, d, t_min, t, nw) && t < t_max)
           return true;
       }

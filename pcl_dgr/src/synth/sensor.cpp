@@ -27,10 +27,8 @@ constexpr double kHalfPi = 1.5707963267948966;
 class Lattice {
 public:
   Lattice(std::uint64_t key, double width, double height, double spacing)
-      : spacing_(std::max(1e-6, spacing)),
-        gw_(static_cast<int>(std::ceil(width / spacing_)) + 2),
-        gh_(static_cast<int>(std::ceil(height / spacing_)) + 2),
-        v_(static_cast<std::size_t>(gw_) * gh_)
+      : spacing_(std::max(1e-6, spacing)), gw_(static_cast<int>(std::ceil(width / spacing_)) + 2),
+        gh_(static_cast<int>(std::ceil(height / spacing_)) + 2), v_(static_cast<std::size_t>(gw_) * gh_)
   {
     for (std::size_t i = 0; i < v_.size(); ++i)
       v_[i] = static_cast<float>(counterNormal(key, i));
@@ -60,13 +58,16 @@ double valueNoise3(std::uint64_t key, const Eigen::Vector3f& p, double cell)
 {
   const double gx = p.x() / cell, gy = p.y() / cell, gz = p.z() / cell;
   const double fx = std::floor(gx), fy = std::floor(gy), fz = std::floor(gz);
-  const std::int64_t ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy), iz = static_cast<std::int64_t>(fz);
+  const std::int64_t ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy),
+                     iz = static_cast<std::int64_t>(fz);
   double w[3] = {gx - fx, gy - fy, gz - fz};
-  for (double& x : w) x = x * x * (3 - 2 * x);
+  for (double& x : w)
+    x = x * x * (3 - 2 * x);
   double val = 0, norm = 0;
   for (int c = 0; c < 8; ++c) {
     const double wc = ((c & 1) ? w[0] : 1 - w[0]) * ((c & 2) ? w[1] : 1 - w[1]) * ((c & 4) ? w[2] : 1 - w[2]);
-    val += wc * counterNormal(hashKey(key, static_cast<std::uint64_t>(ix + (c & 1)), static_cast<std::uint64_t>(iy + ((c >> 1) & 1)),
+    val += wc * counterNormal(hashKey(key, static_cast<std::uint64_t>(ix + (c & 1)),
+                                      static_cast<std::uint64_t>(iy + ((c >> 1) & 1)),
                                       static_cast<std::uint64_t>(iz + ((c >> 2) & 1))),
                               0);
     norm += wc * wc;
@@ -82,8 +83,16 @@ inline double smoothstep01(double x)
 
 // Sub-stream counters of one pixel's key.
 enum : std::uint64_t {
-  kNormJitterU = 0, kNormJitterV = 1, kNormWhite = 2, kNormCoherence = 3,
-  kUniGrazing = 20, kUniRandom = 21, kUniEdge = 22, kUniFly = 23, kUniFlyMix = 24, kUniDark = 25
+  kNormJitterU = 0,
+  kNormJitterV = 1,
+  kNormWhite = 2,
+  kNormCoherence = 3,
+  kUniGrazing = 20,
+  kUniRandom = 21,
+  kUniEdge = 22,
+  kUniFly = 23,
+  kUniFlyMix = 24,
+  kUniDark = 25
 };
 
 } // namespace
@@ -103,9 +112,11 @@ CameraIntrinsics CameraIntrinsics::kinect(int width, int height)
 
 double DepthFrame::validFraction() const
 {
-  if (depth.empty()) return 0.0;
+  if (depth.empty())
+    return 0.0;
   std::size_t n = 0;
-  for (float d : depth) n += d > 0;
+  for (float d : depth)
+    n += d > 0;
   return static_cast<double>(n) / depth.size();
 }
 
@@ -118,7 +129,8 @@ double axialSigma(const SensorParams& p, double z, double incidence_rad)
 
 double quantisationStep(const SensorParams& p, double z)
 {
-  if (p.disparity_subpixel <= 0) return 0.0;
+  if (p.disparity_subpixel <= 0)
+    return 0.0;
   return z * z / (p.baseline * p.disparity_focal_px * p.disparity_subpixel);
 }
 
@@ -134,7 +146,7 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
   f.true_depth.assign(N, 0.0f);
   f.cos_incidence.assign(N, 0.0f);
   f.primitive.assign(N, -1);
-  std::vector<float> hit_t(N, 0.0f); // raw hit distance (any range), 0 = no hit
+  std::vector<float> hit_t(N, 0.0f);         // raw hit distance (any range), 0 = no hit
   std::vector<Eigen::Vector3f> hit_point(N); // world position of the hit
 
   const Eigen::Matrix3f R = pose.topLeftCorner<3, 3>().cast<float>();
@@ -154,8 +166,8 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
         du = lateral * counterNormal(pk, kNormJitterU);
         dv = lateral * counterNormal(pk, kNormJitterV);
       }
-      const Eigen::Vector3f dc(static_cast<float>((u + du - cam.cx) / cam.fx), static_cast<float>((v + dv - cam.cy) / cam.fy),
-                               1.0f);
+      const Eigen::Vector3f dc(static_cast<float>((u + du - cam.cx) / cam.fx),
+                               static_cast<float>((v + dv - cam.cy) / cam.fy), 1.0f);
       const Eigen::Vector3f dw = R * dc;
       RayHit hit;
       if (scene.intersect(origin, dw, 1e-3f, 50.0f, hit)) {
@@ -178,12 +190,14 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
     for (int u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * W + u;
       const float t = hit_t[i];
-      if (t <= 0) continue;
+      if (t <= 0)
+        continue;
       const int nu[4] = {u - 1, u + 1, u, u};
       const int nv[4] = {v, v, v - 1, v + 1};
       float other = 0;
       for (int k = 0; k < 4; ++k) {
-        if (nu[k] < 0 || nu[k] >= W || nv[k] < 0 || nv[k] >= H) continue;
+        if (nu[k] < 0 || nu[k] >= W || nv[k] < 0 || nv[k] >= H)
+          continue;
         const float tn = hit_t[static_cast<std::size_t>(nv[k]) * W + nu[k]];
         if (tn <= 0) {
           edge[i] = 1;
@@ -191,7 +205,8 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
         }
         if (std::abs(tn - t) > p.edge_jump_rel * std::min(tn, t)) {
           edge[i] = 1;
-          if (other == 0 || std::abs(tn - t) > std::abs(other - t)) other = tn;
+          if (other == 0 || std::abs(tn - t) > std::abs(other - t))
+            other = tn;
         }
       }
       edge_other[i] = other;
@@ -207,8 +222,8 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
   const Lattice holes_fine(hashKey(frame_key, 0x4014), W, H, 0.35 * p.hole_size_px * s);
   const Lattice bias(hashKey(p.sensor_seed, 0xB1A5), 640, 480, 96.0);
   // Gaussian quantile for the blob threshold.
-  const double hole_threshold =
-      (p.hole_fraction > 0 && p.hole_fraction < 1) ? normalQuantile(1.0 - p.hole_fraction) : std::numeric_limits<double>::infinity();
+  const double hole_threshold = (p.hole_fraction > 0 && p.hole_fraction < 1) ? normalQuantile(1.0 - p.hole_fraction)
+                                                                             : std::numeric_limits<double>::infinity();
   const double dark_threshold = normalQuantile(std::min(0.999, std::max(0.001, p.dark_dropout)));
   const double bf = p.baseline * p.disparity_focal_px;
   const Eigen::Vector3f projector = origin + R * Eigen::Vector3f(static_cast<float>(p.baseline), 0, 0);
@@ -223,42 +238,54 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
     for (int u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * W + u;
       double z = f.true_depth[i];
-      if (z <= 0) continue;
+      if (z <= 0)
+        continue;
       const std::uint64_t pk = splitMix64(pixel_base + i);
       const double cosi = f.cos_incidence[i];
       if (p.enable_dropout) {
-        if (u >= W - right_border) continue;
+        if (u >= W - right_border)
+          continue;
         const Material m = scene.primitives[f.primitive[i]].material;
-        if (m == Material::Absorbing) continue;
-        const double q = 0.5 * std::erfc(-(0.8 * coherence(u, v) + 0.6 * counterNormal(pk, kNormCoherence)) * M_SQRT1_2);
+        if (m == Material::Absorbing)
+          continue;
+        const double q =
+            0.5 * std::erfc(-(0.8 * coherence(u, v) + 0.6 * counterNormal(pk, kNormCoherence)) * M_SQRT1_2);
         if (cosi < cos_start) {
           const double theta = std::acos(std::min(1.0, std::max(0.0, cosi)));
           const double pd = smoothstep01((theta - p.grazing_start_deg * M_PI / 180.0) / std::max(1e-6, graze_span));
-          if (q < pd) continue;
+          if (q < pd)
+            continue;
         }
-        if (counterUniform(pk, kUniRandom) < p.random_dropout) continue;
-        if (0.8 * holes_coarse(u, v) + 0.6 * holes_fine(u, v) > hole_threshold) continue;
+        if (counterUniform(pk, kUniRandom) < p.random_dropout)
+          continue;
+        if (0.8 * holes_coarse(u, v) + 0.6 * holes_fine(u, v) > hole_threshold)
+          continue;
         // Discontinuities: losses fade out over edge_width pixels from the edge.
         int dist = edge_radius + 1;
         for (int dv = -edge_radius; dv <= edge_radius && dist > 0; ++dv)
           for (int du = -edge_radius; du <= edge_radius; ++du) {
             const int uu = u + du, vv = v + dv;
-            if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
-            if (edge[static_cast<std::size_t>(vv) * W + uu]) dist = std::min(dist, std::max(std::abs(du), std::abs(dv)));
+            if (uu < 0 || vv < 0 || uu >= W || vv >= H)
+              continue;
+            if (edge[static_cast<std::size_t>(vv) * W + uu])
+              dist = std::min(dist, std::max(std::abs(du), std::abs(dv)));
           }
-        if (dist <= edge_radius && q < p.edge_dropout * (1.0 - static_cast<double>(dist) / (edge_radius + 1))) continue;
+        if (dist <= edge_radius && q < p.edge_dropout * (1.0 - static_cast<double>(dist) / (edge_radius + 1)))
+          continue;
         if (dist == 0 && edge_other[i] > 0 && counterUniform(pk, kUniFly) < p.flying_pixel)
           z = z + 0.5 * counterUniform(pk, kUniFlyMix) * (edge_other[i] - z);
         const Eigen::Vector3f& X = hit_point[i];
         if (m == Material::Dark) {
           // Blobs fixed on the surface (about 5 cm across) plus frame-to-frame flicker.
           const double n3 = valueNoise3(p.sensor_seed, X, 0.05);
-          if (n3 < dark_threshold || q < 0.15) continue;
+          if (n3 < dark_threshold || q < 0.15)
+            continue;
         }
         if (p.projector_shadow) {
           const Eigen::Vector3f sd = X - projector;
           const float len = sd.norm();
-          if (len > 1e-3f && scene.occluded(projector, sd, 1e-4f, 1.0f - 0.01f / len)) continue;
+          if (len > 1e-3f && scene.occluded(projector, sd, 1e-4f, 1.0f - 0.01f / len))
+            continue;
         }
       }
       if (p.enable_noise) {
@@ -267,16 +294,18 @@ DepthFrame renderDepth(const Scene& scene, const Eigen::Matrix4d& pose, const Ca
         const double sn = std::sqrt(std::max(sigma * sigma - qs * qs / 12.0, 0.0625 * sigma * sigma));
         const double fc = std::min(1.0, std::max(0.0, p.correlated_fraction));
         const double ff = std::min(1.0 - fc, std::max(0.0, p.fine_fraction));
-        const double n = sn * (std::sqrt(1 - fc - ff) * counterNormal(pk, kNormWhite) + std::sqrt(fc) * correlated(u, v) +
-                               std::sqrt(ff) * fine(u, v));
+        const double n = sn * (std::sqrt(1 - fc - ff) * counterNormal(pk, kNormWhite) +
+                               std::sqrt(fc) * correlated(u, v) + std::sqrt(ff) * fine(u, v));
         const double uf = u / s + (1 / s - 1) / 2, vf = v / s + (1 / s - 1) / 2; // full-size pixel coordinates
         double disp = bf / z + n * bf / (z * z) + p.static_distortion_px * bias(uf, vf);
         if (p.disparity_subpixel > 0)
           disp = std::round(disp * p.disparity_subpixel) / p.disparity_subpixel;
-        if (disp <= 0) continue;
+        if (disp <= 0)
+          continue;
         z = bf / disp;
       }
-      if (z < p.min_range || z > p.max_range) continue;
+      if (z < p.min_range || z > p.max_range)
+        continue;
       f.depth[i] = static_cast<float>(z);
     }
   }
@@ -290,7 +319,8 @@ std::vector<Eigen::Vector3f> backProject(const DepthFrame& frame, const CameraIn
   for (int v = 0; v < frame.height; ++v)
     for (int u = 0; u < frame.width; ++u) {
       const float z = frame.depth[static_cast<std::size_t>(v) * frame.width + u];
-      if (z <= 0) continue;
+      if (z <= 0)
+        continue;
       pts.emplace_back(static_cast<float>((u - cam.cx) * z / cam.fx), static_cast<float>((v - cam.cy) * z / cam.fy), z);
     }
   return pts;

@@ -33,10 +33,7 @@ constexpr double kDeg = kPi / 180.0;
 /// and a dataset of one seed share rooms but no camera path or sensor noise.
 constexpr std::uint64_t kSequenceStream = 0x5E9C0E11ull;
 
-double wrapAngle(double a)
-{
-  return std::remainder(a, 2 * kPi);
-}
+double wrapAngle(double a) { return std::remainder(a, 2 * kPi); }
 
 /// What is interpolated between waypoints (angles in radians, yaw unwrapped along the path).
 struct CameraState {
@@ -89,7 +86,8 @@ std::pair<double, std::vector<int>> cyclicViterbi(int n, int ns, const std::vect
           }
         }
         next[b] = best + unary[static_cast<std::size_t>(i) * ns + b];
-        if (back) (*back)[static_cast<std::size_t>(i) * ns + b] = arg;
+        if (back)
+          (*back)[static_cast<std::size_t>(i) * ns + b] = arg;
       }
       cost.swap(next);
     }
@@ -118,7 +116,8 @@ std::pair<double, std::vector<int>> cyclicViterbi(int n, int ns, const std::vect
   int s = run(best_start, &back).second;
   for (int i = n - 1; i >= 0; --i) {
     states[i] = s;
-    if (i > 0) s = back[static_cast<std::size_t>(i) * ns + s];
+    if (i > 0)
+      s = back[static_cast<std::size_t>(i) * ns + s];
   }
   return {best_total, states};
 }
@@ -156,7 +155,8 @@ LoopPlan planLoop(const Scene& scene, const LoopShape& shape, double theta0, dou
 
   std::vector<std::pair<double, double>> places; // (radial scale, raise)
   for (int k = 0; k < 14; ++k)
-    for (double dz : {0.0, 0.25, 0.5}) places.push_back({0.4 + 0.1 * k, dz});
+    for (double dz : {0.0, 0.25, 0.5})
+      places.push_back({0.4 + 0.1 * k, dz});
   const int np = static_cast<int>(places.size());
   std::vector<double> place_cost(static_cast<std::size_t>(n) * np), place_change(static_cast<std::size_t>(np) * np);
   std::vector<double> heights(n);
@@ -169,7 +169,8 @@ LoopPlan planLoop(const Scene& scene, const LoopShape& shape, double theta0, dou
       const Eigen::Vector3d eye(xy.x(), xy.y(), heights[i] + places[k].second);
       const double ds = places[k].first - 1.0;
       double c = 2.0 * ds * ds + 1.0 * places[k].second;
-      if (!acceptableEye(scene, eye, p)) c += acceptableEye(scene, eye, relaxed) ? 30.0 : blocked;
+      if (!acceptableEye(scene, eye, p))
+        c += acceptableEye(scene, eye, relaxed) ? 30.0 : blocked;
       place_cost[static_cast<std::size_t>(i) * np + k] = c;
     }
   }
@@ -179,7 +180,8 @@ LoopPlan planLoop(const Scene& scene, const LoopShape& shape, double theta0, dou
       place_change[static_cast<std::size_t>(a) * np + b] = 8.0 * ds * ds + 4.0 * dz * dz;
     }
   const auto eyes = cyclicViterbi(n, np, place_cost, place_change);
-  if (eyes.first >= blocked) return plan;
+  if (eyes.first >= blocked)
+    return plan;
   std::vector<char> strict_eye(n);
   for (int i = 0; i < n; ++i) {
     const int k = eyes.second[i];
@@ -191,7 +193,8 @@ LoopPlan planLoop(const Scene& scene, const LoopShape& shape, double theta0, dou
 
   // Gazes: 18 yaws (20 degrees apart, from the outward radius) x 3 pitches, probed once.
   const double lo = p.min_pitch_deg * kDeg, hi = p.max_pitch_deg * kDeg;
-  const std::array<double, 3> pitches = {{std::min(hi, std::max(lo, pitch0)), std::min(hi, std::max(lo, pitch0 - 12 * kDeg)),
+  const std::array<double, 3> pitches = {{std::min(hi, std::max(lo, pitch0)),
+                                          std::min(hi, std::max(lo, pitch0 - 12 * kDeg)),
                                           std::min(hi, std::max(lo, pitch0 + 10 * kDeg))}};
   constexpr int kYaws = 18;
   std::vector<double> quality(static_cast<std::size_t>(n) * kYaws * 3);
@@ -201,8 +204,10 @@ LoopPlan planLoop(const Scene& scene, const LoopShape& shape, double theta0, dou
       for (int d = 0; d < 3; ++d) {
         const ViewScore v = probeView(scene, poseOf(plan.eyes[i], radial + y * 20 * kDeg, pitches[d], 0.0));
         double c = 100;
-        if (strict_eye[i] && acceptableScore(v, p)) c = -2.0 * std::min(0.3, v.object_fraction - p.min_view_objects);
-        else if (acceptableScore(v, relaxed)) c = 3;
+        if (strict_eye[i] && acceptableScore(v, p))
+          c = -2.0 * std::min(0.3, v.object_fraction - p.min_view_objects);
+        else if (acceptableScore(v, relaxed))
+          c = 3;
         quality[(static_cast<std::size_t>(i) * kYaws + y) * 3 + d] = c;
       }
   }
@@ -235,16 +240,19 @@ LoopPlan planLoop(const Scene& scene, const LoopShape& shape, double theta0, dou
         gaze_change[static_cast<std::size_t>(a) * ns + b] = 12.0 * dy * dy + 4.0 * dp * dp;
       }
     const auto gazes = cyclicViterbi(n, ns, view_cost, gaze_change);
-    if (gazes.first / n >= plan.cost) continue;
+    if (gazes.first / n >= plan.cost)
+      continue;
     plan.cost = gazes.first / n;
     plan.gazes.clear();
-    for (int i = 0; i < n; ++i) plan.gazes.push_back(cand[gazes.second[i]]);
+    for (int i = 0; i < n; ++i)
+      plan.gazes.push_back(cand[gazes.second[i]]);
   }
   return plan;
 }
 
 /// Catmull-Rom interpolation of four consecutive values at t in [0, 1] (between b and c).
-template <typename T> T catmullRom(const T& a, const T& b, const T& c, const T& d, double t)
+template <typename T>
+T catmullRom(const T& a, const T& b, const T& c, const T& d, double t)
 {
   const double t2 = t * t, t3 = t2 * t;
   return 0.5 * ((2.0 * b) + (c - a) * t + (2.0 * a - 5.0 * b + 4.0 * c - d) * t2 + (3.0 * b - a - 3.0 * c + d) * t3);
@@ -293,7 +301,8 @@ double passingShare(const Scene& scene, const LoopPlan& plan, const TrajectoryPa
     w[i].eye = plan.eyes[b];
     w[i].yaw = plan.shape.radialYaw(plan.eyes[b]) + plan.gazes[b].offset;
     w[i].pitch = plan.gazes[b].pitch;
-    if (i > 0) w[i].yaw = w[i - 1].yaw + wrapAngle(w[i].yaw - w[i - 1].yaw);
+    if (i > 0)
+      w[i].yaw = w[i - 1].yaw + wrapAngle(w[i].yaw - w[i - 1].yaw);
   }
   int pass = 0;
   for (int i = 1; i <= n; ++i)
@@ -315,9 +324,9 @@ struct HandMotion {
 /// a few degrees); roll drifts around zero; tremor is white per frame.
 std::vector<HandMotion> handMotion(std::size_t frames, double dt, const TrajectoryParams& p, Rng& rng)
 {
-  const double tau = 0.7;        // correlation time of the hand motion (s), as makeClip
-  const double leak_tau = 1.5;   // how fast the hand returns to the path (s)
-  const double roll_tau = 2.0;   // correlation time of the roll (s)
+  const double tau = 0.7;      // correlation time of the hand motion (s), as makeClip
+  const double leak_tau = 1.5; // how fast the hand returns to the path (s)
+  const double roll_tau = 2.0; // correlation time of the roll (s)
   const double a = std::exp(-dt / tau), b = std::sqrt(1 - a * a);
   const double leak = std::min(1.0, dt / leak_tau);
   const double ar = std::exp(-dt / roll_tau), br = std::sqrt(1 - ar * ar);
@@ -348,7 +357,8 @@ std::vector<HandMotion> handMotion(std::size_t frames, double dt, const Trajecto
 Eigen::Matrix4d framePose(const CameraState& s, const HandMotion& m, double gain, const TrajectoryParams& p)
 {
   // The pitch may leave its range by the hand motion a little, as in makeClip.
-  const double pitch = std::min(p.max_pitch_deg * kDeg + 0.1, std::max(p.min_pitch_deg * kDeg - 0.1, s.pitch + gain * m.pitch));
+  const double pitch =
+      std::min(p.max_pitch_deg * kDeg + 0.1, std::max(p.min_pitch_deg * kDeg - 0.1, s.pitch + gain * m.pitch));
   Eigen::Vector3d eye = s.eye + gain * m.offset;
   eye.z() = std::min(p.max_height, std::max(p.min_height, eye.z())); // the curve may overshoot a waypoint's height
   return poseOf(eye, s.yaw + gain * m.yaw, pitch, gain * m.roll);
@@ -359,10 +369,14 @@ Eigen::Matrix4d framePose(const CameraState& s, const HandMotion& m, double gain
 std::string validate(const SequenceParams& p)
 {
   std::ostringstream e;
-  if (p.fragments < 2 || p.fragments > 100000) e << "fragments must be in [2, 100000]; ";
-  if (p.frames_per_fragment < 1 || p.frames_per_fragment > 1000) e << "frames_per_fragment must be in [1, 1000]; ";
-  if (!(p.loops > 0 && p.loops <= 20)) e << "loops must be in (0, 20]; ";
-  if (!(p.pair_min_overlap >= 0 && p.pair_min_overlap <= 1)) e << "pair_min_overlap must be in [0, 1]; ";
+  if (p.fragments < 2 || p.fragments > 100000)
+    e << "fragments must be in [2, 100000]; ";
+  if (p.frames_per_fragment < 1 || p.frames_per_fragment > 1000)
+    e << "frames_per_fragment must be in [1, 1000]; ";
+  if (!(p.loops > 0 && p.loops <= 20))
+    e << "loops must be in (0, 20]; ";
+  if (!(p.pair_min_overlap >= 0 && p.pair_min_overlap <= 1))
+    e << "pair_min_overlap must be in [0, 1]; ";
   // The shared fields are checked by the dataset's rules; the pair-selection fields are unused.
   DatasetParams shared = p.base;
   const DatasetParams defaults;
@@ -375,8 +389,10 @@ std::string validate(const SequenceParams& p)
   shared.bin_width = defaults.bin_width;
   const std::string base = validate(shared);
   std::string s = e.str();
-  if (!base.empty()) s += base + "; ";
-  if (s.size() >= 2) s.resize(s.size() - 2);
+  if (!base.empty())
+    s += base + "; ";
+  if (s.size() >= 2)
+    s.resize(s.size() - 2);
   return s;
 }
 
@@ -389,7 +405,8 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
   const TrajectoryParams relaxed = relaxedViewChecks(p);
   Rng rng(hashKey(seed, kSequenceStream, static_cast<std::uint64_t>(scene.index)));
 
-  const std::size_t frames = static_cast<std::size_t>(params.fragments) * static_cast<std::size_t>(params.frames_per_fragment);
+  const std::size_t frames =
+      static_cast<std::size_t>(params.fragments) * static_cast<std::size_t>(params.frames_per_fragment);
   const double dt = p.clip_duration / std::max(1, params.frames_per_fragment - 1);
   const double duration = dt * static_cast<double>(frames - 1);
   // Walking faster than twice the usual scanning speed would blur real frames; a bigger room
@@ -398,13 +415,15 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
 
   // 1. The loop: of up to 20 ellipses (5 centres x 4 sizes), each with its planned eyes and
   // gazes, the one whose smooth path passes the frame checks most often.
-  const double height = rng.uniform(std::max(p.min_height, 1.2), std::max(std::max(p.min_height, 1.2), std::min(p.max_height, 1.7)));
+  const double height =
+      rng.uniform(std::max(p.min_height, 1.2), std::max(std::max(p.min_height, 1.2), std::min(p.max_height, 1.7)));
   const double pitch0 = rng.uniform(std::max(p.min_pitch_deg, -28.0), std::min(p.max_pitch_deg, -8.0)) * kDeg;
   const double theta0 = rng.uniform(0, 2 * kPi);
   const double direction = rng.bernoulli(0.5) ? 1.0 : -1.0;
   const double height_phase = rng.uniform(0, 2 * kPi);
   const Eigen::Vector2d room_centre(0.5 * scene.room_size.x(), 0.5 * scene.room_size.y());
-  const Eigen::Vector2d jitter(rng.uniform(-0.1, 0.1) * scene.room_size.x(), rng.uniform(-0.1, 0.1) * scene.room_size.y());
+  const Eigen::Vector2d jitter(rng.uniform(-0.1, 0.1) * scene.room_size.x(),
+                               rng.uniform(-0.1, 0.1) * scene.room_size.y());
   const double reach_x = std::max(0.3, 0.5 * scene.room_size.x() - p.clearance);
   const double reach_y = std::max(0.3, 0.5 * scene.room_size.y() - p.clearance);
   const int per_loop = 24; // waypoints per loop: 15 degrees apart
@@ -418,8 +437,10 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
   std::vector<double> shares(candidates, -1.0);
   double best_share = -1;
   // The centred loops first; the shifted ones only when those leave views to gain.
-  for (const auto& range : {std::make_pair(0, static_cast<int>(sizes.size())), std::make_pair(static_cast<int>(sizes.size()), candidates)}) {
-    if (best_share >= 0.95) break;
+  for (const auto& range : {std::make_pair(0, static_cast<int>(sizes.size())),
+                            std::make_pair(static_cast<int>(sizes.size()), candidates)}) {
+    if (best_share >= 0.95)
+      break;
 #pragma omp parallel for schedule(dynamic, 1) if (!detail::inParallel())
     for (int c = range.first; c < range.second; ++c) {
       LoopShape shape;
@@ -430,10 +451,12 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
       shape.semi_x *= shrink;
       shape.semi_y *= shrink;
       plans[c] = planLoop(scene, shape, theta0, direction, per_loop, height, height_phase, pitch0, p, relaxed);
-      if (std::isfinite(plans[c].cost)) shares[c] = passingShare(scene, plans[c], frame_check);
+      if (std::isfinite(plans[c].cost))
+        shares[c] = passingShare(scene, plans[c], frame_check);
     }
     for (int c = range.first; c < range.second; ++c) {
-      if (!std::isfinite(plans[c].cost)) continue;
+      if (!std::isfinite(plans[c].cost))
+        continue;
       if (shares[c] > best_share + 1e-9 || (shares[c] > best_share - 1e-9 && plans[c].cost < plan.cost)) {
         best_share = shares[c];
         plan = plans[c];
@@ -468,16 +491,19 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
     const double yaw_jitter = rng.normal(0, 5 * kDeg), pitch_jitter = rng.normal(0, 3 * kDeg);
     if (jitter_scale > 0) {
       CameraState j;
-      const Eigen::Vector2d xy = plan.shape.point(plan.thetas[base], plan.scales[base] + jitter_scale * (scale - plan.scales[base]));
+      const Eigen::Vector2d xy =
+          plan.shape.point(plan.thetas[base], plan.scales[base] + jitter_scale * (scale - plan.scales[base]));
       j.eye = Eigen::Vector3d(xy.x(), xy.y(), s.eye.z() + jitter_scale * (h - s.eye.z()));
       j.yaw = plan.shape.radialYaw(j.eye) + gaze.offset + jitter_scale * yaw_jitter;
       j.pitch = gaze.pitch + jitter_scale * pitch_jitter;
-      if (acceptableView(scene, poseOf(j.eye, j.yaw, j.pitch, 0.0), p)) s = j;
+      if (acceptableView(scene, poseOf(j.eye, j.yaw, j.pitch, 0.0), p))
+        s = j;
     }
     waypoints[i] = s;
     unwrapFrom(i);
   };
-  for (std::size_t i = 0; i < waypoints.size(); ++i) planWaypoint(i, 1.0);
+  for (std::size_t i = 0; i < waypoints.size(); ++i)
+    planWaypoint(i, 1.0);
 
   // Frame times: each segment takes as long as its walk or its turn needs at the usual speeds,
   // smoothed over neighbours so that the pace changes gradually; then all are scaled to fill
@@ -487,19 +513,23 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
     std::vector<double> effort(segments);
     for (int i = 0; i < segments; ++i) {
       const double walk = (waypoints[i + 1].eye - waypoints[i].eye).norm() / std::max(1e-3, p.speed);
-      const double turn = (std::abs(waypoints[i + 1].yaw - waypoints[i].yaw) + std::abs(waypoints[i + 1].pitch - waypoints[i].pitch)) /
-                          std::max(1e-3, p.yaw_rate_deg * kDeg);
+      const double turn =
+          (std::abs(waypoints[i + 1].yaw - waypoints[i].yaw) + std::abs(waypoints[i + 1].pitch - waypoints[i].pitch)) /
+          std::max(1e-3, p.yaw_rate_deg * kDeg);
       effort[i] = std::max(walk, turn) + 0.2;
     }
     std::vector<double> smooth(segments);
     for (int i = 0; i < segments; ++i)
       smooth[i] = 0.5 * effort[i] + 0.25 * (effort[std::max(0, i - 1)] + effort[std::min(segments - 1, i + 1)]);
     std::vector<double> cumulative(segments + 1, 0.0);
-    for (int i = 0; i < segments; ++i) cumulative[i + 1] = cumulative[i] + smooth[i];
+    for (int i = 0; i < segments; ++i)
+      cumulative[i + 1] = cumulative[i] + smooth[i];
     int seg = 0;
     for (std::size_t k = 0; k < frames; ++k) {
-      const double e = frames > 1 ? cumulative[segments] * static_cast<double>(k) / static_cast<double>(frames - 1) : 0.0;
-      while (seg < segments - 1 && cumulative[seg + 1] <= e) ++seg;
+      const double e =
+          frames > 1 ? cumulative[segments] * static_cast<double>(k) / static_cast<double>(frames - 1) : 0.0;
+      while (seg < segments - 1 && cumulative[seg + 1] <= e)
+        ++seg;
       u_of[k] = std::min(static_cast<double>(segments), seg + (e - cumulative[seg]) / smooth[seg]);
     }
   };
@@ -527,7 +557,8 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
   auto failuresNear = [&](std::size_t w) { // the frames whose curve segment depends on waypoint w
     int n = 0;
     for (std::size_t k = 0; k < frames; ++k)
-      if (std::abs(u_of[k] - static_cast<double>(w)) < 2) n += !passes(k, frame_check);
+      if (std::abs(u_of[k] - static_cast<double>(w)) < 2)
+        n += !passes(k, frame_check);
     return n;
   };
   for (int round = 0; round < 3; ++round) {
@@ -535,13 +566,16 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
     for (std::size_t k = 0; k < frames; ++k)
       if (!passes(k, frame_check)) {
         const std::size_t w = std::min(waypoints.size() - 1, static_cast<std::size_t>(std::lround(u_of[k])));
-        if (replan.empty() || replan.back() != w) replan.push_back(w);
+        if (replan.empty() || replan.back() != w)
+          replan.push_back(w);
       }
-    if (replan.empty()) break;
+    if (replan.empty())
+      break;
     for (std::size_t w : replan) {
       int best_failures = failuresNear(w);
       for (double jitter_scale : {1.0, 0.5, 0.0}) {
-        if (best_failures == 0) break;
+        if (best_failures == 0)
+          break;
         const std::vector<CameraState> keep = waypoints;
         const std::vector<double> keep_u = u_of;
         planWaypoint(w, jitter_scale);
@@ -560,34 +594,43 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
     std::vector<std::pair<std::size_t, std::size_t>> runs; // [first, last] frames failing the relaxed checks
     for (std::size_t k = 0; k < frames; ++k)
       if (!passes(k, relaxed)) {
-        if (!runs.empty() && runs.back().second + static_cast<std::size_t>(fade) >= k) runs.back().second = k;
-        else runs.push_back({k, k});
+        if (!runs.empty() && runs.back().second + static_cast<std::size_t>(fade) >= k)
+          runs.back().second = k;
+        else
+          runs.push_back({k, k});
       }
-    if (runs.empty()) break;
+    if (runs.empty())
+      break;
     for (const auto& run : runs) {
       // A bump of `turn` degrees ramps over enough frames that the gaze pans at most at
       // max_pan; every candidate is judged on the frames of the widest bump.
       auto rampOf = [&](double turn) {
         return std::max(fade, static_cast<int>(std::ceil(0.5 * kPi * std::abs(turn) * kDeg / (max_pan * dt))));
       };
-      auto lowEnd = [&](int ramp) { return run.first >= static_cast<std::size_t>(ramp) ? run.first - ramp : std::size_t(0); };
+      auto lowEnd = [&](int ramp) {
+        return run.first >= static_cast<std::size_t>(ramp) ? run.first - ramp : std::size_t(0);
+      };
       auto highEnd = [&](int ramp) { return std::min(frames - 1, run.second + static_cast<std::size_t>(ramp)); };
       const std::array<double, 10> turns = {{20, -20, 40, -40, 60, -60, 90, -90, 120, -120}};
       const int widest = rampOf(turns.back());
       const std::size_t lo = lowEnd(widest), hi = highEnd(widest);
       auto failures = [&]() {
         int n = 0;
-        for (std::size_t k = lo; k <= hi; ++k) n += !passes(k, relaxed);
+        for (std::size_t k = lo; k <= hi; ++k)
+          n += !passes(k, relaxed);
         return n;
       };
-      auto apply = [&](const std::vector<double>& yaw0, const std::vector<double>& pitch0_turn, double turn, double tilt) {
+      auto apply = [&](const std::vector<double>& yaw0, const std::vector<double>& pitch0_turn, double turn,
+                       double tilt) {
         const int ramp = rampOf(turn);
         for (std::size_t k = lo; k <= hi; ++k) {
           double w = 0;
-          if (k >= run.first && k <= run.second) w = 1;
+          if (k >= run.first && k <= run.second)
+            w = 1;
           else {
             const double d = k < run.first ? static_cast<double>(run.first - k) : static_cast<double>(k - run.second);
-            if (d <= ramp) w = 0.5 * (1 + std::cos(kPi * d / (ramp + 1)));
+            if (d <= ramp)
+              w = 0.5 * (1 + std::cos(kPi * d / (ramp + 1)));
           }
           turn_yaw[k] = yaw0[k] + turn * kDeg * w;
           turn_pitch[k] = pitch0_turn[k] + tilt * kDeg * w;
@@ -605,15 +648,18 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
             best_turn = turn;
             best_tilt = tilt;
           }
-          if (best == 0) break;
+          if (best == 0)
+            break;
         }
-        if (best == 0) break;
+        if (best == 0)
+          break;
       }
       apply(keep_yaw, keep_pitch, best_turn, best_tilt);
     }
   }
   std::vector<char> path_ok(frames);
-  for (std::size_t k = 0; k < frames; ++k) path_ok[k] = passes(k, frame_check);
+  for (std::size_t k = 0; k < frames; ++k)
+    path_ok[k] = passes(k, frame_check);
 
   // 4. Hand motion on top, faded out around frames where it would fail a check that the smooth
   // path passes (to zero at the frame, over `fade` frames on either side, so the motion stays
@@ -623,7 +669,8 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
   for (int round = 0; round < 64; ++round) {
     bool faded = false;
     for (std::size_t k = 0; k < frames; ++k) {
-      if (gain[k] <= 0 || acceptableView(scene, framePose(pathAt(k), hand[k], gain[k], p), path_ok[k] ? frame_check : relaxed))
+      if (gain[k] <= 0 ||
+          acceptableView(scene, framePose(pathAt(k), hand[k], gain[k], p), path_ok[k] ? frame_check : relaxed))
         continue;
       const std::size_t lo = k >= static_cast<std::size_t>(fade) ? k - fade : 0;
       const std::size_t hi = std::min(frames - 1, k + static_cast<std::size_t>(fade));
@@ -631,27 +678,35 @@ std::vector<Eigen::Matrix4d> planSequence(const Scene& scene, const SequencePara
         gain[j] = std::min(gain[j], std::abs(static_cast<double>(j) - static_cast<double>(k)) / fade);
       faded = true;
     }
-    if (!faded) break;
+    if (!faded)
+      break;
   }
   std::vector<Eigen::Matrix4d> poses(frames);
-  for (std::size_t k = 0; k < frames; ++k) poses[k] = framePose(pathAt(k), hand[k], gain[k], p);
+  for (std::size_t k = 0; k < frames; ++k)
+    poses[k] = framePose(pathAt(k), hand[k], gain[k], p);
   if (stats) {
     *stats = SequenceViewStats();
     stats->frames = frames;
     for (const Eigen::Matrix4d& pose : poses) {
-      if (acceptableView(scene, pose, frame_check)) ++stats->full;
-      else if (acceptableView(scene, pose, relaxed)) ++stats->relaxed;
-      else ++stats->failing;
+      if (acceptableView(scene, pose, frame_check))
+        ++stats->full;
+      else if (acceptableView(scene, pose, relaxed))
+        ++stats->relaxed;
+      else
+        ++stats->failing;
     }
   }
   return poses;
 }
 
-Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int scene_index, const ProgressCallback& progress)
+Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int scene_index,
+                          const ProgressCallback& progress)
 {
   const std::string problem = validate(params);
-  if (!problem.empty()) throw std::invalid_argument("synth: " + problem);
-  if (scene_index < 0) throw std::invalid_argument("synth: scene_index must be >= 0");
+  if (!problem.empty())
+    throw std::invalid_argument("synth: " + problem);
+  if (scene_index < 0)
+    throw std::invalid_argument("synth: scene_index must be >= 0");
   const ScopedOmpThreads guard(params.base.threads);
   Sequence seq;
   auto t0 = std::chrono::steady_clock::now();
@@ -684,14 +739,16 @@ Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int 
       seq.fragments[k].start_kind = "sequence";
     } catch (const std::exception& e) {
 #pragma omp critical(pcl_dgr_synth_error)
-      if (first_error.empty()) first_error = e.what();
+      if (first_error.empty())
+        first_error = e.what();
     }
     std::size_t now;
 #pragma omp atomic capture
     now = ++done;
     report(progress, "fragments", now, static_cast<std::size_t>(m));
   }
-  if (!first_error.empty()) throw std::runtime_error(first_error);
+  if (!first_error.empty())
+    throw std::runtime_error(first_error);
   seq.seconds_fragments = secondsSince(t0);
 
   // Overlap of every j > i onto i: estimated on a subset of j's points, then exact for the
@@ -707,11 +764,13 @@ Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int 
     overlap[i].assign(m, 0.0);
     for (int j = i + 1; j < m; ++j) {
       const Fragment& src = seq.fragments[j];
-      if (src.points.empty() || grid.size() == 0) continue;
+      if (src.points.empty() || grid.size() == 0)
+        continue;
       const Eigen::Matrix4d T = relativeTransform(src, seq.fragments[i]);
       const std::size_t stride = std::max<std::size_t>(1, src.points.size() / 8000);
       double o = computeOverlap(src.points, grid, T, thr, stride);
-      if (stride > 1 && (j == i + 1 || o >= params.pair_min_overlap - 0.08)) o = computeOverlap(src.points, grid, T, thr, 1);
+      if (stride > 1 && (j == i + 1 || o >= params.pair_min_overlap - 0.08))
+        o = computeOverlap(src.points, grid, T, thr, 1);
       overlap[i][j] = o;
     }
     std::size_t now;
@@ -738,14 +797,16 @@ Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int 
 
 Eigen::Matrix4d poseInFirstFragment(const Sequence& s, int k)
 {
-  if (k == 0) return Eigen::Matrix4d::Identity(); // exactly, not up to rounding
+  if (k == 0)
+    return Eigen::Matrix4d::Identity(); // exactly, not up to rounding
   return relativeTransform(s.fragments.at(static_cast<std::size_t>(k)), s.fragments.front());
 }
 
 int countLoopClosures(const Sequence& s)
 {
   int n = 0;
-  for (const FragmentPair& p : s.pairs) n += p.source - p.target >= s.loop_closure_gap;
+  for (const FragmentPair& p : s.pairs)
+    n += p.source - p.target >= s.loop_closure_gap;
   return n;
 }
 
@@ -769,7 +830,8 @@ std::string gtLogText(const Sequence& s)
 {
   std::string out;
   const int n = static_cast<int>(s.fragments.size());
-  for (const FragmentPair& p : s.pairs) appendLogEntry(out, p.target, p.source, n, p.transform);
+  for (const FragmentPair& p : s.pairs)
+    appendLogEntry(out, p.target, p.source, n, p.transform);
   return out;
 }
 
@@ -788,7 +850,8 @@ std::string trajectoryLogText(const Sequence& s)
 {
   std::string out;
   const int n = static_cast<int>(s.fragments.size());
-  for (int k = 0; k < n; ++k) appendLogEntry(out, k, k, n, poseInFirstFragment(s, k));
+  for (int k = 0; k < n; ++k)
+    appendLogEntry(out, k, k, n, poseInFirstFragment(s, k));
   return out;
 }
 

@@ -27,7 +27,8 @@ Eigen::Matrix4d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target
 {
   const Eigen::Vector3d z = (target - eye).normalized();
   Eigen::Vector3d up(0, 0, 1);
-  if (std::abs(z.dot(up)) > 0.999) up = Eigen::Vector3d(0, 1, 0);
+  if (std::abs(z.dot(up)) > 0.999)
+    up = Eigen::Vector3d(0, 1, 0);
   const Eigen::Vector3d x = z.cross(up).normalized(); // camera right
   const Eigen::Vector3d y = z.cross(x);               // camera down
   Eigen::Matrix3d r;
@@ -74,7 +75,8 @@ ViewScore probeView(const Scene& scene, const Eigen::Matrix4d& pose)
 
 bool acceptableEye(const Scene& scene, const Eigen::Vector3d& eye, const TrajectoryParams& p)
 {
-  if (eye.z() < p.min_height - 1e-9 || eye.z() > p.max_height + 1e-9) return false;
+  if (eye.z() < p.min_height - 1e-9 || eye.z() > p.max_height + 1e-9)
+    return false;
   return scene.isFree(eye, p.clearance);
 }
 
@@ -106,7 +108,8 @@ bool sampleViewpoint(const Scene& scene, const TrajectoryParams& p, Rng& rng, Ei
   const Eigen::Vector3d size = scene.room_size;
   const double hmax = std::min(p.max_height, size.z() - p.clearance);
   for (int k = 0; k < max_tries; ++k) {
-    const Eigen::Vector3d eye(rng.uniform(p.clearance, size.x() - p.clearance), rng.uniform(p.clearance, size.y() - p.clearance),
+    const Eigen::Vector3d eye(rng.uniform(p.clearance, size.x() - p.clearance),
+                              rng.uniform(p.clearance, size.y() - p.clearance),
                               rng.uniform(p.min_height, std::max(p.min_height, hmax)));
     const double yaw = rng.uniform(0, 2 * 3.14159265358979323846);
     const double pitch = rng.uniform(p.min_pitch_deg, p.max_pitch_deg) * kDeg;
@@ -129,10 +132,11 @@ bool perturbViewpoint(const Scene& scene, const Eigen::Matrix4d& base, double ma
   for (int k = 0; k < max_tries; ++k) {
     const double a = rng.uniform(0, 2 * 3.14159265358979323846);
     const double shift = magnitude * max_shift * std::sqrt(rng.uniform());
-    const Eigen::Vector3d eye = eye0 + Eigen::Vector3d(shift * std::cos(a), shift * std::sin(a), rng.normal(0, 0.1 * magnitude));
+    const Eigen::Vector3d eye =
+        eye0 + Eigen::Vector3d(shift * std::cos(a), shift * std::sin(a), rng.normal(0, 0.1 * magnitude));
     const double yaw = yaw0 + magnitude * max_turn_deg * kDeg * rng.uniform(-1, 1);
-    const double pitch = std::min(p.max_pitch_deg * kDeg, std::max(p.min_pitch_deg * kDeg,
-                                                                   pitch0 + magnitude * 12 * kDeg * rng.uniform(-1, 1)));
+    const double pitch = std::min(
+        p.max_pitch_deg * kDeg, std::max(p.min_pitch_deg * kDeg, pitch0 + magnitude * 12 * kDeg * rng.uniform(-1, 1)));
     const Eigen::Matrix4d cand = poseFrom(eye, yaw, pitch, rng.normal(0, p.roll_sigma_deg) * kDeg);
     if (acceptableView(scene, cand, p)) {
       pose = cand;
@@ -146,7 +150,8 @@ std::vector<Eigen::Matrix4d> makeClip(const Scene& scene, const Eigen::Matrix4d&
                                       const TrajectoryParams& p, Rng& rng)
 {
   std::vector<Eigen::Matrix4d> poses;
-  if (frames <= 0) return poses;
+  if (frames <= 0)
+    return poses;
   poses.reserve(frames);
   poses.push_back(start);
   const double dt = frames > 1 ? p.clip_duration / (frames - 1) : 0.0;
@@ -168,7 +173,8 @@ std::vector<Eigen::Matrix4d> makeClip(const Scene& scene, const Eigen::Matrix4d&
   const double w_mean = rng.normal(0, p.yaw_rate_deg) * kDeg;
   double w_yaw = w_mean, w_pitch = rng.normal(0, 0.3 * p.yaw_rate_deg) * kDeg;
   for (int k = 1; k < frames; ++k) {
-    vel = v_mean + a * (vel - v_mean) + b * 0.5 * p.speed * Eigen::Vector3d(rng.normal(), rng.normal(), 0.3 * rng.normal());
+    vel = v_mean + a * (vel - v_mean) +
+          b * 0.5 * p.speed * Eigen::Vector3d(rng.normal(), rng.normal(), 0.3 * rng.normal());
     w_yaw = w_mean + a * (w_yaw - w_mean) + b * 0.5 * p.yaw_rate_deg * kDeg * rng.normal();
     w_pitch = a * w_pitch + b * 0.3 * p.yaw_rate_deg * kDeg * rng.normal();
     Eigen::Vector3d next = eye + vel * dt;
@@ -186,7 +192,8 @@ std::vector<Eigen::Matrix4d> makeClip(const Scene& scene, const Eigen::Matrix4d&
     roll = 0.97 * roll + rng.normal(0, 0.1) * kDeg;
     const Eigen::Vector3d tremor = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * p.tremor_m;
     const double tr = p.tremor_deg * kDeg;
-    poses.push_back(poseFrom(eye + tremor, yaw + tr * rng.normal(), pitch + tr * rng.normal(), roll + tr * rng.normal()));
+    poses.push_back(
+        poseFrom(eye + tremor, yaw + tr * rng.normal(), pitch + tr * rng.normal(), roll + tr * rng.normal()));
   }
   return poses;
 }

@@ -71,7 +71,9 @@ std::vector<char> CorrespondenceSet::labels(double radius) const
   const float r2 = static_cast<float>(radius * radius);
   std::vector<char> out(size());
   for (std::size_t i = 0; i < size(); ++i)
-    out[i] = (R * source.col(static_cast<Eigen::Index>(i)) + t - target.col(static_cast<Eigen::Index>(i))).squaredNorm() < r2;
+    out[i] =
+        (R * source.col(static_cast<Eigen::Index>(i)) + t - target.col(static_cast<Eigen::Index>(i))).squaredNorm() <
+        r2;
   return out;
 }
 
@@ -135,7 +137,8 @@ std::vector<CorrespondenceSet> buildFromPairs(const std::vector<io::Registration
   return sets;
 }
 
-std::vector<CorrespondenceSet> buildFromSynthetic(const synth::Dataset& dataset, const frontend::FrontEndOptions& front_end,
+std::vector<CorrespondenceSet> buildFromSynthetic(const synth::Dataset& dataset,
+                                                  const frontend::FrontEndOptions& front_end,
                                                   const DatasetProgress& progress)
 {
   std::vector<std::shared_ptr<Prepared>> prepared(dataset.fragments.size());
@@ -145,14 +148,16 @@ std::vector<CorrespondenceSet> buildFromSynthetic(const synth::Dataset& dataset,
   std::size_t done = 0, total = dataset.pairs.size();
   for (std::size_t f = 0; f < dataset.fragments.size(); ++f)
     if (needed[f])
-      prepared[f] = std::make_shared<Prepared>(frontend::prepareCloud<pcl::PointXYZ>(toCloud(dataset.fragments[f].points), front_end));
+      prepared[f] = std::make_shared<Prepared>(
+          frontend::prepareCloud<pcl::PointXYZ>(toCloud(dataset.fragments[f].points), front_end));
   std::vector<CorrespondenceSet> sets;
   for (const auto& p : dataset.pairs) {
     const auto& fs = dataset.fragments[static_cast<std::size_t>(p.source)];
     const auto& ft = dataset.fragments[static_cast<std::size_t>(p.target)];
     CorrespondenceSet set = matchPrepared(*prepared[static_cast<std::size_t>(p.source)],
                                           *prepared[static_cast<std::size_t>(p.target)], front_end);
-    set.name = "synth_s" + std::to_string(fs.scene) + "_f" + std::to_string(fs.index) + "->f" + std::to_string(ft.index);
+    set.name =
+        "synth_s" + std::to_string(fs.scene) + "_f" + std::to_string(fs.index) + "->f" + std::to_string(ft.index);
     set.ground_truth = p.transform;
     set.overlap = p.overlap;
     sets.push_back(std::move(set));
@@ -200,8 +205,9 @@ std::vector<CorrespondenceSet> buildFromScanCrops(const std::string& scan_path, 
         Eigen::AngleAxisd(2 * M_PI * rng.uniform(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     motion.topRightCorner<3, 1>() = -motion.topLeftCorner<3, 3>() * (centre + shift).cast<double>();
     for (auto& p : b->points)
-      p.getVector3fMap() = (motion.topLeftCorner<3, 3>() * p.getVector3fMap().cast<double>() +
-                            motion.topRightCorner<3, 1>()).cast<float>();
+      p.getVector3fMap() =
+          (motion.topLeftCorner<3, 3>() * p.getVector3fMap().cast<double>() + motion.topRightCorner<3, 1>())
+              .cast<float>();
     const Prepared pa = frontend::prepareCloud<pcl::PointXYZ>(a, front_end);
     const Prepared pb = frontend::prepareCloud<pcl::PointXYZ>(b, front_end);
     CorrespondenceSet set = matchPrepared(pa, pb, front_end);
@@ -227,8 +233,10 @@ void saveCorrespondenceSets(const std::string& path, const std::vector<Correspon
     put(out, static_cast<std::uint32_t>(s.name.size()));
     out.write(s.name.data(), static_cast<std::streamsize>(s.name.size()));
     put(out, static_cast<std::uint64_t>(s.size()));
-    out.write(reinterpret_cast<const char*>(s.source.data()), static_cast<std::streamsize>(sizeof(float) * 3 * s.size()));
-    out.write(reinterpret_cast<const char*>(s.target.data()), static_cast<std::streamsize>(sizeof(float) * 3 * s.size()));
+    out.write(reinterpret_cast<const char*>(s.source.data()),
+              static_cast<std::streamsize>(sizeof(float) * 3 * s.size()));
+    out.write(reinterpret_cast<const char*>(s.target.data()),
+              static_cast<std::streamsize>(sizeof(float) * 3 * s.size()));
     out.write(reinterpret_cast<const char*>(s.ground_truth.data()), sizeof(double) * 16);
     put(out, s.overlap);
   }
@@ -248,11 +256,13 @@ std::vector<CorrespondenceSet> loadCorrespondenceSets(const std::string& path, c
   std::uint32_t version = 0;
   get(in, version, path);
   if (version != kVersion)
-    throw io::IoError("'" + path + "' has cache version " + std::to_string(version) + ", expected " + std::to_string(kVersion));
+    throw io::IoError("'" + path + "' has cache version " + std::to_string(version) + ", expected " +
+                      std::to_string(kVersion));
   std::uint32_t signature_length = 0;
   get(in, signature_length, path);
   if (signature_length > 4096)
-    throw io::IoError("'" + path + "' is corrupt (front-end signature length " + std::to_string(signature_length) + ")");
+    throw io::IoError("'" + path + "' is corrupt (front-end signature length " + std::to_string(signature_length) +
+                      ")");
   std::string signature(signature_length, '\0');
   in.read(&signature[0], signature_length);
   if (!in)

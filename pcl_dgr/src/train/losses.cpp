@@ -80,8 +80,9 @@ ProcrustesLoss procrustesLoss(const Eigen::Matrix3Xd& source, const Eigen::Matri
   const Eigen::Vector3d dt = fit.transform.translation - t_true;
   out.translation_error = dt.norm();
   out.loss = out.rotation_error + translation_weight * out.translation_error;
-  const Eigen::Vector3d g_t =
-      out.translation_error > 1e-12 ? Eigen::Vector3d(translation_weight * dt / out.translation_error) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d g_t = out.translation_error > 1e-12
+                                  ? Eigen::Vector3d(translation_weight * dt / out.translation_error)
+                                  : Eigen::Vector3d::Zero();
   const Eigen::VectorXd g_w = core::weightedProcrustesBackward(source, target, w, fit, g_R, g_t);
   for (Eigen::Index i = 0; i < n; ++i)
     if (w[i] > 0.0) {

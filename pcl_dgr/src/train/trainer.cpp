@@ -162,8 +162,8 @@ Trainer::Item Trainer::augment(const CorrespondenceSet& set, std::uint64_t strea
   return item;
 }
 
-double Trainer::trainStep(const std::vector<const CorrespondenceSet*>& batch, std::uint64_t step_stream, double* bce_sum,
-                          double* reg_sum, int* valid)
+double Trainer::trainStep(const std::vector<const CorrespondenceSet*>& batch, std::uint64_t step_stream,
+                          double* bce_sum, double* reg_sum, int* valid)
 {
   network_->zeroGrad();
   double loss_sum = 0.0;
@@ -182,14 +182,14 @@ double Trainer::trainStep(const std::vector<const CorrespondenceSet*>& batch, st
       logits[i] = f(in.row_of[i], 0);
     std::vector<double> g_bce, g_reg;
     const double bce = binaryCrossEntropy(logits, item.labels, options_.balanced_bce, g_bce);
-    const ProcrustesLoss reg = procrustesLoss(item.source, item.target, logits, item.ground_truth,
-                                              options_.weight_threshold, options_.min_weight_sum,
-                                              options_.translation_weight, g_reg);
+    const ProcrustesLoss reg =
+        procrustesLoss(item.source, item.target, logits, item.ground_truth, options_.weight_threshold,
+                       options_.min_weight_sum, options_.translation_weight, g_reg);
     double loss = options_.bce_weight * bce + (reg.valid ? options_.procrustes_weight * reg.loss : 0.0);
     sparse::FeatureMatrix grad = sparse::FeatureMatrix::Zero(f.rows(), 1);
     for (std::size_t i = 0; i < n; ++i)
-      grad(in.row_of[i], 0) += static_cast<float>(per_item * (options_.bce_weight * g_bce[i] +
-                                                              (reg.valid ? options_.procrustes_weight * g_reg[i] : 0.0)));
+      grad(in.row_of[i], 0) += static_cast<float>(
+          per_item * (options_.bce_weight * g_bce[i] + (reg.valid ? options_.procrustes_weight * g_reg[i] : 0.0)));
     if (!std::isfinite(loss) || !grad.allFinite()) {
       network_->releaseTape();
       continue; // the reference skips non-finite iterations
@@ -231,8 +231,8 @@ EpochReport Trainer::runEpoch(const std::vector<CorrespondenceSet>& validation, 
   for (std::size_t i = order.size(); i > 1; --i)
     std::swap(order[i - 1], order[rng.uniformIndex(i)]);
   const std::size_t bs = static_cast<std::size_t>(options_.batch_size);
-  const int steps = options_.steps_per_epoch > 0 ? options_.steps_per_epoch
-                                                 : static_cast<int>((training_.size() + bs - 1) / bs);
+  const int steps =
+      options_.steps_per_epoch > 0 ? options_.steps_per_epoch : static_cast<int>((training_.size() + bs - 1) / bs);
   double loss = 0.0, bce = 0.0, reg = 0.0;
   int valid = 0, items = 0;
   network_->setTraining(true);
@@ -270,7 +270,8 @@ void Trainer::recalibrateBatchNorm(int count)
     if (item.source.cols() < 3)
       continue;
     network_->setBatchNormMomentum(static_cast<float>(1.0 / (k + 1)));
-    const core::CorrespondenceTensor in = core::buildCorrespondenceTensor(item.source, item.target, options_.voxel_size);
+    const core::CorrespondenceTensor in =
+        core::buildCorrespondenceTensor(item.source, item.target, options_.voxel_size);
     network_->forward(in.tensor, true);
     network_->releaseTape();
   }

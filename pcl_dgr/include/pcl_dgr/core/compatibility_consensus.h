@@ -42,10 +42,10 @@ struct CompatibilityConsensusOptions {
 
 /// @brief Outcome of compatibilityConsensus().
 struct CompatibilityConsensusResult {
-  bool ok = false;               ///< some seed gave a pose with at least three inliers
+  bool ok = false; ///< some seed gave a pose with at least three inliers
   RigidTransform transform;
-  int num_inliers = 0;           ///< correspondences within inlier_threshold under transform
-  double score = 0.0;            ///< sum over the inliers of 1 - r^2 / threshold^2 (see truncatedScore())
+  int num_inliers = 0; ///< correspondences within inlier_threshold under transform
+  double score = 0.0;  ///< sum over the inliers of 1 - r^2 / threshold^2 (see truncatedScore())
   int candidates = 0;
   int seeds = 0;
 };
@@ -67,8 +67,8 @@ double truncatedScore(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& ta
 /// the correspondences, up to `iterations` times while truncatedScore() rises; the pose a
 /// seed's group ends with, and the form a competing pose is compared in.
 RigidTransform refineOnInliers(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                               const RigidTransform& transform, double threshold, int iterations, double* score = nullptr,
-                               int* num_inliers = nullptr);
+                               const RigidTransform& transform, double threshold, int iterations,
+                               double* score = nullptr, int* num_inliers = nullptr);
 
 } // namespace core
 } // namespace pcl_dgr

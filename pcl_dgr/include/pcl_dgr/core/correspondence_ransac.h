@@ -50,15 +50,15 @@ struct RansacOptions {
 
 /// @brief Outcome of correspondence RANSAC.
 struct RansacResult {
-  bool ok = false;                ///< a hypothesis with at least sample_size inliers was found
+  bool ok = false; ///< a hypothesis with at least sample_size inliers was found
   RigidTransform transform;
   int num_inliers = 0;
-  double fitness = 0.0;           ///< inlier fraction over all correspondences
-  double inlier_rmse = 0.0;       ///< RMSE of the inlier residuals (metres)
-  double score = 0.0;             ///< inliers + weight_score x their weight (the inlier count without weights)
+  double fitness = 0.0;     ///< inlier fraction over all correspondences
+  double inlier_rmse = 0.0; ///< RMSE of the inlier residuals (metres)
+  double score = 0.0;       ///< inliers + weight_score x their weight (the inlier count without weights)
   int hypotheses_generated = 0;
-  int hypotheses_scored = 0;      ///< generated minus those pre-rejected
-  std::vector<int> inliers;       ///< indices of the inlier correspondences of the best hypothesis
+  int hypotheses_scored = 0; ///< generated minus those pre-rejected
+  std::vector<int> inliers;  ///< indices of the inlier correspondences of the best hypothesis
 };
 
 /// @brief Robustly fits a rigid transform to correspondences (column i of source <-> column i of
@@ -73,7 +73,7 @@ RansacResult correspondenceRansac(const Eigen::Matrix3Xd& source, const Eigen::M
 struct WeightedConsensusResult {
   bool ok = false;
   RigidTransform transform;
-  double support = 0.0;  ///< sum of the weights of the correspondences within the threshold
+  double support = 0.0; ///< sum of the weights of the correspondences within the threshold
 };
 
 /// @brief The best of `hypotheses` rigid fits to `sample_size` correspondences drawn with

@@ -35,9 +35,9 @@ const char* toString(RegistrationPath path);
 /// @brief When the weights are trusted. Defaults are the reference's (dgr-reference.md 1.7):
 /// phi(w) = w if w >= 0.05 else 0, and the DGR path iff sum phi(w) >= max(200, 0.05 N).
 struct SafeguardPolicy {
-  double weight_threshold = 0.05;     ///< tau: smaller weights are set to zero
-  double min_weight_sum = 200.0;      ///< absolute floor on sum phi(w)
-  double min_weight_fraction = 0.05;  ///< tau_s: floor on sum phi(w) / N
+  double weight_threshold = 0.05;    ///< tau: smaller weights are set to zero
+  double min_weight_sum = 200.0;     ///< absolute floor on sum phi(w)
+  double min_weight_fraction = 0.05; ///< tau_s: floor on sum phi(w) / N
 };
 
 /// @brief Result of a safeguard estimator, whatever implements it.
@@ -45,9 +45,9 @@ struct SafeguardOutcome {
   bool ok = false;
   RigidTransform transform;
   int num_inliers = 0;
-  double fitness = 0.0;     ///< inlier fraction of the correspondences
-  int hypotheses = 0;       ///< hypotheses generated (RANSAC safeguards)
-  std::string method;       ///< e.g. "guided_ransac", "correspondence_ransac", "prerejective"
+  double fitness = 0.0; ///< inlier fraction of the correspondences
+  int hypotheses = 0;   ///< hypotheses generated (RANSAC safeguards)
+  std::string method;   ///< e.g. "guided_ransac", "correspondence_ransac", "prerejective"
   std::string message;
 };
 
@@ -55,23 +55,23 @@ struct SafeguardOutcome {
 struct DgrSolverOptions {
   SafeguardPolicy policy;
   bool use_refinement = true;
-  RefinementOptions refinement;       ///< quantization_size is usually 2 x voxel size
+  RefinementOptions refinement; ///< quantization_size is usually 2 x voxel size
   /// Weighted-consensus hypotheses tried besides the weighted Procrustes fit before refinement
   /// (0: the reference, Procrustes alone). The start of the refinement is whichever gathers the
   /// most weight within `consensus_threshold`; see weightedConsensus().
   int consensus_hypotheses = 100;
-  double consensus_threshold = 0.10;  ///< usually 2 x voxel size
-  bool use_safeguard = true;          ///< false: "DGR without safeguard" (always the DGR path)
+  double consensus_threshold = 0.10; ///< usually 2 x voxel size
+  bool use_safeguard = true;         ///< false: "DGR without safeguard" (always the DGR path)
   /// Verification of the DGR pose (0: the reference, weights alone decide). When fewer than this
   /// fraction of all correspondences lie within the RANSAC threshold under the DGR pose, the
   /// safeguard runs too and the pose with more such inliers wins. Confident weights can be wrong
   /// at low overlap; an inlier count cannot be argued with.
   double verify_inlier_fraction = 0.05;
-  RansacOptions ransac;               ///< the default safeguard's settings
+  RansacOptions ransac; ///< the default safeguard's settings
   /// The default safeguard draws its samples guided by the clipped weights and scores hypotheses by
   /// the weight they gather (RansacOptions::uniform_share, weight_score); false: uniform, the reference.
   bool guided_safeguard = true;
-  int min_safeguard_inliers = 10;     ///< fewer inliers than this: the safeguard failed
+  int min_safeguard_inliers = 10; ///< fewer inliers than this: the safeguard failed
   /// The safeguard's pose is challenged by compatibilityConsensus() on the same correspondences
   /// (guided by the clipped weights when it is); the one with the higher truncatedScore() after
   /// refineOnInliers() wins. At a few percent inliers random samples miss the inliers' group, and
@@ -86,22 +86,23 @@ struct DgrSolution {
   RegistrationPath path = RegistrationPath::None;
   bool converged = false;
   RigidTransform transform;
-  std::vector<float> weights;         ///< phi(w): the weights after clipping (empty without weights)
-  double weight_sum = 0.0;            ///< sum phi(w)
-  int num_valid = 0;                  ///< correspondences with phi(w) > 0
+  std::vector<float> weights; ///< phi(w): the weights after clipping (empty without weights)
+  double weight_sum = 0.0;    ///< sum phi(w)
+  int num_valid = 0;          ///< correspondences with phi(w) > 0
   bool weights_available = false;
   ProcrustesStatus procrustes_status = ProcrustesStatus::Ok;
-  bool consensus_start = false;       ///< refinement started from a consensus hypothesis, not Procrustes
-  bool verified = false;              ///< the DGR pose was weakly supported and checked against the safeguard
-  bool compatibility_won = false;     ///< the safeguard's pose came from compatibilityConsensus()
+  bool consensus_start = false;   ///< refinement started from a consensus hypothesis, not Procrustes
+  bool verified = false;          ///< the DGR pose was weakly supported and checked against the safeguard
+  bool compatibility_won = false; ///< the safeguard's pose came from compatibilityConsensus()
   RefinementResult refinement;
   SafeguardOutcome safeguard;
   StageTimings timings;
-  std::string message;                ///< why the path was taken, or why it failed
+  std::string message; ///< why the path was taken, or why it failed
 };
 
 /// @brief Signature of a safeguard estimator on the correspondences.
-using SafeguardFunction = std::function<SafeguardOutcome(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target)>;
+using SafeguardFunction =
+    std::function<SafeguardOutcome(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target)>;
 
 /// @brief The default safeguard: correspondence RANSAC (the reference's choice), guided by
 /// `weights` when given.

@@ -69,8 +69,7 @@ public:
   /// @param radius_in_voxels inlier radius as a multiple of the pipeline's voxel size
   explicit GroundTruthWeighting(const Eigen::Matrix4d& ground_truth, double radius_in_voxels = 4.0)
       : ground_truth_(ground_truth), radius_in_voxels_(radius_in_voxels)
-  {
-  }
+  {}
   std::string name() const override { return "oracle"; }
   bool computeWeights(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, double voxel_size,
                       std::vector<float>& weights) override
@@ -78,7 +77,8 @@ public:
     const double r2 = std::pow(radius_in_voxels_ * voxel_size, 2);
     weights.resize(static_cast<size_t>(source.cols()));
     for (Eigen::Index i = 0; i < source.cols(); ++i) {
-      const Eigen::Vector3d moved = ground_truth_.topLeftCorner<3, 3>() * source.col(i) + ground_truth_.topRightCorner<3, 1>();
+      const Eigen::Vector3d moved =
+          ground_truth_.topLeftCorner<3, 3>() * source.col(i) + ground_truth_.topRightCorner<3, 1>();
       weights[static_cast<size_t>(i)] = (moved - target.col(i)).squaredNorm() < r2 ? 1.0f : 0.0f;
     }
     return true;

@@ -66,8 +66,8 @@ public:
 private:
   static constexpr std::uint32_t kNoBlock = 0xffffffffu;
   struct BlockSlot {
-    Cell block;                        ///< cell / 4, rounded down
-    std::uint32_t offsets = kNoBlock;  ///< first of the block's 65 entries in block_offsets_
+    Cell block;                       ///< cell / 4, rounded down
+    std::uint32_t offsets = kNoBlock; ///< first of the block's 65 entries in block_offsets_
   };
   static std::uint64_t hash(const Cell& c);
   Range find(const Cell& c) const;
@@ -89,11 +89,11 @@ private:
   std::vector<std::uint32_t> offsets_;
   // Blocks otherwise: cell (x, y, z) of a block has the points [block_offsets_[o + l], block_offsets_[o + l + 1])
   // with l = ((z & 3) * 4 + (y & 3)) * 4 + (x & 3).
-  std::vector<BlockSlot> blocks_;      ///< power-of-two open-addressing table
+  std::vector<BlockSlot> blocks_; ///< power-of-two open-addressing table
   std::vector<std::uint32_t> block_offsets_;
   std::uint64_t mask_ = 0;
-  std::vector<Eigen::Vector3d> points_; ///< grouped by cell, in input order within a cell
-  std::vector<int> indices_;            ///< input index of each stored point
+  std::vector<Eigen::Vector3d> points_;  ///< grouped by cell, in input order within a cell
+  std::vector<int> indices_;             ///< input index of each stored point
   std::vector<std::uint32_t> stored_at_; ///< position in points_ of each input point (non-finite: none)
 };
 

@@ -18,8 +18,7 @@ class CounterRng {
 public:
   CounterRng(std::uint64_t seed, std::uint64_t counter)
       : state_(splitMix64(seed ^ splitMix64(counter + 0x632BE59BD9B4E019ull)))
-  {
-  }
+  {}
 
   /// @brief Next raw 64-bit value.
   std::uint64_t next()

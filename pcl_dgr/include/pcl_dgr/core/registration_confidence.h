@@ -21,15 +21,15 @@ namespace core {
 struct ConfidenceFeatures {
   static constexpr int kCount = 8;
 
-  double inlier_ratio = 0.0;        ///< correspondences within the inlier threshold under the pose
-  double log_inliers = 0.0;         ///< log(1 + their number)
-  double fitness = 0.0;             ///< voxels of the source with a target voxel within the threshold
+  double inlier_ratio = 0.0;          ///< correspondences within the inlier threshold under the pose
+  double log_inliers = 0.0;           ///< log(1 + their number)
+  double fitness = 0.0;               ///< voxels of the source with a target voxel within the threshold
   double weighted_inlier_ratio = 0.0; ///< their share of the summed weights (inlier_ratio without weights)
-  double log_weight_sum = 0.0;      ///< log(1 + sum of the clipped weights) (0 without weights)
-  double constraint = 0.0;          ///< smallest eigenvalue of the normalised point-to-plane information
-                                    ///< of the overlap: 0 when the overlap leaves a direction free (planes)
-  double inlier_rmse = 1.0;         ///< RMSE of the overlap's distances / threshold
-  double safeguard_path = 0.0;      ///< 1 when the safeguard produced the pose
+  double log_weight_sum = 0.0;        ///< log(1 + sum of the clipped weights) (0 without weights)
+  double constraint = 0.0;            ///< smallest eigenvalue of the normalised point-to-plane information
+                                      ///< of the overlap: 0 when the overlap leaves a direction free (planes)
+  double inlier_rmse = 1.0;           ///< RMSE of the overlap's distances / threshold
+  double safeguard_path = 0.0;        ///< 1 when the safeguard produced the pose
 
   /// @brief The model's inputs, in the order of names(): the fields, with `constraint` as its log.
   /// The constraint spans orders of magnitude (1e-3 when a near-symmetric object turns almost
@@ -62,7 +62,8 @@ struct ConfidenceModel {
 /// @param corr_source, corr_target the putative correspondences' points (source in its own frame)
 /// @param weights clipped weights per correspondence (empty without a weighting stage)
 /// @param threshold inlier threshold (metres)
-ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxels, const Eigen::Matrix3Xd& target_voxels,
+ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxels,
+                                             const Eigen::Matrix3Xd& target_voxels,
                                              const std::vector<Eigen::Vector3f>& target_normals,
                                              const Eigen::Matrix3Xd& corr_source, const Eigen::Matrix3Xd& corr_target,
                                              const std::vector<float>& weights, const RigidTransform& pose,

@@ -46,8 +46,8 @@ struct RefinementOptions {
 
 /// @brief Outcome of a refinement.
 struct RefinementResult {
-  bool ok = false;              ///< false when the input was unusable; then transform = initial
-  std::string message;          ///< why it was not ok
+  bool ok = false;     ///< false when the input was unusable; then transform = initial
+  std::string message; ///< why it was not ok
   RigidTransform transform;
   int iterations = 0;
   double initial_loss = 0.0;

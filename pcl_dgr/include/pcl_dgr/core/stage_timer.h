@@ -52,8 +52,7 @@ class ScopedStageTimer {
 public:
   ScopedStageTimer(StageTimings& timings, std::string name)
       : timings_(&timings), name_(std::move(name)), start_(std::chrono::steady_clock::now())
-  {
-  }
+  {}
   ~ScopedStageTimer() { stop(); }
   ScopedStageTimer(const ScopedStageTimer&) = delete;
   ScopedStageTimer& operator=(const ScopedStageTimer&) = delete;

@@ -13,12 +13,12 @@ namespace core {
 
 /// @brief Why a weighted Procrustes problem could or could not be solved.
 enum class ProcrustesStatus {
-  Ok,               ///< A unique rigid transform was found.
-  SizeMismatch,     ///< Source, target and weights differ in length.
-  NonFinite,        ///< A point or a weight is NaN or infinite.
-  NegativeWeight,   ///< A weight is negative; weights must be >= 0.
-  TooFewPoints,     ///< Fewer than three correspondences carry a positive weight.
-  Degenerate        ///< The weighted points are collinear (or coincide): the rotation is not unique.
+  Ok,             ///< A unique rigid transform was found.
+  SizeMismatch,   ///< Source, target and weights differ in length.
+  NonFinite,      ///< A point or a weight is NaN or infinite.
+  NegativeWeight, ///< A weight is negative; weights must be >= 0.
+  TooFewPoints,   ///< Fewer than three correspondences carry a positive weight.
+  Degenerate      ///< The weighted points are collinear (or coincide): the rotation is not unique.
 };
 
 /// @brief Human-readable name of a status, for error messages.

@@ -46,9 +46,9 @@ struct FrontEndOptions {
   {
     std::ostringstream s;
     s.precision(9);
-    s << "voxel=" << voxel_size << " normal_radius=" << normal_radius_factor << " feature_radius="
-      << feature_radius_factor << " downsample=" << downsample << " orientation=" << toString(orientation)
-      << " input_normals=" << use_input_normals << " mutual=" << mutual;
+    s << "voxel=" << voxel_size << " normal_radius=" << normal_radius_factor
+      << " feature_radius=" << feature_radius_factor << " downsample=" << downsample
+      << " orientation=" << toString(orientation) << " input_normals=" << use_input_normals << " mutual=" << mutual;
     // Only when changed, so that caches stamped before these settings existed stay valid.
     if (match_search != MatchSearch::Auto || match_approximate_eps != 2.0f)
       s << " match_search=" << static_cast<int>(match_search) << " match_eps=" << match_approximate_eps;
@@ -67,8 +67,8 @@ struct FrontEndOptions {
 /// @brief One cloud after the front end.
 template <typename PointT>
 struct FrontEndCloud {
-  pcl::Indices kept;                                 ///< input indices of the voxel points
-  typename pcl::PointCloud<PointT>::Ptr voxels;      ///< the kept points
+  pcl::Indices kept;                            ///< input indices of the voxel points
+  typename pcl::PointCloud<PointT>::Ptr voxels; ///< the kept points
   pcl::PointCloud<pcl::FPFHSignature33>::Ptr features;
   FeatureMatrix descriptors;
   std::vector<char> valid;
@@ -80,7 +80,8 @@ pcl::Indices finiteIndices(const pcl::PointCloud<PointT>& cloud);
 
 /// @brief Voxelises (or keeps the finite points) and describes a cloud.
 template <typename PointT>
-FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::ConstPtr& cloud, const FrontEndOptions& options);
+FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
+                                   const FrontEndOptions& options);
 
 } // namespace frontend
 } // namespace pcl_dgr

@@ -49,8 +49,8 @@ struct DGRMultiwayParameters {
   /// certain edges (never pruned), as odometry in Open3D's reconstruction system. Off by default:
   /// then every registration may be pruned.
   bool certain_sequence_neighbours = false;
-  int threads = 0;          ///< 0: the OpenMP default; pairs are registered in parallel
-  std::uint64_t seed = 0;   ///< each pair's RANSAC seed is derived from it and the pair
+  int threads = 0;        ///< 0: the OpenMP default; pairs are registered in parallel
+  std::uint64_t seed = 0; ///< each pair's RANSAC seed is derived from it and the pair
 };
 
 /// @brief One pair: what its registration found and what the optimiser did with it.
@@ -58,24 +58,24 @@ struct MultiwayEdge {
   int i = 0; ///< target fragment
   int j = 0; ///< source fragment: transformation maps j into i (p_i = T p_j)
   Eigen::Matrix4d transformation = Eigen::Matrix4d::Identity();
-  bool odometry = false;       ///< given by the caller (addOdometryEdge), not registered
-  bool registered = false;     ///< the pairwise registration ran
-  bool converged = false;      ///< the pairwise registration's verdict (confidence >= its threshold)
+  bool odometry = false;   ///< given by the caller (addOdometryEdge), not registered
+  bool registered = false; ///< the pairwise registration ran
+  bool converged = false;  ///< the pairwise registration's verdict (confidence >= its threshold)
   double confidence = 0.0;
   pcl_dgr::core::RegistrationPath path = pcl_dgr::core::RegistrationPath::None;
-  int correspondences = 0;     ///< of the information matrix
-  bool in_graph = false;       ///< entered the pose graph
-  bool kept = false;           ///< in the graph and not pruned by the optimiser
-  double line_process = 0.0;   ///< optimiser's weight in [0, 1] (1 for certain edges)
-  double seconds = 0.0;        ///< wall time of the pairwise registration
-  std::string message;         ///< the registration's message, or why the edge is not in the graph
+  int correspondences = 0;   ///< of the information matrix
+  bool in_graph = false;     ///< entered the pose graph
+  bool kept = false;         ///< in the graph and not pruned by the optimiser
+  double line_process = 0.0; ///< optimiser's weight in [0, 1] (1 for certain edges)
+  double seconds = 0.0;      ///< wall time of the pairwise registration
+  std::string message;       ///< the registration's message, or why the edge is not in the graph
 };
 
 /// @brief What compute() did.
 struct DGRMultiwayResult {
-  bool success = false;        ///< every fragment placed
+  bool success = false; ///< every fragment placed
   std::string message;
-  std::vector<char> placed;    ///< per fragment: connected to fragment 0 through kept edges
+  std::vector<char> placed; ///< per fragment: connected to fragment 0 through kept edges
   int pairs_registered = 0, edges_in_graph = 0, edges_pruned = 0;
   pcl_dgr::multiway::PoseGraphSummary graph;
   double seconds_features = 0, seconds_pairs = 0, seconds_graph = 0, seconds_total = 0;

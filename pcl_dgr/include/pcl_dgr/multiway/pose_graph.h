@@ -26,10 +26,10 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
 /// @brief One relative-pose measurement between two fragments.
 struct PoseGraphEdge {
-  int i = 0; ///< the fragment the measurement maps into
-  int j = 0; ///< the fragment it maps from
+  int i = 0;                                               ///< the fragment the measurement maps into
+  int j = 0;                                               ///< the fragment it maps from
   Eigen::Matrix4d transform = Eigen::Matrix4d::Identity(); ///< T_ij: p_i = T_ij p_j
-  Matrix6d information = Matrix6d::Identity();              ///< sum of G^T G over correspondences
+  Matrix6d information = Matrix6d::Identity();             ///< sum of G^T G over correspondences
   /// Loop closures and other registrations that may be wrong get a line process; edges the
   /// caller vouches for (odometry from a tracker) are plain least squares and never pruned.
   bool uncertain = true;
@@ -67,9 +67,9 @@ struct PoseGraphOptions {
   /// and 0.045 vs 0.38 m on the two rooms where they differ).
   bool graduated_non_convexity = false;
   double gnc_factor = 1.4;
-  int reference_node = 0;     ///< held fixed; the other poses are expressed in its frame
-  int max_iterations = 100;   ///< Ceres iterations per solve
-  int threads = 1;            ///< Ceres threads
+  int reference_node = 0;   ///< held fixed; the other poses are expressed in its frame
+  int max_iterations = 100; ///< Ceres iterations per solve
+  int threads = 1;          ///< Ceres threads
 };
 
 /// @brief What the optimisation did.
@@ -77,10 +77,10 @@ struct PoseGraphSummary {
   bool success = false;
   std::string message;
   int pruned_edges = 0;
-  int solves = 0;                ///< Ceres solves (GNC steps + the final one)
-  double initial_cost = 0.0;     ///< of the first solve
-  double final_cost = 0.0;       ///< of the last solve
-  std::vector<char> connected;   ///< per node: reachable from the reference through kept edges
+  int solves = 0;              ///< Ceres solves (GNC steps + the final one)
+  double initial_cost = 0.0;   ///< of the first solve
+  double final_cost = 0.0;     ///< of the last solve
+  std::vector<char> connected; ///< per node: reachable from the reference through kept edges
   double seconds = 0.0;
 };
 

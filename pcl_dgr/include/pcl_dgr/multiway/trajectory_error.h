@@ -15,10 +15,10 @@ namespace multiway {
 
 /// @brief Absolute trajectory error of the positions t_k of the poses.
 struct AbsoluteTrajectoryError {
-  double rmse = 0.0;   ///< metres, after the best rigid alignment (no scale)
+  double rmse = 0.0; ///< metres, after the best rigid alignment (no scale)
   double mean = 0.0;
   double max = 0.0;
-  std::vector<double> per_pose; ///< metres, in the order of the poses
+  std::vector<double> per_pose;                            ///< metres, in the order of the poses
   Eigen::Matrix4d alignment = Eigen::Matrix4d::Identity(); ///< maps the estimates onto the truth
 };
 

@@ -45,13 +45,13 @@ struct DGRParameters {
   bool downsample = true;
 
   // Front end
-  double normal_radius_factor = 2.0;   ///< normals radius = factor x voxel (0.10 m indoors)
-  double feature_radius_factor = 5.0;  ///< FPFH radius = factor x voxel (0.25 m indoors)
+  double normal_radius_factor = 2.0;  ///< normals radius = factor x voxel (0.10 m indoors)
+  double feature_radius_factor = 5.0; ///< FPFH radius = factor x voxel (0.25 m indoors)
   /// How normal signs are decided for FPFH; the default does not depend on the frame of the clouds.
   frontend::NormalOrientation normal_orientation = frontend::NormalOrientation::Neighbourhood;
   /// Use the normals of point types that have them (as given) instead of estimating them.
   bool use_input_normals = false;
-  bool mutual_filter = false;          ///< reference: one-directional nearest neighbour
+  bool mutual_filter = false; ///< reference: one-directional nearest neighbour
   /// Exact brute force up to 9e8 source x target descriptors, FLANN's k-d tree with an error
   /// bound above (Auto); or one of them always ("brute_force", "kdtree" exact, "approximate_kdtree").
   frontend::MatchSearch match_search = frontend::MatchSearch::Auto;
@@ -112,38 +112,39 @@ struct DGRParameters {
   int min_support_voxels = 100;
 
   // Correspondence RANSAC safeguard
-  double ransac_threshold_factor = 2.0;  ///< inlier threshold = factor x voxel (reference: 2)
-  int ransac_max_hypotheses = 80000;     ///< reference: exactly 80 000
+  double ransac_threshold_factor = 2.0; ///< inlier threshold = factor x voxel (reference: 2)
+  int ransac_max_hypotheses = 80000;    ///< reference: exactly 80 000
   int ransac_sample_size = 4;
   double ransac_edge_length_similarity = 0.0;
-  double ransac_confidence = 1.0;        ///< uniform safeguard: 1 = all hypotheses (the reference)
+  double ransac_confidence = 1.0; ///< uniform safeguard: 1 = all hypotheses (the reference)
   bool ransac_refine_on_inliers = false;
 
   // Guided RANSAC safeguard (the threshold and the hypothesis cap are the ones above)
-  int guided_sample_size = 3;            ///< minimal samples: the weighted draws are inliers far more often
-  double guided_confidence = 0.999;      ///< stop once a better pose is this unlikely to be missed
-  double guided_uniform_share = 0.25;    ///< share of uniformly drawn samples
-  double guided_weight_score = 1.0;      ///< score = inliers + this x their summed weight
+  int guided_sample_size = 3;         ///< minimal samples: the weighted draws are inliers far more often
+  double guided_confidence = 0.999;   ///< stop once a better pose is this unlikely to be missed
+  double guided_uniform_share = 0.25; ///< share of uniformly drawn samples
+  double guided_weight_score = 1.0;   ///< score = inliers + this x their summed weight
   int guided_min_hypotheses = 1000;
   /// Compatibility consensus challenges the safeguard's pose (core::DgrSolverOptions::compatibility_consensus;
   /// off by default, see there).
   bool compatibility_consensus = false;
-  int compatibility_candidates = 1000;  ///< correspondences in the compatibility graph (cost quadratic)
+  int compatibility_candidates = 1000; ///< correspondences in the compatibility graph (cost quadratic)
   int compatibility_seeds = 100;
   int compatibility_group_size = 30;
-  double compatibility_tolerance_factor = 1.0; ///< x voxel (0: the inlier threshold); looser lets chance pairs drown the inliers
+  double compatibility_tolerance_factor =
+      1.0; ///< x voxel (0: the inlier threshold); looser lets chance pairs drown the inliers
 
   // DGR path
   /// Weighted-consensus hypotheses beside the weighted Procrustes fit (0: the reference).
   int consensus_hypotheses = 100;
   bool use_refinement = true;
-  double refinement_quantization_factor = 2.0;  ///< q = factor x voxel (reference: 2)
-  core::RefinementOptions refinement;           ///< quantization_size is overwritten from the factor
+  double refinement_quantization_factor = 2.0; ///< q = factor x voxel (reference: 2)
+  core::RefinementOptions refinement;          ///< quantization_size is overwritten from the factor
 
   // Final ICP, on as in the reference: without it the recall on the redkitchen pairs with random
   // rotations drops from 100 % to 88.9 % (docs/design_decisions.md).
   bool use_icp = true;
-  double icp_distance_factor = 2.0;  ///< max correspondence distance = factor x voxel
+  double icp_distance_factor = 2.0; ///< max correspondence distance = factor x voxel
   int icp_max_iterations = 30;
   /// coarse_to_fine's ICP levels also stop once an iteration moves no point by more than this x
   /// the level's voxel: point-to-point ICP on a fine scan creeps on by tens of micrometres per
@@ -176,7 +177,10 @@ struct DGRParameters {
   static DGRParameters preset(const std::string& name);
 
   /// @brief The inlier threshold in metres at `voxel` (inlier_threshold, or the factor x voxel).
-  double inlierThreshold(double voxel) const { return inlier_threshold > 0.0 ? inlier_threshold : ransac_threshold_factor * voxel; }
+  double inlierThreshold(double voxel) const
+  {
+    return inlier_threshold > 0.0 ? inlier_threshold : ransac_threshold_factor * voxel;
+  }
   /// @brief Points per hypothesis of the safeguard that safeguard_method selects.
   int safeguardSampleSize() const;
 

@@ -210,7 +210,7 @@ protected:
   struct InlierQuery {
     PointCloudSourceConstPtr source;
     PointCloudTargetConstPtr target;
-    pcl::Indices subset;  ///< empty: every source point
+    pcl::Indices subset; ///< empty: every source point
     bool use_subset = false;
     Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
     double threshold = 0.0;
@@ -237,8 +237,10 @@ public:
 #else
 extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZ, pcl::PointXYZ, pcl::FPFHSignature33>;
 extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZI, pcl::PointXYZI, pcl::FPFHSignature33>;
-extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZRGB, pcl::PointXYZRGB, pcl::FPFHSignature33>;
-extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION
+    pcl::DGRRegistration<pcl::PointXYZRGB, pcl::PointXYZRGB, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION
+    pcl::DGRRegistration<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33>;
 #endif
 
 PCL_DGR_API_END

@@ -21,11 +21,11 @@ struct DGRResult {
   bool converged = false;
   core::RegistrationPath path = core::RegistrationPath::None;
   Eigen::Matrix4d transformation = Eigen::Matrix4d::Identity(); ///< p_target = T p_source
-  std::string message;       ///< why this path, or what failed
+  std::string message;                                          ///< why this path, or what failed
 
   /// The working voxel: DGRParameters::voxel_size, or the one read off the clouds when it is 0.
   double voxel_size = 0.0;
-  std::size_t num_source_points = 0;  ///< after voxel downsampling at the working voxel
+  std::size_t num_source_points = 0; ///< after voxel downsampling at the working voxel
   std::size_t num_target_points = 0;
   /// Voxel size at which the pose was found and the correspondences, inliers, fitness and
   /// confidence are measured: voxel_size, or the network's own for finer voxels (coarse_to_fine).
@@ -39,15 +39,15 @@ struct DGRResult {
   /// Putative correspondences; index_query/index_match are indices into the *input* clouds and
   /// `weight` holds phi(w) (0 when no weighting ran).
   pcl::Correspondences correspondences;
-  std::vector<float> weights;         ///< phi(w) per correspondence (empty without weights)
-  std::string weighting;              ///< name of the weighting stage
+  std::vector<float> weights; ///< phi(w) per correspondence (empty without weights)
+  std::string weighting;      ///< name of the weighting stage
   double weight_sum = 0.0;
   int num_valid_weights = 0;
 
-  std::string safeguard_method;       ///< set when the safeguard ran
+  std::string safeguard_method; ///< set when the safeguard ran
   int safeguard_inliers = 0;
   int refinement_iterations = 0;
-  int icp_iterations = 0;             ///< over every ICP level (coarse_to_fine: the global one and the fine ones)
+  int icp_iterations = 0; ///< over every ICP level (coarse_to_fine: the global one and the fine ones)
   bool icp_converged = false;
 
   /// Correspondences within the RANSAC threshold after the final pose (hasConverged() needs
@@ -64,7 +64,7 @@ struct DGRResult {
   double confidence = 0.0;
   core::ConfidenceFeatures confidence_features;
 
-  core::StageTimings timings;         ///< seconds per stage, in execution order
+  core::StageTimings timings; ///< seconds per stage, in execution order
 };
 
 } // namespace pcl_dgr

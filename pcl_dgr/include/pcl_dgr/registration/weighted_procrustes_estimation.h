@@ -46,8 +46,7 @@ public:
   WeightedProcrustesEstimation(const WeightedProcrustesEstimation& other)
       : weights_(other.weights_), use_correspondence_weights_(other.use_correspondence_weights_),
         last_status_(other.last_status_.load())
-  {
-  }
+  {}
   WeightedProcrustesEstimation& operator=(const WeightedProcrustesEstimation& other)
   {
     weights_ = other.weights_;

@@ -12,8 +12,7 @@ namespace pcl_dgr {
 namespace sparse {
 
 /// @brief What BasicBlock::backward() needs.
-struct BasicBlockCache
-{
+struct BasicBlockCache {
   ConvolutionCache conv1, conv2;
   BatchNormCache norm1, norm2;
   FeatureMatrix output;
@@ -21,8 +20,7 @@ struct BasicBlockCache
 
 /// @brief FCGF/DGR BasicBlock (model/residual_block.py): inplanes == planes, stride 1, no
 /// downsample branch, bias-free convolutions. Names "<name>.conv1", "<name>.norm1", ...
-class BasicBlock
-{
+class BasicBlock {
 public:
   /// @brief Block at coordinate dimension @p dimension with @p channels channels and kernel @p kernel_size.
   BasicBlock(const std::string& name, int dimension, int channels, int kernel_size, float bn_eps, float bn_momentum,

@@ -13,11 +13,10 @@ namespace pcl_dgr {
 namespace sparse {
 
 /// @brief What backward() needs from forward().
-struct BatchNormCache
-{
-  FeatureMatrix x_hat;         ///< normalised input (training mode)
-  std::vector<float> inv_std;  ///< 1 / sqrt(var + eps) per channel (batch or running)
-  bool training = false;       ///< which statistics were used
+struct BatchNormCache {
+  FeatureMatrix x_hat;        ///< normalised input (training mode)
+  std::vector<float> inv_std; ///< 1 / sqrt(var + eps) per channel (batch or running)
+  bool training = false;      ///< which statistics were used
 };
 
 /// @brief Batch normalisation layer with affine weight/bias and running statistics.
@@ -25,8 +24,7 @@ struct BatchNormCache
 /// Training: batch mean and biased variance normalise; running = (1 - m) running + m batch with the
 /// unbiased variance (PyTorch convention; for a single row the biased one). Eval: running statistics.
 /// State-dict names "<name>.bn.weight|bias|running_mean|running_var" (ME naming).
-class BatchNorm
-{
+class BatchNorm {
 public:
   /// @brief @p name is the module name, e.g. "norm1" or "block1.norm2".
   BatchNorm(const std::string& name, int channels, float eps = 1e-5f, float momentum = 0.05f, bool allocate = true);

@@ -15,8 +15,7 @@ namespace pcl_dgr {
 namespace sparse {
 
 /// @brief Shape of a convolution layer.
-struct ConvolutionSpec
-{
+struct ConvolutionSpec {
   int dimension = 3;       ///< coordinate dimension D
   int in_channels = 1;     ///< Cin
   int out_channels = 1;    ///< Cout
@@ -27,8 +26,7 @@ struct ConvolutionSpec
 };
 
 /// @brief What backward() needs from forward(): the layer input (shares its features, no copy).
-struct ConvolutionCache
-{
+struct ConvolutionCache {
   SparseTensor input;
 };
 
@@ -55,8 +53,7 @@ void sparseConvolutionWeightGrad(const PairList& pairs, const FeatureMatrix& X, 
 /// input tensor stride, axis 0 fastest in k). A strided convolution outputs floor(c / s_out) * s_out;
 /// a transposed one writes onto the existing set at the finer stride, using the transpose of the
 /// strided map between the two sets.
-class Convolution
-{
+class Convolution {
 public:
   /// @brief A layer named @p name (state-dict prefix, e.g. "block1.conv1"); weights zero until set.
   Convolution(const std::string& name, const ConvolutionSpec& spec, bool allocate = true);

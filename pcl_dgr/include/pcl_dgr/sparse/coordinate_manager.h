@@ -25,16 +25,14 @@ namespace sparse {
 /// transposed counterpart, share one map. Not thread-safe: use one manager per thread.
 /// @brief A kernel map a layer will ask for: the arguments of CoordinateManager::kernelMap(), and
 /// whether the layer reads it by input row (a transposed convolution).
-struct KernelMapRequest
-{
+struct KernelMapRequest {
   int in_stride = 1;
   int out_stride = 1;
   int kernel_size = 3;
   bool by_input = false;
 };
 
-class CoordinateManager
-{
+class CoordinateManager {
 public:
   /// @brief An empty manager for coordinates of dimension @p dimension (1..6).
   explicit CoordinateManager(int dimension);

@@ -18,16 +18,15 @@ namespace sparse {
 ///
 /// Rows keep the order of first occurrence of the coordinates they were built from (ME keeps input
 /// order for unique input coordinates; DGR relies on row r <-> correspondence r). Immutable once built.
-class CoordinateSet
-{
+class CoordinateSet {
 public:
   /// @brief Builds a set from @p n coordinates (row-major n x @p dimension), keeping the first
   /// occurrence of each coordinate, in input order.
   /// @param inverse if not null, receives for every input row the row of the set holding it.
   /// @throws std::invalid_argument for a bad dimension, stride or a coordinate beyond
   /// +-kMaxAbsCoordinate.
-  static std::shared_ptr<const CoordinateSet> build(int dimension, int tensor_stride, const int32_t* coords,
-                                                    int64_t n, std::vector<int32_t>* inverse = nullptr);
+  static std::shared_ptr<const CoordinateSet> build(int dimension, int tensor_stride, const int32_t* coords, int64_t n,
+                                                    std::vector<int32_t>* inverse = nullptr);
 
   /// @brief Coordinate dimension D.
   int dimension() const { return dimension_; }

@@ -16,8 +16,7 @@ namespace pcl_dgr {
 namespace sparse {
 
 /// @brief Instruction-set path of the kernels.
-enum class KernelIsa
-{
+enum class KernelIsa {
   Generic, ///< portable C++ (SSE2 on x86-64)
   Avx2Fma, ///< AVX2 + FMA
   Avx512   ///< AVX-512F (selected when the CPU supports it)
@@ -37,8 +36,8 @@ const char* kernelIsaName();
 /// W is cin x cout row-major. A null @p src or @p dst means the identity (row p). Each output row
 /// is accumulated in the same order (channel 0..cin-1) whatever n and the row position are, so
 /// results do not depend on how the rows are split between threads.
-void gatherGemmScatter(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx,
-                       const float* W, int cin, int cout, float* Y, int64_t ldy);
+void gatherGemmScatter(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx, const float* W,
+                       int cin, int cout, float* Y, int64_t ldy);
 
 /// @brief dW += sum_p X[src[p], :]^T * G[dst[p], :] (dW is cin x cout row-major), p in order.
 void weightGradAccumulate(int64_t n, const int32_t* src, const int32_t* dst, const float* X, int64_t ldx,

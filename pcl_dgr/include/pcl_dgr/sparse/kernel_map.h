@@ -27,8 +27,7 @@ void kernelOffsetFromIndex(int64_t index, int dimension, int kernel_size, int* o
 /// @brief Pairs grouped by kernel offset: for offset k the pairs are [begin[k], begin[k+1]),
 /// sorted by @ref dst ascending (each dst appears at most once per offset, which makes the
 /// per-offset scatter race-free when threads own disjoint dst ranges).
-struct PairList
-{
+struct PairList {
   std::vector<int64_t> begin; ///< kernel volume + 1 entries
   std::vector<int32_t> src;   ///< row read (gathered)
   std::vector<int32_t> dst;   ///< row written (scattered)
@@ -48,8 +47,7 @@ struct PairList
 /// In 6D, inliers lie on a 3-D surface, so most of the 729 offsets of a 3^6 kernel are empty; probing
 /// only the k^m sub-space cells and filtering the remaining axes costs k^m probes plus a scan of
 /// the few rows found, instead of k^D hash probes per point.
-class SubspaceIndex
-{
+class SubspaceIndex {
 public:
   /// @brief Indexes @p set on its first @p subspace_dims axes (1..D).
   SubspaceIndex(const CoordinateSet& set, int subspace_dims);
@@ -102,8 +100,7 @@ private:
 
 /// @brief Kernel map between an input and an output coordinate set for one hypercube kernel:
 /// for offset k, pair (i, u) means input row i sits at output coordinate u + o_k * region_stride.
-class KernelMap
-{
+class KernelMap {
 public:
   /// @brief Takes ownership of pairs grouped by offset and sorted by output row.
   KernelMap(int64_t num_inputs, int64_t num_outputs, PairList by_output);
@@ -118,8 +115,8 @@ public:
   /// output row), so the result does not depend on the number of threads.
   /// @param in_index, out_index the SubspaceIndex of @p in and @p out (same subspace dimension).
   static std::unique_ptr<KernelMap> build(const CoordinateSet& in, const SubspaceIndex& in_index,
-                                          const CoordinateSet& out, const SubspaceIndex& out_index,
-                                          int kernel_size, int region_stride);
+                                          const CoordinateSet& out, const SubspaceIndex& out_index, int kernel_size,
+                                          int region_stride);
 
   /// @brief Reference construction: for every output point, k^m sub-space probes, then filtering of
   /// the remaining axes. Same result as build(); kept for tests and comparisons.

@@ -28,31 +28,28 @@ namespace pcl_dgr {
 namespace sparse {
 
 /// @brief Any problem with a model file: unreadable, truncated, corrupt, wrong version or architecture.
-class ModelFileError : public std::runtime_error
-{
+class ModelFileError : public std::runtime_error {
 public:
   using std::runtime_error::runtime_error;
 };
 
 /// @brief What a model file says about the network besides its weights.
-struct ModelMetadata
-{
-  ResUNetConfig architecture;                                  ///< network architecture
-  std::string input_feature_type = "ones";                     ///< e.g. "ones" (DGR's inlier_feature_type)
-  double voxel_size = 0.05;                                    ///< voxel size in metres the model was trained at
-  std::vector<std::pair<std::string, std::string>> training;   ///< free-form training metadata, in order
+struct ModelMetadata {
+  ResUNetConfig architecture;                                ///< network architecture
+  std::string input_feature_type = "ones";                   ///< e.g. "ones" (DGR's inlier_feature_type)
+  double voxel_size = 0.05;                                  ///< voxel size in metres the model was trained at
+  std::vector<std::pair<std::string, std::string>> training; ///< free-form training metadata, in order
 
   /// @brief Value of training key @p key, or @p fallback.
   std::string trainingValue(const std::string& key, const std::string& fallback = "") const;
 };
 
 /// @brief Options of ModelFile::load().
-struct LoadOptions
-{
-  bool verify_checksums = true;                    ///< verify the per-tensor checksums (reads all weights)
-  bool use_mmap = true;                            ///< map the file (weights stay file-backed) or read it
+struct LoadOptions {
+  bool verify_checksums = true;                       ///< verify the per-tensor checksums (reads all weights)
+  bool use_mmap = true;                               ///< map the file (weights stay file-backed) or read it
   std::optional<ResUNetConfig> expected_architecture; ///< if set, a different architecture is an error
-  int expected_dimension = 0;                      ///< if > 0, a different D is an error
+  int expected_dimension = 0;                         ///< if > 0, a different D is an error
   /// loadFromMemory only: the buffer stays valid and unchanged for as long as any network loaded
   /// from it (static data such as the model embedded in the library), so the weights are used in
   /// place instead of being copied (14 MB of fresh memory less for the default model).
@@ -60,8 +57,7 @@ struct LoadOptions
 };
 
 /// @brief A loaded model: metadata and network (whose weights may live in the mapped file).
-class ModelFile
-{
+class ModelFile {
 public:
   /// @brief Format version written and read by this build.
   static constexpr uint32_t kFormatVersion = 1;

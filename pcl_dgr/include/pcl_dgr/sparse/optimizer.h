@@ -17,8 +17,7 @@ namespace pcl_dgr {
 namespace sparse {
 
 /// @brief Base class: a list of parameters, a learning rate and per-parameter state buffers.
-class Optimizer
-{
+class Optimizer {
 public:
   /// @brief Optimises @p params (their gradients are read at step()).
   explicit Optimizer(std::vector<Parameter*> params, double lr);
@@ -55,8 +54,7 @@ protected:
 
 /// @brief torch.optim.SGD: g = grad + wd * p; buf = momentum * buf + (1 - dampening) * g (buf = g at
 /// the first step); p -= lr * (nesterov ? g + momentum * buf : buf).
-class SGD : public Optimizer
-{
+class SGD : public Optimizer {
 public:
   /// @brief DGR trains with lr 0.1, momentum 0.8, weight decay 1e-4.
   SGD(std::vector<Parameter*> params, double lr, double momentum = 0.0, double weight_decay = 0.0,
@@ -71,8 +69,7 @@ private:
 };
 
 /// @brief torch.optim.Adam (L2 weight decay added to the gradient, bias-corrected moments).
-class Adam : public Optimizer
-{
+class Adam : public Optimizer {
 public:
   /// @brief Adam with @p betas = (beta1, beta2) and @p eps.
   Adam(std::vector<Parameter*> params, double lr = 1e-3, std::pair<double, double> betas = {0.9, 0.999},

@@ -19,8 +19,7 @@ namespace sparse {
 /// The values either live in the parameter's own storage or in external memory (a memory-mapped
 /// model file, kept alive by @ref bindExternal's owner) so that a 0.9 GB model is not copied into
 /// anonymous memory. The gradient is allocated lazily: inference never pays for it.
-class Parameter
-{
+class Parameter {
 public:
   /// @brief Creates a parameter with the given ME state-dict name and shape.
   /// @param allocate false leaves the values unallocated until bound or @ref allocate is called.

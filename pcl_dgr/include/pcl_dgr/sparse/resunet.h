@@ -23,8 +23,7 @@ namespace sparse {
 /// BasicBlock, then concatenation [decoder | encoder skip of level l-1]. Head: 1x1 conv1_tr -> ReLU
 /// -> 1x1 final with bias -> optional row normalisation (FCGF). The ReLUs the reference applies after
 /// each block are no-ops (the block ends with ReLU) and are omitted.
-struct ResUNetConfig
-{
+struct ResUNetConfig {
   std::string name = "custom";       ///< preset name, informative ("ResUNetBN2C", "compact", ...)
   int dimension = 6;                 ///< D (6 for the inlier network, 3 for FCGF)
   int in_channels = 1;               ///< input feature channels
@@ -79,8 +78,7 @@ struct ResUNetConfig
 /// training forward at a time); infer() is const, keeps no state in the network and is safe to call
 /// from several threads on one shared network (each call builds its own coordinate manager when the
 /// inputs are distinct tensors). No batch dimension: one point set (one cloud pair) per call.
-class ResUNet
-{
+class ResUNet {
 public:
   /// @brief Builds the layers of @p config; @p allocate false leaves tensors unallocated (model loading).
   explicit ResUNet(const ResUNetConfig& config, bool allocate = true);
@@ -137,8 +135,7 @@ public:
   void setBatchNormMomentum(float momentum);
 
 private:
-  struct Level
-  {
+  struct Level {
     std::unique_ptr<Convolution> conv;
     std::unique_ptr<BatchNorm> norm;
     std::unique_ptr<BasicBlock> block;

@@ -18,8 +18,7 @@ namespace sparse {
 ///
 /// Cheap to copy: features are shared and immutable; operations return new tensors. All tensors of
 /// one forward pass share one CoordinateManager.
-class SparseTensor
-{
+class SparseTensor {
 public:
   /// @brief An empty, invalid tensor.
   SparseTensor() = default;
@@ -67,8 +66,7 @@ private:
 };
 
 /// @brief Result of deduplicateCoordinates().
-struct Deduplication
-{
+struct Deduplication {
   std::vector<int32_t> coordinates;  ///< unique coordinates, row-major, first-occurrence order
   std::vector<int64_t> first_row;    ///< for each unique row: the input row it came from
   std::vector<int64_t> unique_index; ///< for each input row: its unique row (scatter outputs back)

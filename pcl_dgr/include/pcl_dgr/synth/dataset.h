@@ -46,7 +46,7 @@ struct DatasetParams {
   int num_pairs = 200;
   double min_overlap = 0.1;
   double max_overlap = 0.9;
-  double bin_width = 0.1;          ///< pairs are spread evenly over bins of this width
+  double bin_width = 0.1;           ///< pairs are spread evenly over bins of this width
   double overlap_threshold = 0.025; ///< a source point overlaps when a target point is this close
   /// Chance that a clip starts near an earlier clip's start (a revisit); otherwise it either
   /// continues from the previous clip's last pose or starts at a fresh random viewpoint.
@@ -69,13 +69,13 @@ struct DatasetParams {
 
 /// @brief One fused fragment.
 struct Fragment {
-  int scene = 0;  ///< index of the scene
-  int index = 0;  ///< index of the fragment within its scene
-  std::vector<Eigen::Vector3f> points; ///< in the fragment frame (camera frame of its first depth frame)
+  int scene = 0;                                      ///< index of the scene
+  int index = 0;                                      ///< index of the fragment within its scene
+  std::vector<Eigen::Vector3f> points;                ///< in the fragment frame (camera frame of its first depth frame)
   Eigen::Matrix4d pose = Eigen::Matrix4d::Identity(); ///< fragment -> world (true camera-to-world of the first frame)
-  std::vector<Eigen::Matrix4d> frame_poses; ///< true camera-to-world pose of every fused frame
-  double valid_fraction = 0; ///< mean share of valid pixels over its frames
-  std::string start_kind;    ///< "fresh", "continue" or "revisit"
+  std::vector<Eigen::Matrix4d> frame_poses;           ///< true camera-to-world pose of every fused frame
+  double valid_fraction = 0;                          ///< mean share of valid pixels over its frames
+  std::string start_kind;                             ///< "fresh", "continue" or "revisit"
 };
 
 /// @brief One registration problem with exact ground truth.
@@ -96,7 +96,7 @@ struct Dataset {
   std::vector<int> candidates_per_bin; ///< candidate pairs (estimated overlap) per bin
   std::size_t candidate_pairs = 0;     ///< ordered pairs with an estimated overlap > 0
   double seconds_scenes = 0, seconds_fragments = 0, seconds_pairs = 0;
-  std::vector<std::string> warnings;   ///< e.g. a bin that could not be filled
+  std::vector<std::string> warnings; ///< e.g. a bin that could not be filled
 };
 
 /// @brief Progress report: stage name ("fragments", "overlaps", "pairs"), items done, items total.
@@ -126,7 +126,8 @@ Eigen::Matrix4d relativeTransform(const Fragment& source, const Fragment& target
 /// @brief Selects pairs among all ordered fragment pairs of the same scene so that the overlaps
 /// fill the bins of [min_overlap, max_overlap] evenly; fills bin statistics and warnings of `stats`.
 std::vector<FragmentPair> makePairs(const std::vector<Fragment>& fragments, const DatasetParams& params,
-                                    std::uint64_t seed, Dataset* stats = nullptr, const ProgressCallback& progress = {});
+                                    std::uint64_t seed, Dataset* stats = nullptr,
+                                    const ProgressCallback& progress = {});
 
 /// @brief The whole pipeline: scenes, fragments, pairs. Deterministic per (params, seed),
 /// whatever the thread count.

@@ -27,11 +27,11 @@ enum class FusionMethod {
 /// @brief Parameters of the fusion.
 struct FusionParams {
   FusionMethod method = FusionMethod::Tsdf;
-  double voxel_size = 0.006;  ///< grid of the fused cloud (3DMatch: 6 mm)
-  double truncation = 0.0;    ///< TSDF truncation distance; 0 = 5 voxels
-  double surface_band = 0.2;  ///< |tsdf| threshold (in units of the truncation) for output points
-  double min_weight = 1.0;    ///< observations a voxel needs to be output
-  double max_depth = 3.5;     ///< measurements beyond this depth are ignored
+  double voxel_size = 0.006; ///< grid of the fused cloud (3DMatch: 6 mm)
+  double truncation = 0.0;   ///< TSDF truncation distance; 0 = 5 voxels
+  double surface_band = 0.2; ///< |tsdf| threshold (in units of the truncation) for output points
+  double min_weight = 1.0;   ///< observations a voxel needs to be output
+  double max_depth = 3.5;    ///< measurements beyond this depth are ignored
 };
 
 /// @brief Fuses depth frames into a cloud in the reference frame.

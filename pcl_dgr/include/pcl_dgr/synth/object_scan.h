@@ -42,32 +42,32 @@ inline constexpr const char* kObjectScanVersion = "1.2.0";
 
 /// @brief Everything that defines an object-scan dataset (together with the seed).
 struct ObjectScanParams {
-  int num_objects = 6;         ///< objects (scenes), each scanned from its own ring of views
-  int views_per_object = 8;    ///< a ring: random start yaw, then every 360 / views deg
+  int num_objects = 6;            ///< objects (scenes), each scanned from its own ring of views
+  int views_per_object = 8;       ///< a ring: random start yaw, then every 360 / views deg
   double min_elevation_deg = -10; ///< camera elevation above the object's centre, drawn per view
   double max_elevation_deg = 45;
   /// The camera distance is drawn so that the object's largest extent spans this share of the
   /// image height (the smaller image side).
   double min_fill = 0.4;
   double max_fill = 0.8;
-  double min_size = 0.1;       ///< largest extent of an object (m), log-uniform in [min, max]
+  double min_size = 0.1; ///< largest extent of an object (m), log-uniform in [min, max]
   double max_size = 0.6;
-  double build_size = 0.7;     ///< largest extent at which objects are built and scanned (m)
+  double build_size = 0.7; ///< largest extent at which objects are built and scanned (m)
   int num_pairs = 60;
   double min_overlap = 0.3;
   double max_overlap = 0.95;
-  double bin_width = 0.1;      ///< pairs are spread evenly over bins of about this width
+  double bin_width = 0.1; ///< pairs are spread evenly over bins of about this width
   /// Overlap threshold in units of the median nearest-neighbour spacing of the views (measured
   /// at build scale over all views, then scaled with each object).
   double overlap_threshold_spacings = 2.5;
   /// Depth frames per view: 1 = one raw range image (like the bunny scans); 2-3 = frames
   /// with a small camera jitter, fused by voxel averaging at `fusion_voxel` (build scale).
   int frames_per_view = 1;
-  double frame_jitter = 0.002;      ///< camera position jitter of the extra frames (m, build scale)
+  double frame_jitter = 0.002; ///< camera position jitter of the extra frames (m, build scale)
   /// m, build scale: about the pixel footprint at 1.5 m (2.6 mm), so the fused view keeps
   /// roughly one scan's density and its points average 2-3 measurements.
   double fusion_voxel = 0.003;
-  std::size_t min_points = 1000;    ///< views with fewer points are dropped
+  std::size_t min_points = 1000; ///< views with fewer points are dropped
   /// Relief bumps per object (half-sunk ellipsoids 1.5-6 % of its extent): curvature detail at
   /// the scale of the descriptors, as real statues have.
   int min_relief = 15;
@@ -86,8 +86,8 @@ struct ObjectScanParams {
   int model_views = 3;
   double min_pullback = 1.3;
   double max_pullback = 2.0;
-  bool noise = true;                ///< sensor noise and missing data (false: exact depth)
-  int threads = 0;                  ///< OpenMP threads; 0 = the OpenMP default
+  bool noise = true; ///< sensor noise and missing data (false: exact depth)
+  int threads = 0;   ///< OpenMP threads; 0 = the OpenMP default
   /// 640x480, the full Kinect resolution: 20k-40k points per view, like a bunny scan.
   CameraIntrinsics camera = CameraIntrinsics::kinect(640, 480);
   SensorParams sensor;
@@ -98,7 +98,7 @@ std::string validate(const ObjectScanParams& params);
 
 /// @brief One generated object and what was measured on its views.
 struct ScannedObject {
-  Scene scene;            ///< analytic geometry at BUILD scale, centred on the origin, z up
+  Scene scene; ///< analytic geometry at BUILD scale, centred on the origin, z up
   /// With ObjectScanParams::clutter_objects: the object on a table among other objects (build scale).
   Scene cluttered;
   std::string kind;       ///< "statue", "vessel" or "gadget"
@@ -109,12 +109,12 @@ struct ScannedObject {
   double size = 0;        ///< drawn largest extent (m): the output scale
   double scale = 1;       ///< size / build_size; multiply build-scale lengths by this
   Eigen::Vector3d extent = Eigen::Vector3d::Zero(); ///< bounding box at output scale (m)
-  int views = 0;          ///< views kept
-  int dropped_views = 0;  ///< views with fewer than min_points points
-  int cluttered_views = 0; ///< cluttered views (numbered after the object's own views)
-  int models = 0;          ///< fused models of clutter pairs' sources (numbered after those)
-  double spacing = 0;     ///< median nearest-neighbour spacing of its views (m, output scale)
-  double overlap_threshold = 0; ///< threshold of its pairs' overlaps (m, output scale)
+  int views = 0;                                    ///< views kept
+  int dropped_views = 0;                            ///< views with fewer than min_points points
+  int cluttered_views = 0;                          ///< cluttered views (numbered after the object's own views)
+  int models = 0;                                   ///< fused models of clutter pairs' sources (numbered after those)
+  double spacing = 0;                               ///< median nearest-neighbour spacing of its views (m, output scale)
+  double overlap_threshold = 0;                     ///< threshold of its pairs' overlaps (m, output scale)
 };
 
 /// @brief A generated object-scan dataset. Views are Fragment records (scene = object index,
@@ -126,11 +126,11 @@ struct ObjectScanDataset {
   /// p_tgt = T p_src, T = inv(P_tgt) * P_src. With clutter the target is the cluttered view of
   /// the view the pair was chosen with, and `overlap` is that of the two object views.
   std::vector<FragmentPair> pairs;
-  std::vector<double> bin_edges;       ///< overlap bins, size = bins + 1
+  std::vector<double> bin_edges; ///< overlap bins, size = bins + 1
   std::vector<int> pairs_per_bin;
   std::vector<int> candidates_per_bin;
-  double spacing_build = 0;            ///< median NN spacing of all views at build scale (m)
-  double threshold_build = 0;          ///< overlap threshold at build scale (m)
+  double spacing_build = 0;   ///< median NN spacing of all views at build scale (m)
+  double threshold_build = 0; ///< overlap threshold at build scale (m)
   double seconds_objects = 0, seconds_views = 0, seconds_pairs = 0;
   std::vector<std::string> warnings;
 };

@@ -32,7 +32,8 @@ public:
   double cell() const { return cell_; }
 
 private:
-  template <class F> void visit(const Eigen::Vector3f& q, float radius, F&& f) const;
+  template <class F>
+  void visit(const Eigen::Vector3f& q, float radius, F&& f) const;
   std::int64_t find(std::uint64_t key) const;
 
   double cell_ = 0.025;

@@ -25,8 +25,7 @@ namespace synth {
 
 /// @brief Hash of up to four 64-bit words; used to derive independent keys such as
 /// (dataset seed, scene, fragment, frame). Order matters: hashKey(a, b) != hashKey(b, a).
-inline std::uint64_t hashKey(std::uint64_t a, std::uint64_t b = 0, std::uint64_t c = 0,
-                             std::uint64_t d = 0)
+inline std::uint64_t hashKey(std::uint64_t a, std::uint64_t b = 0, std::uint64_t c = 0, std::uint64_t d = 0)
 {
   std::uint64_t h = splitMix64(a ^ 0x6A09E667F3BCC908ull);
   h = splitMix64(h ^ b);
@@ -35,10 +34,7 @@ inline std::uint64_t hashKey(std::uint64_t a, std::uint64_t b = 0, std::uint64_t
 }
 
 /// @brief Maps 64 random bits to a double in [0, 1) with 53 random bits.
-inline double bitsToUnit(std::uint64_t bits)
-{
-  return static_cast<double>(bits >> 11) * (1.0 / 9007199254740992.0);
-}
+inline double bitsToUnit(std::uint64_t bits) { return static_cast<double>(bits >> 11) * (1.0 / 9007199254740992.0); }
 
 /// @brief Uniform number in [0, 1) that depends only on (key, counter).
 inline double counterUniform(std::uint64_t key, std::uint64_t counter)
@@ -51,12 +47,12 @@ inline double counterUniform(std::uint64_t key, std::uint64_t counter)
 /// Box-Muller inside per-pixel loops.
 inline double normalQuantile(double p)
 {
-  static const double a[6] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
-                              1.383577518672690e+02, -3.066479806614716e+01, 2.506628277459239e+00};
+  static const double a[6] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
+                              1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
   static const double b[5] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
                               6.680131188771972e+01, -1.328068155288572e+01};
   static const double c[6] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                              -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00};
+                              -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
   static const double d[4] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
                               3.754408661907416e+00};
   const double lo = 0.02425;
@@ -91,10 +87,7 @@ public:
   explicit Rng(std::uint64_t seed) : state_(splitMix64(seed ^ 0x243F6A8885A308D3ull)) {}
 
   /// @brief Next raw 64-bit value.
-  std::uint64_t next()
-  {
-    return splitMix64Next(state_);
-  }
+  std::uint64_t next() { return splitMix64Next(state_); }
 
   /// @brief Uniform double in [0, 1).
   double uniform() { return bitsToUnit(next()); }

@@ -85,8 +85,7 @@ public:
 
   /// @brief Nearest hit of the ray o + t d with t in (t_min, t_max). `d` need not be unit
   /// length (the sensor uses d with d_z = 1 in camera coordinates so that t is the depth).
-  bool intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max,
-                 RayHit& hit) const;
+  bool intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max, RayHit& hit) const;
 
   /// @brief True when anything lies on the ray for t in (t_min, t_max) (shadow rays).
   bool occluded(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min, float t_max) const;

@@ -20,15 +20,15 @@ namespace synth {
 struct SceneParams {
   Eigen::Vector3d min_size = Eigen::Vector3d(3.0, 3.0, 2.4); ///< smallest W, D, H
   Eigen::Vector3d max_size = Eigen::Vector3d(8.0, 8.0, 3.0); ///< largest W, D, H
-  double ceiling_probability = 0.85; ///< rooms without a ceiling show nothing above the walls
+  double ceiling_probability = 0.85;                         ///< rooms without a ceiling show nothing above the walls
   int min_doors = 1;
   int max_doors = 2;
   int min_windows = 0;
   int max_windows = 3;
-  double niche_probability = 0.4;  ///< chance of each of up to two wall niches/alcoves
-  double furniture_density = 1.0;  ///< scales the number of floor objects (about 0.4 per m^2)
-  double clutter_density = 1.0;    ///< scales the small objects per m^2 of support surface (about 20)
-  double dark_probability = 0.08;  ///< chance that an object is IR-dark (patchy depth)
+  double niche_probability = 0.4;        ///< chance of each of up to two wall niches/alcoves
+  double furniture_density = 1.0;        ///< scales the number of floor objects (about 0.4 per m^2)
+  double clutter_density = 1.0;          ///< scales the small objects per m^2 of support surface (about 20)
+  double dark_probability = 0.08;        ///< chance that an object is IR-dark (patchy depth)
   double axis_aligned_probability = 0.6; ///< free-standing objects parallel to the walls
   /// Relative weights of kitchen, office, living room, bedroom. Kitchens are favoured because
   /// the real validation scenes (3DMatch redkitchen) are kitchens.

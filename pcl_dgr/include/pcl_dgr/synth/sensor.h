@@ -56,37 +56,37 @@ struct SensorParams {
   /// 1 - correlated_fraction - fine_fraction, is white.
   double fine_fraction = 0.2;
   double fine_length_px = 2.5;
-  double lateral_sigma_px = 0.8;     ///< pixel jitter of each ray (Nguyen: 0.8 px)
+  double lateral_sigma_px = 0.8; ///< pixel jitter of each ray (Nguyen: 0.8 px)
   /// Disparity quantisation: depth is reported on the levels z = f b / (k / subpixel).
-  double baseline = 0.075;          ///< projector-camera baseline (also for the shadow)
-  double disparity_focal_px = 585;  ///< focal length of the full-size sensor for disparity
-  double disparity_subpixel = 8;    ///< 1/8 pixel steps (0 disables quantisation)
+  double baseline = 0.075;         ///< projector-camera baseline (also for the shadow)
+  double disparity_focal_px = 585; ///< focal length of the full-size sensor for disparity
+  double disparity_subpixel = 8;   ///< 1/8 pixel steps (0 disables quantisation)
   /// Smooth per-sensor disparity bias field (pixels RMS), fixed for a whole dataset: it does not
   /// average out when frames are fused, like the residual calibration error of a real Kinect.
   double static_distortion_px = 0.025;
   std::uint64_t sensor_seed = 0x5E115E5ull; ///< seed of the static field
   /// Missing data.
-  bool projector_shadow = true;      ///< no depth where the projector (at +x baseline) is occluded
-  double grazing_start_deg = 70;     ///< dropout probability rises from 0 here ...
-  double grazing_end_deg = 86;       ///< ... to 1 here
-  double edge_dropout = 0.25;        ///< probability of losing a pixel right at a depth discontinuity ...
-  double edge_width_px = 3;          ///< ... fading to 0 at this distance (full-size pixels)
-  double edge_jump_rel = 0.04;       ///< a discontinuity: neighbouring depths differ by this fraction
-  double flying_pixel = 0.15;        ///< probability that a kept discontinuity pixel mixes both depths
-  double random_dropout = 0.002;     ///< isolated missing pixels
-  double hole_fraction = 0.01;       ///< frame-varying irregular blobs of missing depth (share of the image)
-  double hole_size_px = 24;          ///< scale of those blobs
-  double dark_dropout = 0.55;        ///< share of an IR-dark surface without depth (fixed in space)
-  double right_border_px = 8;        ///< the Kinect's invalid right margin
+  bool projector_shadow = true;  ///< no depth where the projector (at +x baseline) is occluded
+  double grazing_start_deg = 70; ///< dropout probability rises from 0 here ...
+  double grazing_end_deg = 86;   ///< ... to 1 here
+  double edge_dropout = 0.25;    ///< probability of losing a pixel right at a depth discontinuity ...
+  double edge_width_px = 3;      ///< ... fading to 0 at this distance (full-size pixels)
+  double edge_jump_rel = 0.04;   ///< a discontinuity: neighbouring depths differ by this fraction
+  double flying_pixel = 0.15;    ///< probability that a kept discontinuity pixel mixes both depths
+  double random_dropout = 0.002; ///< isolated missing pixels
+  double hole_fraction = 0.01;   ///< frame-varying irregular blobs of missing depth (share of the image)
+  double hole_size_px = 24;      ///< scale of those blobs
+  double dark_dropout = 0.55;    ///< share of an IR-dark surface without depth (fixed in space)
+  double right_border_px = 8;    ///< the Kinect's invalid right margin
 };
 
 /// @brief One rendered depth image (row-major, index v * width + u).
 struct DepthFrame {
   int width = 0;
   int height = 0;
-  std::vector<float> depth;         ///< measured depth z (m), 0 = missing
-  std::vector<float> true_depth;    ///< exact depth of the (jittered) ray hit, 0 = nothing within range
-  std::vector<float> cos_incidence; ///< |cos| of the angle between ray and surface normal
+  std::vector<float> depth;            ///< measured depth z (m), 0 = missing
+  std::vector<float> true_depth;       ///< exact depth of the (jittered) ray hit, 0 = nothing within range
+  std::vector<float> cos_incidence;    ///< |cos| of the angle between ray and surface normal
   std::vector<std::int32_t> primitive; ///< hit primitive, -1 = none
   /// @brief Fraction of pixels with a measurement.
   double validFraction() const;

@@ -16,21 +16,21 @@ namespace synth {
 
 /// @brief Parameters of the camera paths. Angles in degrees, times in seconds.
 struct TrajectoryParams {
-  double min_height = 1.0;      ///< camera height range above the floor
+  double min_height = 1.0; ///< camera height range above the floor
   double max_height = 2.0;
-  double clearance = 0.55;      ///< minimum distance to walls and furniture bounding boxes (Kinect: > 0.5 m)
-  double min_view_depth = 1.4;  ///< accepted viewpoints have a median depth in this range ...
+  double clearance = 0.55;     ///< minimum distance to walls and furniture bounding boxes (Kinect: > 0.5 m)
+  double min_view_depth = 1.4; ///< accepted viewpoints have a median depth in this range ...
   double max_view_depth = 3.0;
-  double min_view_valid = 0.75; ///< ... and this share of probe rays within the sensor range ...
+  double min_view_valid = 0.75;   ///< ... and this share of probe rays within the sensor range ...
   double min_view_objects = 0.55; ///< ... and this share of probe rays on furniture or clutter
-  double min_pitch_deg = -45;   ///< looking down (negative) to slightly up
+  double min_pitch_deg = -45;     ///< looking down (negative) to slightly up
   double max_pitch_deg = 5;
   double roll_sigma_deg = 3;
-  double clip_duration = 1.7;   ///< duration of one fragment (3DMatch: 50 frames at 30 Hz)
-  double speed = 0.15;          ///< typical walking speed while scanning (m/s)
-  double yaw_rate_deg = 10;     ///< typical panning rate (deg/s)
-  double tremor_m = 0.001;      ///< hand tremor per frame (position, m) ...
-  double tremor_deg = 0.1;      ///< ... and orientation
+  double clip_duration = 1.7; ///< duration of one fragment (3DMatch: 50 frames at 30 Hz)
+  double speed = 0.15;        ///< typical walking speed while scanning (m/s)
+  double yaw_rate_deg = 10;   ///< typical panning rate (deg/s)
+  double tremor_m = 0.001;    ///< hand tremor per frame (position, m) ...
+  double tremor_deg = 0.1;    ///< ... and orientation
 };
 
 /// @brief Camera-to-world pose at `eye` looking at `target` (x right, y down, z forward, world z

@@ -14,9 +14,9 @@ namespace train {
 struct ClassifierMetrics {
   std::size_t positives = 0, negatives = 0;
   std::size_t true_positives = 0, false_positives = 0;
-  double precision = 0.0;  ///< TP / (TP + FP) at the threshold
-  double recall = 0.0;     ///< TP / positives at the threshold
-  double auc = 0.5;        ///< area under the ROC curve (ties count half)
+  double precision = 0.0; ///< TP / (TP + FP) at the threshold
+  double recall = 0.0;    ///< TP / positives at the threshold
+  double auc = 0.5;       ///< area under the ROC curve (ties count half)
 };
 
 /// @brief Accumulates scores and labels over many pairs, then evaluates.

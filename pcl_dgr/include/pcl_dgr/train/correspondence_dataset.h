@@ -27,7 +27,7 @@ struct CorrespondenceSet {
   Eigen::Matrix3Xf source;
   Eigen::Matrix3Xf target;
   Eigen::Matrix4d ground_truth = Eigen::Matrix4d::Identity();
-  double overlap = -1.0;  ///< when known (synthetic pairs)
+  double overlap = -1.0; ///< when known (synthetic pairs)
 
   std::size_t size() const { return static_cast<std::size_t>(source.cols()); }
   /// @brief Inlier labels: ||T* x - y|| < radius (the reference uses 4 voxels).
@@ -50,7 +50,8 @@ std::vector<CorrespondenceSet> buildFromPairs(const std::vector<io::Registration
                                               const DatasetProgress& progress = {});
 
 /// @brief Correspondences of the pairs of a synthetic dataset (in memory).
-std::vector<CorrespondenceSet> buildFromSynthetic(const synth::Dataset& dataset, const frontend::FrontEndOptions& front_end,
+std::vector<CorrespondenceSet> buildFromSynthetic(const synth::Dataset& dataset,
+                                                  const frontend::FrontEndOptions& front_end,
                                                   const DatasetProgress& progress = {});
 
 /// @brief Crops of one real scan into two overlapping, differently resampled pieces with a known

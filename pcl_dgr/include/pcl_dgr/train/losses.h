@@ -27,11 +27,11 @@ double rotationAngle(const Eigen::Matrix3d& R, const Eigen::Matrix3d& R_true, Ei
 /// @brief The reference's Procrustes loss on w = sigmoid(logit) (w < 0.05 set to 0 with no
 /// gradient): weighted Procrustes, then angle(R, R*) + translation_weight ||t - t*||.
 struct ProcrustesLoss {
-  bool valid = false;   ///< false when the clipped weights sum to min_weight_sum or less (skipped,
-                        ///< as the reference skips items with sum w <= 10) or the fit is degenerate
+  bool valid = false; ///< false when the clipped weights sum to min_weight_sum or less (skipped,
+                      ///< as the reference skips items with sum w <= 10) or the fit is degenerate
   double loss = 0.0;
-  double rotation_error = 0.0;     ///< radians
-  double translation_error = 0.0;  ///< metres
+  double rotation_error = 0.0;    ///< radians
+  double translation_error = 0.0; ///< metres
 };
 
 /// @param grad receives dLoss/dlogit (zeros when the loss is not valid)

@@ -24,24 +24,24 @@ namespace train {
 struct TrainOptions {
   sparse::ResUNetConfig architecture = sparse::ResUNetConfig::compact();
   double voxel_size = 0.05;
-  double inlier_radius_factor = 4.0;     ///< label radius = factor x voxel (reference: 4)
+  double inlier_radius_factor = 4.0; ///< label radius = factor x voxel (reference: 4)
   int epochs = 10;
-  int steps_per_epoch = 0;               ///< optimiser steps per epoch; 0 = one pass over the data
-  int batch_size = 4;                    ///< pairs per optimiser step (gradients averaged)
-  std::string optimizer = "sgd";         ///< "sgd" (reference: momentum 0.8, wd 1e-4) or "adam"
+  int steps_per_epoch = 0;       ///< optimiser steps per epoch; 0 = one pass over the data
+  int batch_size = 4;            ///< pairs per optimiser step (gradients averaged)
+  std::string optimizer = "sgd"; ///< "sgd" (reference: momentum 0.8, wd 1e-4) or "adam"
   double learning_rate = 0.1;
-  double learning_rate_decay = 0.99;     ///< per epoch (reference: ExponentialLR(0.99) per epoch)
+  double learning_rate_decay = 0.99; ///< per epoch (reference: ExponentialLR(0.99) per epoch)
   double momentum = 0.8;
   double weight_decay = 1e-4;
   double bce_weight = 1.0;
   double procrustes_weight = 1.0;
-  bool balanced_bce = false;             ///< reference default: unbalanced
+  bool balanced_bce = false; ///< reference default: unbalanced
   double translation_weight = 1.0;
-  double weight_threshold = 0.05;        ///< as at inference
-  double min_weight_sum = 10.0;          ///< items with sum w <= this get no Procrustes loss (reference)
-  bool random_rotation = true;           ///< whole-sphere rotations of the source (reference: on)
-  double scale_min = 0.8, scale_max = 1.2, scale_probability = 0.95;  ///< reference's random scale
-  int max_correspondences = 0;           ///< random subset per item when larger (0: all)
+  double weight_threshold = 0.05; ///< as at inference
+  double min_weight_sum = 10.0;   ///< items with sum w <= this get no Procrustes loss (reference)
+  bool random_rotation = true;    ///< whole-sphere rotations of the source (reference: on)
+  double scale_min = 0.8, scale_max = 1.2, scale_probability = 0.95; ///< reference's random scale
+  int max_correspondences = 0;                                       ///< random subset per item when larger (0: all)
   /// Training pairs whose batch statistics are averaged into BN's running statistics after every
   /// epoch (0: keep the momentum-0.05 running averages). The pairs differ a lot in size and outlier
   /// ratio, so the last few hundred steps leave noisy running statistics; a plain average over
@@ -65,8 +65,8 @@ struct EpochReport {
   int epoch = 0;
   double learning_rate = 0.0;
   int steps = 0;
-  double loss = 0.0, bce = 0.0, procrustes = 0.0;  ///< means over the items of the epoch
-  double procrustes_valid_fraction = 0.0;          ///< items that had a Procrustes loss
+  double loss = 0.0, bce = 0.0, procrustes = 0.0; ///< means over the items of the epoch
+  double procrustes_valid_fraction = 0.0;         ///< items that had a Procrustes loss
   double seconds = 0.0;
   Evaluation validation;
 };

@@ -19,7 +19,8 @@ pcl::Indices finiteIndices(const pcl::PointCloud<PointT>& cloud)
 }
 
 template <typename PointT>
-FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::ConstPtr& cloud, const FrontEndOptions& options)
+FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::ConstPtr& cloud,
+                                   const FrontEndOptions& options)
 {
   FrontEndCloud<PointT> out;
   out.kept = options.downsample ? voxelDownsampleIndices(*cloud, options.voxel_size) : finiteIndices(*cloud);

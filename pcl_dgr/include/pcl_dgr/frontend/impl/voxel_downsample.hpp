@@ -68,7 +68,8 @@ pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double
       blocks ? *std::min_element(block_beyond.begin(), block_beyond.end()) : std::numeric_limits<std::size_t>::max();
   if (first_beyond != std::numeric_limits<std::size_t>::max())
     throw std::invalid_argument("point " + std::to_string(first_beyond) +
-                                " lies beyond the voxel grid at this voxel size (" + std::to_string(voxel_size) + " m)");
+                                " lies beyond the voxel grid at this voxel size (" + std::to_string(voxel_size) +
+                                " m)");
   if (blocks <= 1)
     return blocks ? std::move(block_kept.front()) : pcl::Indices{};
   pcl::Indices kept;

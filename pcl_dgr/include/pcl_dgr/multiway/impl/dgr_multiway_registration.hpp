@@ -107,15 +107,16 @@ std::vector<std::pair<int, int>> DGRMultiwayRegistration<PointT>::candidatePairs
       for (int j = i + 1; j <= std::min(n - 1, i + policy.sequence_window); ++j)
         pairs.insert({i, j});
     // Loop candidates need the descriptors, which exist only after the front end ran.
-    if (policy.loop_candidates > 0 && voxels_.size() == clouds_.size() && global_descriptors_.size() == clouds_.size()) {
+    if (policy.loop_candidates > 0 && voxels_.size() == clouds_.size() &&
+        global_descriptors_.size() == clouds_.size()) {
       for (int i = 0; i < n; ++i) {
         std::vector<std::pair<double, int>> nearest;
         for (int j = 0; j < n; ++j)
           if (std::abs(i - j) > policy.sequence_window)
-            nearest.push_back({(global_descriptors_[static_cast<std::size_t>(i)] -
-                                global_descriptors_[static_cast<std::size_t>(j)])
-                                   .squaredNorm(),
-                               j});
+            nearest.push_back(
+                {(global_descriptors_[static_cast<std::size_t>(i)] - global_descriptors_[static_cast<std::size_t>(j)])
+                     .squaredNorm(),
+                 j});
         const std::size_t k = std::min<std::size_t>(nearest.size(), static_cast<std::size_t>(policy.loop_candidates));
         std::partial_sort(nearest.begin(), nearest.begin() + static_cast<long>(k), nearest.end());
         for (std::size_t m = 0; m < k; ++m)
@@ -390,8 +391,9 @@ bool DGRMultiwayRegistration<PointT>::optimizeGraph(const pcl_dgr::multiway::Pos
                         ? "all " + std::to_string(n) + " fragments placed; " + std::to_string(result_.edges_in_graph) +
                               " of " + std::to_string(edges_.size()) + " edges in the graph, " +
                               std::to_string(result_.edges_pruned) + " pruned"
-                        : "fragment(s) " + missing + " not placed: no registration that the optimiser kept joins them "
-                                                     "to fragment 0";
+                        : "fragment(s) " + missing +
+                              " not placed: no registration that the optimiser kept joins them "
+                              "to fragment 0";
   return result_.success;
 }
 

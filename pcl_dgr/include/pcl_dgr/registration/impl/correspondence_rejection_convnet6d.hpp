@@ -12,14 +12,12 @@ namespace registration {
 template <typename PointT>
 CorrespondenceRejectorConvNet6D<PointT>::CorrespondenceRejectorConvNet6D()
     : CorrespondenceRejectorConvNet6D(pcl_dgr::defaultInlierNetwork())
-{
-}
+{}
 
 template <typename PointT>
 CorrespondenceRejectorConvNet6D<PointT>::CorrespondenceRejectorConvNet6D(const std::string& model_path)
     : CorrespondenceRejectorConvNet6D(pcl_dgr::core::InlierNetwork::load(model_path))
-{
-}
+{}
 
 template <typename PointT>
 CorrespondenceRejectorConvNet6D<PointT>::CorrespondenceRejectorConvNet6D(pcl_dgr::core::InlierNetwork::Ptr network)
@@ -59,8 +57,9 @@ void CorrespondenceRejectorConvNet6D<PointT>::setTargetPoints(pcl::PCLPointCloud
 }
 
 template <typename PointT>
-bool CorrespondenceRejectorConvNet6D<PointT>::computeWeights(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                                                             double voxel_size, std::vector<float>& weights)
+bool CorrespondenceRejectorConvNet6D<PointT>::computeWeights(const Eigen::Matrix3Xd& source,
+                                                             const Eigen::Matrix3Xd& target, double voxel_size,
+                                                             std::vector<float>& weights)
 {
   weights = network_->probabilities(source, target, voxel_size);
   return true;
@@ -68,7 +67,7 @@ bool CorrespondenceRejectorConvNet6D<PointT>::computeWeights(const Eigen::Matrix
 
 template <typename PointT>
 void CorrespondenceRejectorConvNet6D<PointT>::getRemainingCorrespondences(const pcl::Correspondences& original,
-                                                                         pcl::Correspondences& remaining)
+                                                                          pcl::Correspondences& remaining)
 {
   remaining.clear(); // PCL leaves the output untouched on empty input; we never do
   weights_.clear();

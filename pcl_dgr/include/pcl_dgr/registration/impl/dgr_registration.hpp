@@ -35,10 +35,10 @@ template <typename PointT>
 class LazyKdTree : public pcl::search::KdTree<PointT> {
 public:
   using Base = pcl::search::KdTree<PointT>;
-  using typename Base::IndicesConstPtr;
-  using typename Base::PointCloudConstPtr;
   using Base::nearestKSearch;
   using Base::radiusSearch;
+  using typename Base::IndicesConstPtr;
+  using typename Base::PointCloudConstPtr;
 
   void setInputCloud(const PointCloudConstPtr& cloud, const IndicesConstPtr& indices = IndicesConstPtr()) override
   {
@@ -47,7 +47,8 @@ public:
     this->indices_ = indices;
     built_ = false;
   }
-  int nearestKSearch(const PointT& point, int k, pcl::Indices& k_indices, std::vector<float>& k_sqr_distances) const override
+  int nearestKSearch(const PointT& point, int k, pcl::Indices& k_indices,
+                     std::vector<float>& k_sqr_distances) const override
   {
     build();
     return Base::nearestKSearch(point, k, k_indices, k_sqr_distances);
@@ -168,9 +169,7 @@ void transformCloud(const pcl::PointCloud<PointT>& in, pcl::PointCloud<PointT>& 
 #define PCL_DGR_CLASS DGRRegistration<PointSource, PointTarget, FeatureT>
 
 PCL_DGR_TPL
-PCL_DGR_CLASS::DGRRegistration() : DGRRegistration(pcl_dgr::DGRParameters::automatic())
-{
-}
+PCL_DGR_CLASS::DGRRegistration() : DGRRegistration(pcl_dgr::DGRParameters::automatic()) {}
 
 PCL_DGR_TPL
 PCL_DGR_CLASS::DGRRegistration(const pcl_dgr::DGRParameters& parameters) : weighting_(pcl_dgr::defaultWeighting())
@@ -185,8 +184,8 @@ void PCL_DGR_CLASS::setParameters(const pcl_dgr::DGRParameters& parameters)
 {
   parameters_ = parameters;
   max_iterations_ = parameters.ransac_max_hypotheses;
-  corr_dist_threshold_ = parameters.inlier_threshold > 0.0 ? parameters.inlier_threshold
-                                                            : std::sqrt(std::numeric_limits<double>::max());
+  corr_dist_threshold_ =
+      parameters.inlier_threshold > 0.0 ? parameters.inlier_threshold : std::sqrt(std::numeric_limits<double>::max());
 }
 
 PCL_DGR_TPL
@@ -285,7 +284,8 @@ double PCL_DGR_CLASS::coarseVoxelSize(const pcl_dgr::DGRParameters& P, double au
 }
 
 PCL_DGR_TPL
-std::vector<pcl::Indices> PCL_DGR_CLASS::countInliers(const InlierQuery& q, const std::vector<Eigen::Matrix4d>& poses) const
+std::vector<pcl::Indices> PCL_DGR_CLASS::countInliers(const InlierQuery& q,
+                                                      const std::vector<Eigen::Matrix4d>& poses) const
 {
   pcl::Indices kept;
   const pcl_dgr::core::RadiusGrid grid(dgr_detail::gatherFinite(*q.target, nullptr, kept), q.threshold);
@@ -400,8 +400,8 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
     // A cloud without two distinct finite points is reported after voxelisation, with the counts.
     if (std::min(src_side, tgt_side) > 0.0 && std::min(src_side, tgt_side) < 2.0 * fine_voxel) {
       std::ostringstream reason;
-      reason << "the voxel size " << fine_voxel << " m is too large for the clouds (source " << src_side << " m, target "
-             << tgt_side << " m across): each needs several voxels across; use a smaller voxel size";
+      reason << "the voxel size " << fine_voxel << " m is too large for the clouds (source " << src_side
+             << " m, target " << tgt_side << " m across): each needs several voxels across; use a smaller voxel size";
       return fail(reason.str());
     }
   }
@@ -528,8 +528,8 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   }
   if (coarse_to_fine) {
     std::ostringstream note;
-    note << "the pose was found at the " << voxel << " m voxels read off the clouds and refined by ICP down to " << fine_voxel
-         << " m (coarse_to_fine); ";
+    note << "the pose was found at the " << voxel << " m voxels read off the clouds and refined by ICP down to "
+         << fine_voxel << " m (coarse_to_fine); ";
     weighting_note = note.str();
   }
   if (use_weighting) {
@@ -637,7 +637,8 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
                                                    src_all, tgt_all, pool_options);
     };
   }
-  const pcl_dgr::core::DgrSolution solution = pcl_dgr::core::solveDgr(src_pts, tgt_pts, weights, solver_options, safeguard);
+  const pcl_dgr::core::DgrSolution solution =
+      pcl_dgr::core::solveDgr(src_pts, tgt_pts, weights, solver_options, safeguard);
   result_.timings.append(solution.timings);
   result_.weights = solution.weights;
   result_.weight_sum = solution.weight_sum;
@@ -750,9 +751,9 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
     support += (final_pose.apply(corr_src.col(col)) - corr_tgt.col(col)).squaredNorm() < thr * thr;
   }
   result_.support_inliers = support;
-  result_.confidence_features = pcl_dgr::core::measureConfidenceFeatures(
-      src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights, final_pose, thr,
-      solution.path == RegistrationPath::Safeguard);
+  result_.confidence_features =
+      pcl_dgr::core::measureConfidenceFeatures(src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights,
+                                               final_pose, thr, solution.path == RegistrationPath::Safeguard);
   result_.inlier_ratio = result_.confidence_features.inlier_ratio;
   result_.fitness = result_.confidence_features.fitness;
   result_.confidence = P.confidence_model.predict(result_.confidence_features);
@@ -777,11 +778,12 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   result_.converged = converged_;
   result_.path = from_guess ? RegistrationPath::Guess : solution.path;
   result_.transformation = T;
-  result_.message = weighting_note + (from_guess ? std::string(solution.converged ? "the initial guess has more inliers than "
-                                                                                  "the estimated pose: guess kept"
-                                                                                : "no pose estimated (" + solution.message +
-                                                                                      "): the initial guess evaluated")
-                                                 : solution.message);
+  result_.message =
+      weighting_note + (from_guess ? std::string(solution.converged ? "the initial guess has more inliers than "
+                                                                      "the estimated pose: guess kept"
+                                                                    : "no pose estimated (" + solution.message +
+                                                                          "): the initial guess evaluated")
+                                   : solution.message);
   if (!converged_) {
     std::ostringstream why;
     if (degenerate)

@@ -85,7 +85,8 @@ void WeightedProcrustesEstimation<PointSource, PointTarget, Scalar>::estimateRig
 template <typename PointSource, typename PointTarget, typename Scalar>
 void WeightedProcrustesEstimation<PointSource, PointTarget, Scalar>::estimateRigidTransformation(
     const pcl::PointCloud<PointSource>& cloud_src, const pcl::Indices& indices_src,
-    const pcl::PointCloud<PointTarget>& cloud_tgt, const pcl::Indices& indices_tgt, Matrix4& transformation_matrix) const
+    const pcl::PointCloud<PointTarget>& cloud_tgt, const pcl::Indices& indices_tgt,
+    Matrix4& transformation_matrix) const
 {
   transformation_matrix.setIdentity();
   if (indices_src.size() != indices_tgt.size()) {

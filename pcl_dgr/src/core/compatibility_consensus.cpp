@@ -35,7 +35,6 @@ public:
     }
   }
   int size() const { return n_; }
-  bool compatible(int a, int b) const { return (row(a)[b / 64] >> (b % 64)) & 1u; }
   int shared(int a, int b) const
   {
     int n = 0;

@@ -62,7 +62,6 @@ void challengeWithCompatibility(const Eigen::Matrix3Xd& source, const Eigen::Mat
     refineOnInliers(source, target, sol.safeguard.transform, co.inlier_threshold, co.refine_iterations, &incumbent);
   if (!(cc.score > incumbent))
     return;
-  sol.compatibility_won = true;
   sol.safeguard.ok = true;
   sol.safeguard.transform = cc.transform;
   sol.safeguard.num_inliers = cc.num_inliers;

@@ -91,9 +91,8 @@ struct DgrSolution {
   int num_valid = 0;          ///< correspondences with phi(w) > 0
   bool weights_available = false;
   ProcrustesStatus procrustes_status = ProcrustesStatus::Ok;
-  bool consensus_start = false;   ///< refinement started from a consensus hypothesis, not Procrustes
-  bool verified = false;          ///< the DGR pose was weakly supported and checked against the safeguard
-  bool compatibility_won = false; ///< the safeguard's pose came from compatibilityConsensus()
+  bool consensus_start = false; ///< refinement started from a consensus hypothesis, not Procrustes
+  bool verified = false;        ///< the DGR pose was weakly supported and checked against the safeguard
   RefinementResult refinement;
   SafeguardOutcome safeguard;
   StageTimings timings;

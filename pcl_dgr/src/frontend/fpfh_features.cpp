@@ -378,28 +378,51 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
   return out;
 }
 
-namespace {
-
-template <typename PointT>
-bool copyInputNormals(const pcl::PointCloud<PointT>& cloud, std::vector<Eigen::Vector3f>& normals)
+FeatureMatrix describeFpfh(const std::vector<Eigen::Vector3f>& points,
+                           const std::vector<Eigen::Vector3f>* input_normals, const Eigen::Vector3f& sensor_origin,
+                           const FpfhOptions& options, std::vector<char>* valid,
+                           std::vector<Eigen::Vector3f>* normals_out)
 {
-  if constexpr (pcl::traits::has_normal_v<PointT>) {
-    normals.resize(cloud.size());
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      const Eigen::Vector3f n(cloud[i].normal_x, cloud[i].normal_y, cloud[i].normal_z);
-      if (!n.allFinite() || !(n.squaredNorm() > 0.0f))
-        return false;
-      normals[i] = n.normalized();
-    }
-    return true;
-  } else {
-    (void)cloud;
-    (void)normals;
-    return false;
-  }
-}
+  if (!(options.normal_radius > 0.0) || !(options.feature_radius > 0.0) || !std::isfinite(options.normal_radius) ||
+      !std::isfinite(options.feature_radius))
+    throw std::invalid_argument("computeFpfh: radii must be positive");
+  const ScopedOmpThreads threads(static_cast<int>(options.threads));
+  // One search at the larger radius; the normals read its inner prefix.
+  const float feature_radius = static_cast<float>(options.feature_radius);
+  const float normal_radius = static_cast<float>(std::min(options.normal_radius, options.feature_radius));
+  const RadiusNeighbourhoods neighbourhoods(points, feature_radius, normal_radius);
 
-} // namespace
+  std::vector<Eigen::Vector3f> normals;
+  bool coplanar_rule = false;
+  bool given = false;
+  if (options.use_input_normals && input_normals && input_normals->size() == points.size()) {
+    normals.resize(points.size());
+    given = true;
+    for (std::size_t i = 0; i < points.size() && given; ++i) {
+      const Eigen::Vector3f& n = (*input_normals)[i];
+      given = n.allFinite() && n.squaredNorm() > 0.0f;
+      if (given)
+        normals[i] = n.normalized();
+    }
+  }
+  if (!given) {
+    normals = estimateNormals(points, neighbourhoods);
+    switch (options.orientation) {
+    case NormalOrientation::Neighbourhood:
+      orientTowardNeighbourhood(points, normals, neighbourhoods);
+      coplanar_rule = true;
+      break;
+    case NormalOrientation::SensorOrigin: orientTowardViewpoint(points, normals, sensor_origin); break;
+    }
+  }
+  std::vector<char> ok;
+  FeatureMatrix m = fpfhDescriptors(points, normals, neighbourhoods, coplanar_rule, &ok);
+  if (valid)
+    *valid = std::move(ok);
+  if (normals_out)
+    *normals_out = std::move(normals);
+  return m;
+}
 
 template <typename PointT>
 pcl::PointCloud<pcl::FPFHSignature33>::Ptr
@@ -408,35 +431,13 @@ computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud, const FpfhO
 {
   if (!cloud)
     throw std::invalid_argument("computeFpfh: null cloud");
-  if (!(options.normal_radius > 0.0) || !(options.feature_radius > 0.0) || !std::isfinite(options.normal_radius) ||
-      !std::isfinite(options.feature_radius))
-    throw std::invalid_argument("computeFpfh: radii must be positive");
-  const ScopedOmpThreads threads(static_cast<int>(options.threads));
-  std::vector<Eigen::Vector3f> points(cloud->size());
-  for (std::size_t i = 0; i < cloud->size(); ++i)
-    points[i] = (*cloud)[i].getVector3fMap();
-  // One search at the larger radius; the normals read its inner prefix.
-  const float feature_radius = static_cast<float>(options.feature_radius);
-  const float normal_radius = static_cast<float>(std::min(options.normal_radius, options.feature_radius));
-  const RadiusNeighbourhoods neighbourhoods(points, feature_radius, normal_radius);
-
-  std::vector<Eigen::Vector3f> normals;
-  bool coplanar_rule = false;
-  if (!(options.use_input_normals && copyInputNormals(*cloud, normals))) {
-    normals = estimateNormals(points, neighbourhoods);
-    switch (options.orientation) {
-    case NormalOrientation::Neighbourhood:
-      orientTowardNeighbourhood(points, normals, neighbourhoods);
-      coplanar_rule = true;
-      break;
-    case NormalOrientation::SensorOrigin:
-      orientTowardViewpoint(points, normals, cloud->sensor_origin_.template head<3>());
-      break;
-    }
-  }
+  const std::vector<Eigen::Vector3f> points = gather(pointsOf(*cloud));
+  const PointView normal_view = normalsOf(*cloud);
+  const std::vector<Eigen::Vector3f> input_normals =
+      options.use_input_normals ? gather(normal_view) : std::vector<Eigen::Vector3f>{};
   std::vector<char> ok;
-  FeatureMatrix m = fpfhDescriptors(points, normals, neighbourhoods, coplanar_rule, &ok);
-
+  FeatureMatrix m = describeFpfh(points, normal_view.empty() ? nullptr : &input_normals,
+                                 cloud->sensor_origin_.template head<3>(), options, &ok, normals_out);
   auto features = pcl::make_shared<pcl::PointCloud<pcl::FPFHSignature33>>();
   features->resize(cloud->size());
   for (std::size_t i = 0; i < cloud->size(); ++i)
@@ -446,21 +447,21 @@ computeFpfh(const typename pcl::PointCloud<PointT>::ConstPtr& cloud, const FpfhO
     *valid = std::move(ok);
   if (descriptors)
     *descriptors = std::move(m);
-  if (normals_out)
-    *normals_out = std::move(normals);
   return features;
+}
+
+std::vector<Eigen::Vector3f> voxelNormals(const std::vector<Eigen::Vector3f>& points, double radius)
+{
+  if (!(radius > 0.0) || !std::isfinite(radius))
+    throw std::invalid_argument("voxelNormals: the radius must be positive");
+  const RadiusNeighbourhoods neighbourhoods(points, static_cast<float>(radius), static_cast<float>(radius));
+  return estimateNormals(points, neighbourhoods);
 }
 
 template <typename PointT>
 std::vector<Eigen::Vector3f> voxelNormals(const pcl::PointCloud<PointT>& cloud, double radius)
 {
-  if (!(radius > 0.0) || !std::isfinite(radius))
-    throw std::invalid_argument("voxelNormals: the radius must be positive");
-  std::vector<Eigen::Vector3f> points(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    points[i] = cloud[i].getVector3fMap();
-  const RadiusNeighbourhoods neighbourhoods(points, static_cast<float>(radius), static_cast<float>(radius));
-  return estimateNormals(points, neighbourhoods);
+  return voxelNormals(gather(pointsOf(cloud)), radius);
 }
 
 template PCL_DGR_INSTANTIATION pcl::PointCloud<pcl::FPFHSignature33>::Ptr

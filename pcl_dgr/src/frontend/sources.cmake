@@ -6,6 +6,7 @@ set(PCL_DGR_FRONTEND_SOURCES
   src/frontend/nearest_descriptor.cpp
   src/frontend/radius_neighbourhoods.cpp
   src/frontend/surface_normals.cpp
+  src/frontend/voxel_downsample.cpp
 )
 # The SPFH kernel computes in SIMD lanes with selects for its branches; errno on sqrt and
 # trapping comparisons would forbid both (nothing here reads errno or floating-point traps).

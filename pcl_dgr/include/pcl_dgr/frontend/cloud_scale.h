@@ -2,6 +2,8 @@
 /// @file The scale of a cloud read off its points, so that a caller who gives no voxel size still
 /// gets a working one: objects at millimetres, rooms at centimetres, streets at decimetres.
 
+#include <pcl_dgr/frontend/point_view.h>
+
 #include <pcl/point_cloud.h>
 
 #include <Eigen/Core>
@@ -32,15 +34,21 @@ struct CloudScale {
 /// Deterministic; linear in the number of points.
 CloudScale measureCloudScale(const std::vector<Eigen::Vector3f>& points);
 
+/// @brief The same, of the finite points among `view`'s.
+inline CloudScale measureCloudScale(const PointView& view)
+{
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(view.size);
+  for (std::size_t i = 0; i < view.size; ++i)
+    if (view.isFinite(i))
+      points.emplace_back(view[i]);
+  return measureCloudScale(points);
+}
+
 template <typename PointT>
 CloudScale measureCloudScale(const pcl::PointCloud<PointT>& cloud)
 {
-  std::vector<Eigen::Vector3f> points;
-  points.reserve(cloud.size());
-  for (const auto& p : cloud.points)
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
-      points.emplace_back(p.x, p.y, p.z);
-  return measureCloudScale(points);
+  return measureCloudScale(pointsOf(cloud));
 }
 
 /// @brief How the working voxel follows from the two clouds' scales.

@@ -3,6 +3,7 @@
 /// neighbourhood search (RadiusNeighbourhoods) instead of PCL's three sorted k-d tree searches.
 
 #include <pcl_dgr/frontend/feature_matching.h>
+#include <pcl_dgr/frontend/point_view.h>
 #include <pcl_dgr/frontend/radius_neighbourhoods.h>
 
 #include <pcl/point_cloud.h>
@@ -83,6 +84,15 @@ FeatureMatrix fpfhDescriptors(const std::vector<Eigen::Vector3f>& points, const 
                               const RadiusNeighbourhoods& neighbourhoods, bool coplanar_rule,
                               std::vector<char>* valid = nullptr);
 
+/// @brief FPFH of every point (normals estimated on the points and oriented as
+/// `options.orientation` says, toward `sensor_origin` for SensorOrigin; or, with
+/// `options.use_input_normals`, the given ones when every one of them is finite and non-zero).
+/// Rows without a usable descriptor are NaN and `valid[i] = 0`.
+FeatureMatrix describeFpfh(const std::vector<Eigen::Vector3f>& points,
+                           const std::vector<Eigen::Vector3f>* input_normals, const Eigen::Vector3f& sensor_origin,
+                           const FpfhOptions& options, std::vector<char>* valid = nullptr,
+                           std::vector<Eigen::Vector3f>* normals = nullptr);
+
 /// @brief FPFH of every point of `cloud` (normals estimated on the cloud itself and oriented as
 /// `options.orientation` says). Points without a usable normal get an all-NaN histogram.
 /// @param valid set to 1 for points whose descriptor is usable
@@ -96,6 +106,7 @@ pcl::PointCloud<pcl::FPFHSignature33>::Ptr computeFpfh(const typename pcl::Point
 
 /// @brief Unoriented unit normals of every point from its neighbours within `radius` (NaN where
 /// fewer than 3), as the FPFH front end estimates them.
+std::vector<Eigen::Vector3f> voxelNormals(const std::vector<Eigen::Vector3f>& points, double radius);
 template <typename PointT>
 std::vector<Eigen::Vector3f> voxelNormals(const pcl::PointCloud<PointT>& cloud, double radius);
 

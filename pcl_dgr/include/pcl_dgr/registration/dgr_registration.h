@@ -4,6 +4,7 @@
 #include <pcl_dgr/core/inlier_weighting.h>
 #include <pcl_dgr/registration/dgr_parameters.h>
 #include <pcl_dgr/registration/dgr_result.h>
+#include <pcl_dgr/registration/register_pair.h>
 
 #include <pcl/point_types.h>
 #include <pcl/registration/registration.h>
@@ -195,7 +196,8 @@ protected:
   void fail(const std::string& message);
   /// The automatic voxel when the pose is to be found there and refined at the finer working
   /// voxel (DGRParameters::coarse_to_fine), else 0.
-  double coarseVoxelSize(const pcl_dgr::DGRParameters& parameters, double automatic_voxel) const;
+  /** \brief SafeguardMethod::Prerejective: PCL's SampleConsensusPrerejective on the voxel points. */
+  pcl_dgr::core::SafeguardOutcome prerejective(const pcl_dgr::PrerejectiveRequest& request) const;
 
   pcl_dgr::DGRParameters parameters_;
   FeatureCloudConstPtr source_features_;

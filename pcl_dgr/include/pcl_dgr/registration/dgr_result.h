@@ -46,6 +46,7 @@ struct DGRResult {
 
   std::string safeguard_method; ///< set when the safeguard ran
   int safeguard_inliers = 0;
+  int safeguard_hypotheses = 0; ///< hypotheses the safeguard generated, when it ran
   int refinement_iterations = 0;
   int icp_iterations = 0; ///< over every ICP level (coarse_to_fine: the global one and the fine ones)
   bool icp_converged = false;
@@ -63,6 +64,14 @@ struct DGRResult {
   /// confidence >= DGRParameters::min_confidence.
   double confidence = 0.0;
   core::ConfidenceFeatures confidence_features;
+
+  /// The inlier threshold of `inliers` and of DGRParameters::inlier_fraction, in metres.
+  double inlier_threshold = 0.0;
+  /// Source points (of setIndices() when given) whose nearest target point lies within
+  /// `inlier_threshold` under the pose: counted here only when the guess competed or an inlier
+  /// fraction was asked (`inliers_counted`); pcl::DGRRegistration::getInliers() counts them on demand.
+  pcl::Indices inliers;
+  bool inliers_counted = false;
 
   core::StageTimings timings; ///< seconds per stage, in execution order
 };

@@ -3,6 +3,8 @@
 #include <pcl_dgr/core/radius_grid.h>
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/frontend/front_end.h>
+#include <pcl_dgr/registration/default_weighting.h>
+#include <pcl_dgr/registration/register_pair.h>
 
 #include <pcl/common/point_tests.h>
 
@@ -188,7 +190,7 @@ bool DGRMultiwayRegistration<PointT>::compute()
   auto stage = std::chrono::steady_clock::now();
   pcl_dgr::frontend::FrontEndOptions front = parameters_.pairwise.frontEndOptions();
   front.threads = static_cast<unsigned int>(threads);
-  std::vector<typename pcl::PointCloud<pcl::FPFHSignature33>::Ptr> features(static_cast<std::size_t>(n));
+  std::vector<pcl_dgr::frontend::FeatureMatrix> descriptors(static_cast<std::size_t>(n));
   std::vector<Eigen::Matrix3Xd> positions(static_cast<std::size_t>(n));
   std::vector<std::unique_ptr<pcl_dgr::core::RadiusGrid>> grids(static_cast<std::size_t>(n));
   const double information_distance = parameters_.information_distance_factor * voxel;
@@ -197,7 +199,7 @@ bool DGRMultiwayRegistration<PointT>::compute()
       pcl_dgr::frontend::FrontEndCloud<PointT> prepared =
           pcl_dgr::frontend::prepareCloud<PointT>(clouds_[static_cast<std::size_t>(k)], front);
       voxels_.push_back(prepared.voxels);
-      features[static_cast<std::size_t>(k)] = prepared.features;
+      descriptors[static_cast<std::size_t>(k)] = prepared.descriptors;
       Eigen::VectorXd mean = Eigen::VectorXd::Zero(prepared.descriptors.cols());
       std::size_t valid = 0;
       for (Eigen::Index r = 0; r < prepared.descriptors.rows(); ++r)
@@ -241,21 +243,22 @@ bool DGRMultiwayRegistration<PointT>::compute()
     edge.j = pairs[static_cast<std::size_t>(p)].second;
     const auto pair_start = std::chrono::steady_clock::now();
     try {
-      pcl::DGRRegistration<PointT, PointT, pcl::FPFHSignature33> dgr;
       pcl_dgr::DGRParameters pairwise = parameters_.pairwise;
       pairwise.downsample = false; // the fragments are voxelised already
       pairwise.num_threads = 1;
       pairwise.seed = pcl_dgr::core::CounterRng(parameters_.seed, static_cast<std::uint64_t>(edge.i) * 1000003u +
                                                                       static_cast<std::uint64_t>(edge.j))
                           .next();
-      dgr.setParameters(pairwise);
-      dgr.setInputSource(voxels_[static_cast<std::size_t>(edge.j)]);
-      dgr.setSourceFeatures(features[static_cast<std::size_t>(edge.j)]);
-      dgr.setInputTarget(voxels_[static_cast<std::size_t>(edge.i)]);
-      dgr.setTargetFeatures(features[static_cast<std::size_t>(edge.i)]);
-      PointCloud aligned;
-      dgr.align(aligned);
-      const pcl_dgr::DGRResult& r = dgr.getResult();
+      const std::size_t source = static_cast<std::size_t>(edge.j), target = static_cast<std::size_t>(edge.i);
+      pcl_dgr::PairCloud source_cloud, target_cloud;
+      source_cloud.points = pcl_dgr::frontend::pointsOf(*voxels_[source]);
+      source_cloud.descriptors = pcl_dgr::descriptorRowsOf(descriptors[source]);
+      target_cloud.points = pcl_dgr::frontend::pointsOf(*voxels_[target]);
+      target_cloud.descriptors = pcl_dgr::descriptorRowsOf(descriptors[target]);
+      const pcl_dgr::core::InlierWeighting::Ptr weighting = pcl_dgr::defaultWeighting();
+      pcl_dgr::PairContext context;
+      context.weighting = weighting.get();
+      const pcl_dgr::DGRResult r = pcl_dgr::registerPair(source_cloud, target_cloud, pairwise, context);
       edge.registered = true;
       edge.converged = r.converged;
       edge.confidence = r.confidence;

@@ -1,5 +1,4 @@
-#pragma once
-
+#include <pcl_dgr/frontend/voxel_downsample.h>
 #include <pcl_dgr/frontend/voxel_key.h>
 
 #include <algorithm>
@@ -13,15 +12,14 @@
 namespace pcl_dgr {
 namespace frontend {
 
-namespace detail {
+namespace {
 
 // The voxel of a point, or false if it is not finite; `beyond` is set when it lies outside the grid.
-template <typename PointT>
-inline bool voxelOf(const PointT& p, double voxel_size, VoxelKey& key, bool& beyond)
+inline bool voxelOf(const float* p, double voxel_size, VoxelKey& key, bool& beyond)
 {
-  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+  if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
     return false;
-  const double sx = double(p.x) / voxel_size, sy = double(p.y) / voxel_size, sz = double(p.z) / voxel_size;
+  const double sx = double(p[0]) / voxel_size, sy = double(p[1]) / voxel_size, sz = double(p[2]) / voxel_size;
   if (std::abs(sx) > kMaxVoxelIndex || std::abs(sy) > kMaxVoxelIndex || std::abs(sz) > kMaxVoxelIndex) {
     beyond = true;
     return false;
@@ -30,14 +28,13 @@ inline bool voxelOf(const PointT& p, double voxel_size, VoxelKey& key, bool& bey
   return true;
 }
 
-} // namespace detail
+} // namespace
 
-template <typename PointT>
-pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double voxel_size)
+pcl::Indices voxelDownsampleIndices(const PointView& cloud, double voxel_size)
 {
   if (!(voxel_size > 0.0) || !std::isfinite(voxel_size))
     throw std::invalid_argument("voxel size must be a positive number");
-  const std::size_t n = cloud.size();
+  const std::size_t n = cloud.size;
   // Each block finds the first point of each voxel within itself, in parallel; a serial pass over
   // the blocks in input order then keeps those whose voxel no earlier block had. The result is
   // the first point per voxel in input order whatever the block and thread counts.
@@ -53,7 +50,7 @@ pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double
     for (std::size_t i = first; i < last; ++i) {
       VoxelKey key;
       bool beyond = false;
-      if (!detail::voxelOf(cloud[i], voxel_size, key, beyond)) {
+      if (!voxelOf(cloud.data + i * cloud.stride, voxel_size, key, beyond)) {
         if (beyond) {
           block_beyond[static_cast<std::size_t>(b)] = i;
           break;
@@ -82,7 +79,7 @@ pcl::Indices voxelDownsampleIndices(const pcl::PointCloud<PointT>& cloud, double
     for (const pcl::index_t i : block) {
       VoxelKey key;
       bool beyond = false;
-      detail::voxelOf(cloud[static_cast<std::size_t>(i)], voxel_size, key, beyond);
+      voxelOf(cloud.data + static_cast<std::size_t>(i) * cloud.stride, voxel_size, key, beyond);
       if (seen.insert(key))
         kept.push_back(i);
     }

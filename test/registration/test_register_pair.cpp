@@ -1,0 +1,130 @@
+// pcl_dgr::registerPair, the pipeline on plain arrays: the same pose as pcl::DGRRegistration on the
+// same points, whatever container holds them, and the same refusals of bad input.
+#include "registration_test_utils.h"
+
+#include <pcl_dgr/registration/default_weighting.h>
+#include <pcl_dgr/registration/dgr_registration.h>
+#include <pcl_dgr/registration/register_pair.h>
+
+#include <cmath>
+#include <limits>
+
+using namespace pcl_dgr_test;
+
+namespace {
+
+struct Pair {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr source, target;
+  Eigen::Matrix4d truth;
+};
+
+Pair redkitchenPair()
+{
+  const auto pair = pairList("3dmatch/pairs.txt").front();
+  const Eigen::Matrix4d motion = randomMotion(5);
+  return {moved(*rawCloud(pair.source_path), motion), rawCloud(pair.target_path),
+          pair.ground_truth * motion.inverse()};
+}
+
+} // namespace
+
+TEST_CASE("registerPair on packed arrays gives DGRRegistration's pose on the PCL clouds", "[integration][3dmatch]")
+{
+  const Pair p = redkitchenPair();
+  pcl::DGRRegistration<pcl::PointXYZ> dgr;
+  pcl::PointCloud<pcl::PointXYZ> aligned;
+  dgr.setInputSource(p.source);
+  dgr.setInputTarget(p.target);
+  dgr.align(aligned);
+  REQUIRE(dgr.hasConverged());
+
+  // The points in an Eigen matrix (3 x N, column-major: packed x, y, z), no PCL type in sight.
+  const Eigen::Matrix3Xf source = p.source->getMatrixXfMap(3, 4, 0);
+  const Eigen::Matrix3Xf target = p.target->getMatrixXfMap(3, 4, 0);
+  pcl_dgr::PairCloud src, tgt;
+  src.points = {source.data(), 3, static_cast<std::size_t>(source.cols())};
+  tgt.points = {target.data(), 3, static_cast<std::size_t>(target.cols())};
+  const auto weighting = pcl_dgr::defaultWeighting();
+  pcl_dgr::PairContext context;
+  context.weighting = weighting.get();
+  const pcl_dgr::DGRResult r = pcl_dgr::registerPair(src, tgt, pcl_dgr::DGRParameters::automatic(), context);
+
+  CHECK(r.converged);
+  CHECK(r.path == dgr.getResult().path);
+  CHECK(r.transformation == dgr.getResult().transformation);
+  CHECK(r.confidence == dgr.getResult().confidence);
+  CHECK(r.correspondences.size() == dgr.getResult().correspondences.size());
+  CHECK(rotationErrorDeg(r.transformation, p.truth) < 5.0);
+  CHECK(translationError(r.transformation, p.truth) < 0.1);
+  CHECK(r.timings.get("total") > 0.0);
+}
+
+TEST_CASE("registerPair: descriptors given as a matrix, and indices, as the PCL adapter's", "[integration][3dmatch]")
+{
+  const auto pair = pairList("3dmatch/pairs.txt").front();
+  const PreparedCloud& s = prepared(pair.source_path, 0.05);
+  const PreparedCloud& t = prepared(pair.target_path, 0.05);
+  pcl::Indices half;
+  for (std::size_t i = 0; i < s.voxels->size(); i += 2)
+    half.push_back(static_cast<pcl::index_t>(i));
+
+  pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::indoor();
+  params.inlier_fraction = 0.05; // counts the point inliers inside registerPair
+  pcl::DGRRegistration<pcl::PointXYZ> dgr(params);
+  dgr.setInputSource(s.voxels);
+  dgr.setSourceFeatures(s.features);
+  dgr.setInputTarget(t.voxels);
+  dgr.setTargetFeatures(t.features);
+  dgr.setIndices(pcl::make_shared<pcl::Indices>(half));
+  pcl::PointCloud<pcl::PointXYZ> aligned;
+  dgr.align(aligned);
+
+  const pcl_dgr::frontend::FeatureMatrix sd = pcl_dgr::frontend::toFeatureMatrix(*s.features);
+  const pcl_dgr::frontend::FeatureMatrix td = pcl_dgr::frontend::toFeatureMatrix(*t.features);
+  pcl_dgr::PairCloud src, tgt;
+  src.points = pcl_dgr::frontend::pointsOf(*s.voxels);
+  src.indices = &half;
+  src.descriptors = pcl_dgr::descriptorRowsOf(sd);
+  tgt.points = pcl_dgr::frontend::pointsOf(*t.voxels);
+  tgt.descriptors = pcl_dgr::descriptorRowsOf(td);
+  const auto weighting = pcl_dgr::defaultWeighting();
+  pcl_dgr::PairContext context;
+  context.weighting = weighting.get();
+  const pcl_dgr::DGRResult r = pcl_dgr::registerPair(src, tgt, params, context);
+
+  CHECK(r.transformation == dgr.getResult().transformation);
+  CHECK(r.converged == dgr.hasConverged());
+  REQUIRE(r.inliers_counted);
+  CHECK(r.inliers == dgr.getInliers());
+  CHECK(!r.inliers.empty());
+  for (const auto& c : r.correspondences)
+    CHECK(c.index_query % 2 == 0); // only the selected source points, as input indices
+}
+
+TEST_CASE("registerPair refuses bad input with a reason", "[registration]")
+{
+  const std::vector<Eigen::Vector3f> some{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}};
+  const std::vector<Eigen::Vector3f> none;
+  pcl_dgr::PairCloud a, b, empty;
+  a.points = pcl_dgr::frontend::viewOf(some);
+  b.points = pcl_dgr::frontend::viewOf(some);
+  empty.points = pcl_dgr::frontend::viewOf(none);
+  const pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::indoor();
+
+  pcl_dgr::DGRResult r = pcl_dgr::registerPair(empty, b, params);
+  CHECK(r.path == pcl_dgr::core::RegistrationPath::None);
+  CHECK(!r.converged);
+  CHECK(r.message.find("source cloud is empty") != std::string::npos);
+
+  const pcl::Indices outside{0, 7};
+  pcl_dgr::PairCloud indexed = a;
+  indexed.indices = &outside;
+  r = pcl_dgr::registerPair(indexed, b, params);
+  CHECK(r.message.find("index 7") != std::string::npos);
+
+  pcl_dgr::PairContext context;
+  context.guess(0, 3) = std::numeric_limits<double>::quiet_NaN();
+  r = pcl_dgr::registerPair(a, b, params, context);
+  CHECK(r.message.find("guess is not finite") != std::string::npos);
+
+}

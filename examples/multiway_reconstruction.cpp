@@ -11,7 +11,7 @@
 #include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/multiway/dgr_multiway_registration.h>
-#include <pcl_dgr/multiway/trajectory_error.h>
+#include <pcl_dgr/evaluation/trajectory_error.h>
 
 #include <pcl/console/print.h>
 
@@ -137,7 +137,7 @@ int main(int argc, char** argv)
       image.set(x, y, {p.r, p.g, p.b});
     }
     if (truth.size() == poses.size() && std::count(result.placed.begin(), result.placed.end(), 1) > 0) {
-      const auto ate = pcl_dgr::multiway::absoluteTrajectoryError(poses, truth, result.placed);
+      const auto ate = pcl_dgr::evaluation::absoluteTrajectoryError(poses, truth, result.placed);
       const Eigen::Matrix4d truth_to_estimate = ate.alignment.inverse();
       for (const auto& T : truth) {
         const auto [x, y] = pixel((truth_to_estimate * T).topRightCorner<3, 1>());

@@ -5,6 +5,7 @@
 #include "benchmark/benchmark_report.h"
 #include "common/cli.h"
 
+#include <pcl_dgr/evaluation/pose_error.h>
 #include <pcl_dgr/core/rigid_transform.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/registration/default_weighting.h>
@@ -404,9 +405,9 @@ int main(int argc, char** argv)
             // source would otherwise lengthen the lever arm of every rotation error.
             const Eigen::Matrix4d estimate = o.transform * pr.motion;
             const Eigen::Matrix4d truth = pr.ground_truth * pr.motion;
-            row.re_deg = pcl_dgr::core::rotationErrorDeg(estimate.topLeftCorner<3, 3>(),
-                                                         pcl_dgr::core::projectToRotation(truth.topLeftCorner<3, 3>()));
-            row.te_m = pcl_dgr::core::translationError(estimate.topRightCorner<3, 1>(), truth.topRightCorner<3, 1>());
+            const pcl_dgr::evaluation::PoseError error = pcl_dgr::evaluation::poseError(estimate, truth);
+            row.re_deg = error.rotation_deg;
+            row.te_m = error.translation;
             row.success = criteria.success(row.re_deg, row.te_m, voxel);
             row.seconds = o.seconds;
             row.feature_seconds = src->feature_seconds + tgt->feature_seconds;

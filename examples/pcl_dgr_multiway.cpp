@@ -5,7 +5,7 @@
 #include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/multiway/dgr_multiway_registration.h>
-#include <pcl_dgr/multiway/trajectory_error.h>
+#include <pcl_dgr/evaluation/trajectory_error.h>
 #include <pcl_dgr/version.h>
 
 #include <pcl/console/print.h>
@@ -145,14 +145,14 @@ int main(int argc, char** argv)
 
     const std::vector<PairError> pair_errors =
         gt_log.empty() ? std::vector<PairError>{} : relativeErrors(files, poses, result.placed, gt_log);
-    pcl_dgr::multiway::AbsoluteTrajectoryError ate;
+    pcl_dgr::evaluation::AbsoluteTrajectoryError ate;
     bool have_ate = false;
     if (!gt_trajectory.empty()) {
       std::vector<Eigen::Matrix4d> truth;
       for (const auto& e : gt_trajectory)
         truth.push_back(e.transform);
       if (std::count(result.placed.begin(), result.placed.end(), 1) > 0) {
-        ate = pcl_dgr::multiway::absoluteTrajectoryError(poses, truth, result.placed);
+        ate = pcl_dgr::evaluation::absoluteTrajectoryError(poses, truth, result.placed);
         have_ate = true;
       }
     }

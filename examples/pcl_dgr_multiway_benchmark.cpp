@@ -7,7 +7,7 @@
 #include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/multiway/dgr_multiway_registration.h>
-#include <pcl_dgr/multiway/trajectory_error.h>
+#include <pcl_dgr/evaluation/trajectory_error.h>
 
 #include <pcl/console/print.h>
 
@@ -170,7 +170,7 @@ void score(Row& row, const Scene& scene, const std::vector<Eigen::Matrix4d>& pos
   row.fragments = static_cast<int>(scene.files.size());
   row.placed = static_cast<int>(std::count(placed.begin(), placed.end(), 1));
   if (row.placed > 0) {
-    const auto ate = pcl_dgr::multiway::absoluteTrajectoryError(poses, scene.truth, placed);
+    const auto ate = pcl_dgr::evaluation::absoluteTrajectoryError(poses, scene.truth, placed);
     row.ate_rmse = ate.rmse;
     row.ate_max = ate.max;
   }

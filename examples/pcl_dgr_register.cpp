@@ -1,7 +1,7 @@
 // pcl_dgr_register: register SRC onto TGT with pcl::DGRRegistration and print the pose.
 #include "common/cli.h"
 
-#include <pcl_dgr/core/rigid_transform.h>
+#include <pcl_dgr/evaluation/pose_error.h>
 #include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/registration/dgr_registration.h>
@@ -159,12 +159,10 @@ int main(int argc, char** argv)
     if (args.has("save-aligned") && r.converged)
       pcl_dgr::io::savePointCloud(args.get("save-aligned"), aligned);
 
-    double re = 0, te = 0;
-    if (have_gt) {
-      re = pcl_dgr::core::rotationErrorDeg(r.transformation.topLeftCorner<3, 3>(),
-                                           pcl_dgr::core::projectToRotation(gt.topLeftCorner<3, 3>()));
-      te = pcl_dgr::core::translationError(r.transformation.topRightCorner<3, 1>(), gt.topRightCorner<3, 1>());
-    }
+    namespace ev = pcl_dgr::evaluation;
+    const ev::PoseError error = have_gt ? ev::poseError(r.transformation, gt) : ev::PoseError{};
+    const double re = error.rotation_deg, te = error.translation;
+    const ev::SuccessRule rule = ev::SuccessRule::inVoxels(r.voxel_size, kSuccessVoxels);
 
     if (args.has("json")) {
       JsonObject timings;
@@ -193,8 +191,8 @@ int main(int argc, char** argv)
       out.raw("timings_s", timings.dump());
       if (have_gt) {
         out.num("rotation_error_deg", re).num("translation_error_m", te);
-        out.boolean("success_3dmatch", re < 15.0 && te < 0.3);
-        out.boolean("success", re < 15.0 && te < kSuccessVoxels * r.voxel_size);
+        out.boolean("success_3dmatch", ev::SuccessRule::threeDMatch().accepts(error));
+        out.boolean("success", rule.accepts(error));
       }
       std::cout << out.dump() << "\n";
     } else {
@@ -212,8 +210,8 @@ int main(int argc, char** argv)
                 << r.inlier_ratio << "  fitness: " << r.fitness << "\n";
       if (have_gt)
         std::cout << "error vs ground truth: RE " << re << " deg, TE " << te << " m ("
-                  << (re < 15.0 && te < kSuccessVoxels * r.voxel_size ? "success" : "failure") << " at 15 deg / "
-                  << kSuccessVoxels * r.voxel_size << " m, i.e. " << kSuccessVoxels
+                  << (rule.accepts(error) ? "success" : "failure") << " at " << rule.max_rotation_deg << " deg / "
+                  << rule.max_translation << " m, i.e. " << kSuccessVoxels
                   << " working voxels: 3DMatch's 0.3 m at 5 cm)\n";
       std::cout << "time per stage (s):";
       for (const auto& s : r.timings.stages)

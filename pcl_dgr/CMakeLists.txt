@@ -23,14 +23,16 @@ endfunction()
 include(src/sparse/sources.cmake)   # sets PCL_DGR_SPARSE_SOURCES
 include(src/core/sources.cmake)     # sets PCL_DGR_CORE_SOURCES
 include(src/synth/sources.cmake)    # sets PCL_DGR_SYNTH_SOURCES
+include(src/evaluation/sources.cmake) # sets PCL_DGR_EVALUATION_SOURCES
 
-# An object library per PCL-free room (an empty one still gets a target, so links never break).
-foreach(room sparse sparse_training core synth)
+# An object library per PCL-free room.
+foreach(room sparse sparse_training core synth evaluation)
   string(TOUPPER ${room} _room)
-  add_library(pcl_dgr_${room} OBJECT ${PCL_DGR_${_room}_SOURCES} src/room_anchor.cpp)
+  add_library(pcl_dgr_${room} OBJECT ${PCL_DGR_${_room}_SOURCES})
   pcl_dgr_room_defaults(pcl_dgr_${room})
 endforeach()
 target_link_libraries(pcl_dgr_core PUBLIC pcl_dgr_sparse)
+target_link_libraries(pcl_dgr_evaluation PUBLIC pcl_dgr_core)
 target_link_libraries(pcl_dgr_sparse_training PUBLIC pcl_dgr_sparse)
 
 include(src/frontend/sources.cmake) # sets PCL_DGR_FRONTEND_SOURCES
@@ -43,6 +45,7 @@ add_library(pcl_dgr SHARED
   src/version.cpp
   $<TARGET_OBJECTS:pcl_dgr_sparse>
   $<TARGET_OBJECTS:pcl_dgr_core>
+  $<TARGET_OBJECTS:pcl_dgr_evaluation>
   ${PCL_DGR_FRONTEND_SOURCES}
   ${PCL_DGR_IO_SOURCES}
   ${PCL_DGR_REGISTRATION_SOURCES})

@@ -2,6 +2,7 @@
 
 #include "benchmark/benchmark_methods.h"
 
+#include <pcl_dgr/evaluation/pose_error.h>
 #include <pcl_dgr/core/rigid_transform.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/registration/dgr_registration.h>
@@ -167,9 +168,9 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
       }
       row.timings.add("wall_from_files", row.seconds);
       const Eigen::Matrix4d estimate = T * pr.motion, truth = pr.ground_truth * pr.motion;
-      row.re_deg = pcl_dgr::core::rotationErrorDeg(estimate.topLeftCorner<3, 3>(),
-                                                   pcl_dgr::core::projectToRotation(truth.topLeftCorner<3, 3>()));
-      row.te_m = pcl_dgr::core::translationError(estimate.topRightCorner<3, 1>(), truth.topRightCorner<3, 1>());
+      const pcl_dgr::evaluation::PoseError error = pcl_dgr::evaluation::poseError(estimate, truth);
+      row.re_deg = error.rotation_deg;
+      row.te_m = error.translation;
       row.success = options.criteria.success(row.re_deg, row.te_m, voxel);
       rows.push_back(row);
       if (progress)

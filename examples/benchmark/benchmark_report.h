@@ -3,6 +3,8 @@
 // paper's metrics, written as Markdown and CSV.
 #include "benchmark/benchmark_methods.h"
 
+#include <pcl_dgr/evaluation/pose_error.h>
+
 #include <ostream>
 #include <string>
 #include <vector>
@@ -23,7 +25,7 @@ struct SuccessCriteria {
   }
   bool success(double re_deg, double te_m, double voxel_size) const
   {
-    return re_deg < max_rotation_deg && te_m < maxTranslation(voxel_size);
+    return pcl_dgr::evaluation::SuccessRule{max_rotation_deg, maxTranslation(voxel_size)}.accepts({re_deg, te_m});
   }
 };
 

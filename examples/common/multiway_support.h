@@ -3,7 +3,7 @@
 // relative pose errors of ground-truth pairs.
 #include <pcl_dgr/frontend/voxel_downsample.h>
 #include <pcl_dgr/io/pair_list.h>
-#include <pcl_dgr/multiway/trajectory_error.h>
+#include <pcl_dgr/evaluation/trajectory_error.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -97,7 +97,10 @@ struct PairError {
   int gt_i = 0, gt_j = 0;
   bool placed = false;
   double rotation_error_deg = 0, translation_error_m = 0;
-  bool success() const { return placed && rotation_error_deg < 15.0 && translation_error_m < 0.3; }
+  bool success() const
+  {
+    return placed && pcl_dgr::evaluation::SuccessRule::threeDMatch().accepts({rotation_error_deg, translation_error_m});
+  }
 };
 
 /// Index of each file in the numbering of a 3DMatch gt.log: K of `cloud_bin_K` in the file name,
@@ -146,7 +149,7 @@ inline std::vector<PairError> relativeErrors(const std::vector<std::string>& fil
     p.gt_j = e.j;
     p.placed = placed[static_cast<std::size_t>(a)] && placed[static_cast<std::size_t>(b)];
     if (p.placed) {
-      const auto [re, te] = pcl_dgr::multiway::transformError(
+      const auto [re, te] = pcl_dgr::evaluation::poseError(
           poses[static_cast<std::size_t>(a)].inverse() * poses[static_cast<std::size_t>(b)], e.transform);
       p.rotation_error_deg = re;
       p.translation_error_m = te;

@@ -1,7 +1,7 @@
 #include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/multiway/dgr_multiway_registration.h>
-#include <pcl_dgr/multiway/trajectory_error.h>
+#include <pcl_dgr/evaluation/trajectory_error.h>
 
 #include "test_support.h"
 

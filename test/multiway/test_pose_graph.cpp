@@ -1,5 +1,5 @@
 #include <pcl_dgr/multiway/pose_graph.h>
-#include <pcl_dgr/multiway/trajectory_error.h>
+#include <pcl_dgr/evaluation/trajectory_error.h>
 
 #include <catch2/catch.hpp>
 
@@ -127,7 +127,7 @@ TEST_CASE("pose graph: wrong loop closures are pruned and the trajectory stays r
     if (std::find(g.wrong_edges.begin(), g.wrong_edges.end(), static_cast<int>(e)) == g.wrong_edges.end())
       correct_pruned += robust.edges[e].kept ? 0 : 1;
   CHECK(correct_pruned == 0);
-  const double ate_robust = mw::absoluteTrajectoryError(robust.nodes, g.truth).rmse;
+  const double ate_robust = pcl_dgr::evaluation::absoluteTrajectoryError(robust.nodes, g.truth).rmse;
   CHECK(ate_robust < 0.03);
 
   // Graduated non-convexity (from a nearly least-squares kernel) prunes them as well here.
@@ -137,7 +137,7 @@ TEST_CASE("pose graph: wrong loop closures are pruned and the trajectory stays r
   REQUIRE(mw::optimizePoseGraph(graduated, gnc).success);
   for (int w : g.wrong_edges)
     CHECK_FALSE(graduated.edges[static_cast<std::size_t>(w)].kept);
-  CHECK(mw::absoluteTrajectoryError(graduated.nodes, g.truth).rmse < 0.03);
+  CHECK(pcl_dgr::evaluation::absoluteTrajectoryError(graduated.nodes, g.truth).rmse < 0.03);
 
   // The same graph without line processes is pulled apart by the wrong edges: the test above
   // could fail.
@@ -145,7 +145,7 @@ TEST_CASE("pose graph: wrong loop closures are pruned and the trajectory stays r
   mw::PoseGraphOptions least_squares;
   least_squares.robust = false;
   mw::optimizePoseGraph(plain, least_squares);
-  const double ate_plain = mw::absoluteTrajectoryError(plain.nodes, g.truth).rmse;
+  const double ate_plain = pcl_dgr::evaluation::absoluteTrajectoryError(plain.nodes, g.truth).rmse;
   CHECK(ate_plain > 5 * ate_robust);
   CHECK(ate_plain > 0.1);
 }
@@ -162,9 +162,9 @@ TEST_CASE("pose graph: the spanning tree of the best edges starts the optimiser 
   std::vector<char> reached;
   mw::initialisePosesFromSpanningTree(graph, score, 0, &reached);
   CHECK(std::count(reached.begin(), reached.end(), 1) == 16);
-  CHECK(mw::absoluteTrajectoryError(graph.nodes, g.truth).rmse < 0.1);
+  CHECK(pcl_dgr::evaluation::absoluteTrajectoryError(graph.nodes, g.truth).rmse < 0.1);
   REQUIRE(mw::optimizePoseGraph(graph).success);
-  CHECK(mw::absoluteTrajectoryError(graph.nodes, g.truth).rmse < 0.03);
+  CHECK(pcl_dgr::evaluation::absoluteTrajectoryError(graph.nodes, g.truth).rmse < 0.03);
 }
 
 TEST_CASE("pose graph: a node without edges is reported, not placed", "[multiway]")
@@ -202,12 +202,12 @@ TEST_CASE("trajectory error: a rigidly moved copy has no error, a bent one has",
   const Eigen::Matrix4d M = pose(0.7, 0.3, Eigen::Vector3d(3, -2, 1));
   for (const auto& T : g.truth)
     moved.push_back(M * T);
-  CHECK(mw::absoluteTrajectoryError(moved, g.truth).rmse < 1e-9);
+  CHECK(pcl_dgr::evaluation::absoluteTrajectoryError(moved, g.truth).rmse < 1e-9);
   moved[5](0, 3) += 0.5;
-  const mw::AbsoluteTrajectoryError ate = mw::absoluteTrajectoryError(moved, g.truth);
+  const pcl_dgr::evaluation::AbsoluteTrajectoryError ate = pcl_dgr::evaluation::absoluteTrajectoryError(moved, g.truth);
   CHECK(ate.rmse > 0.1);
   CHECK(ate.per_pose[5] == Approx(ate.max));
-  const auto [re, te] = mw::relativePoseError(moved, g.truth, 2, 3);
-  CHECK(re < 1e-6);
+  const auto [re, te] = pcl_dgr::evaluation::relativePoseError(moved, g.truth, 2, 3);
+  CHECK(re < 1e-5); // acos near 1 turns double rounding of the SO(3) projection into ~1e-6 deg
   CHECK(te < 1e-9);
 }

@@ -22,8 +22,7 @@ Pair redkitchenPair()
 {
   const auto pair = pairList("3dmatch/pairs.txt").front();
   const Eigen::Matrix4d motion = randomMotion(5);
-  return {moved(*rawCloud(pair.source_path), motion), rawCloud(pair.target_path),
-          pair.ground_truth * motion.inverse()};
+  return {moved(*rawCloud(pair.source_path), motion), rawCloud(pair.target_path), pair.ground_truth * motion.inverse()};
 }
 
 } // namespace
@@ -126,5 +125,4 @@ TEST_CASE("registerPair refuses bad input with a reason", "[registration]")
   context.guess(0, 3) = std::numeric_limits<double>::quiet_NaN();
   r = pcl_dgr::registerPair(a, b, params, context);
   CHECK(r.message.find("guess is not finite") != std::string::npos);
-
 }

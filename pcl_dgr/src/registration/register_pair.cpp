@@ -412,8 +412,8 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     pool_options.icp.max_correspondence_distance = P.icp_distance_factor * voxel;
     pool_options.icp.max_iterations = P.use_icp ? P.icp_max_iterations : 0;
     safeguard = [&, pool_options](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
-      return core::candidatePoolSafeguard(pool_src, pool_tgt, pool_weights.empty() ? nullptr : &pool_weights,
-                                          src_all, tgt_all, pool_options);
+      return core::candidatePoolSafeguard(pool_src, pool_tgt, pool_weights.empty() ? nullptr : &pool_weights, src_all,
+                                          tgt_all, pool_options);
     };
   }
   const core::DgrSolution solution = core::solveDgr(src_pts, tgt_pts, weights, solver_options, safeguard);

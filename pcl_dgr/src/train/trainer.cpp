@@ -1,3 +1,4 @@
+#include <pcl_dgr/evaluation/pose_error.h>
 #include <pcl_dgr/train/trainer.h>
 
 #include <pcl_dgr/core/inlier_network.h>
@@ -48,8 +49,7 @@ void moveSource(Eigen::Matrix3Xd& src, Eigen::Matrix3Xd& tgt, Eigen::Matrix4d& g
 
 bool success(const Eigen::Matrix4d& T, const Eigen::Matrix4d& gt)
 {
-  return core::rotationErrorDeg(T.topLeftCorner<3, 3>(), core::projectToRotation(gt.topLeftCorner<3, 3>())) < 15.0 &&
-         core::translationError(T.topRightCorner<3, 1>(), gt.topRightCorner<3, 1>()) < 0.3;
+  return evaluation::SuccessRule::threeDMatch().accepts(evaluation::poseError(T, gt));
 }
 
 } // namespace

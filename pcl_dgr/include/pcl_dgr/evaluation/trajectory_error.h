@@ -2,6 +2,8 @@
 /// @file Errors of estimated fragment poses against ground truth: absolute trajectory error after
 /// a rigid alignment of the positions (Sturm et al., IROS 2012), and relative pose errors.
 
+#include <pcl_dgr/evaluation/pose_error.h>
+
 #include <Eigen/Core>
 
 #include <utility>
@@ -11,7 +13,7 @@
 PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
-namespace multiway {
+namespace evaluation {
 
 /// @brief Absolute trajectory error of the positions t_k of the poses.
 struct AbsoluteTrajectoryError {
@@ -29,15 +31,12 @@ AbsoluteTrajectoryError absoluteTrajectoryError(const std::vector<Eigen::Matrix4
                                                 const std::vector<Eigen::Matrix4d>& truth,
                                                 const std::vector<char>& use = {});
 
-/// @brief Rotation (degrees) and translation (metres) error of the relative pose of (i, j):
-/// estimated T_i^{-1} T_j against the true one.
-std::pair<double, double> relativePoseError(const std::vector<Eigen::Matrix4d>& estimated,
-                                            const std::vector<Eigen::Matrix4d>& truth, int i, int j);
+/// @brief The error of the relative pose of (i, j): estimated T_i^{-1} T_j against the true one.
+PoseError relativePoseError(const std::vector<Eigen::Matrix4d>& estimated, const std::vector<Eigen::Matrix4d>& truth,
+                            int i, int j);
 
-/// @brief Rotation (degrees) and translation (metres) between two rigid transforms.
-std::pair<double, double> transformError(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d& truth);
 
-} // namespace multiway
+} // namespace evaluation
 } // namespace pcl_dgr
 
 PCL_DGR_API_END

@@ -1,4 +1,4 @@
-#include <pcl_dgr/multiway/trajectory_error.h>
+#include <pcl_dgr/evaluation/trajectory_error.h>
 
 #include <Eigen/Geometry>
 
@@ -8,7 +8,7 @@
 #include <string>
 
 namespace pcl_dgr {
-namespace multiway {
+namespace evaluation {
 
 AbsoluteTrajectoryError absoluteTrajectoryError(const std::vector<Eigen::Matrix4d>& estimated,
                                                 const std::vector<Eigen::Matrix4d>& truth, const std::vector<char>& use)
@@ -50,17 +50,8 @@ AbsoluteTrajectoryError absoluteTrajectoryError(const std::vector<Eigen::Matrix4
   return ate;
 }
 
-std::pair<double, double> transformError(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d& truth)
-{
-  const Eigen::Matrix3d dR = estimate.topLeftCorner<3, 3>().transpose() * truth.topLeftCorner<3, 3>();
-  const double c = std::clamp((dR.trace() - 1.0) / 2.0, -1.0, 1.0);
-  const double re = std::acos(c) * 180.0 / M_PI;
-  const double te = (estimate.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>()).norm();
-  return {re, te};
-}
-
-std::pair<double, double> relativePoseError(const std::vector<Eigen::Matrix4d>& estimated,
-                                            const std::vector<Eigen::Matrix4d>& truth, int i, int j)
+PoseError relativePoseError(const std::vector<Eigen::Matrix4d>& estimated, const std::vector<Eigen::Matrix4d>& truth,
+                            int i, int j)
 {
   const int n = static_cast<int>(estimated.size());
   if (estimated.size() != truth.size() || i < 0 || j < 0 || i >= n || j >= n)
@@ -70,8 +61,8 @@ std::pair<double, double> relativePoseError(const std::vector<Eigen::Matrix4d>& 
   const auto& Ej = estimated[static_cast<std::size_t>(j)];
   const auto& Ti = truth[static_cast<std::size_t>(i)];
   const auto& Tj = truth[static_cast<std::size_t>(j)];
-  return transformError(Ei.inverse() * Ej, Ti.inverse() * Tj);
+  return poseError(Ei.inverse() * Ej, Ti.inverse() * Tj);
 }
 
-} // namespace multiway
+} // namespace evaluation
 } // namespace pcl_dgr

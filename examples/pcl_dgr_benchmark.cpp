@@ -1,5 +1,6 @@
 // pcl_dgr_benchmark: recall, errors and time of DGR and its peers on the same inputs.
 #include "benchmark/benchmark_data.h"
+#include "common/parameter_flags.h"
 #include "benchmark/benchmark_from_files.h"
 #include "benchmark/benchmark_methods.h"
 #include "benchmark/benchmark_report.h"
@@ -350,7 +351,7 @@ int main(int argc, char** argv)
       if (!c) {
         pcl_dgr::DGRParameters front = pcl_dgr::DGRParameters::forVoxelSize(v);
         for (const auto& kv : overrides)
-          front.set(kv.first, kv.second);
+          pcl_dgr_cli::setParameter(front, kv.first, kv.second);
         front.voxel_size = v;
         c = std::make_unique<CloudCache>(front.frontEndOptions(), threads);
       }

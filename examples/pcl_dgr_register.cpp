@@ -1,5 +1,6 @@
 // pcl_dgr_register: register SRC onto TGT with pcl::DGRRegistration and print the pose.
 #include "common/cli.h"
+#include "common/parameter_flags.h"
 
 #include <pcl_dgr/evaluation/pose_error.h>
 #include <pcl_dgr/io/pair_list.h>
@@ -95,7 +96,7 @@ int main(int argc, char** argv)
     params.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
     params.num_threads = static_cast<int>(args.getInt("threads", 0));
     try {
-      params.set("safeguard_method", args.get("safeguard", "guided_ransac"));
+      pcl_dgr_cli::setParameter(params, "safeguard_method", args.get("safeguard", "guided_ransac"));
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }

@@ -1,4 +1,5 @@
 #include "benchmark/benchmark_methods.h"
+#include "common/parameter_flags.h"
 
 #include <pcl_dgr/core/inlier_network.h>
 #include <pcl_dgr/frontend/feature_matching.h>
@@ -122,7 +123,7 @@ private:
   {
     pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::forVoxelSize(voxel);
     for (const auto& kv : overrides_)
-      p.set(kv.first, kv.second);
+      pcl_dgr_cli::setParameter(p, kv.first, kv.second);
     p.voxel_size = voxel;
     p.downsample = false; // every method gets the same voxelised points
     switch (variant_) {

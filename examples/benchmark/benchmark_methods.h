@@ -62,7 +62,7 @@ std::vector<std::string> methodNames();
 /// The methods the benchmark runs when --methods is not given.
 std::vector<std::string> defaultMethodNames();
 /// Creates a method by name. @throws std::invalid_argument for unknown or unavailable names.
-/// @brief name=value pairs for DGRParameters::set() that every DGR variant starts from.
+/// @brief name=value pairs for pcl_dgr_cli::setParameter() that every DGR variant starts from.
 using ParameterOverrides = std::vector<std::pair<std::string, std::string>>;
 std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path,
                                    const ParameterOverrides& overrides = {});

@@ -33,7 +33,10 @@ struct SuccessRule {
   /// 3DMatch's rule at any scale: 15 deg and `voxels` working voxels (6: 30 cm at 5 cm).
   static SuccessRule inVoxels(double voxel_size, double voxels = 6.0) { return {15.0, voxels * voxel_size}; }
 
-  bool accepts(const PoseError& e) const { return e.rotation_deg < max_rotation_deg && e.translation < max_translation; }
+  bool accepts(const PoseError& e) const
+  {
+    return e.rotation_deg < max_rotation_deg && e.translation < max_translation;
+  }
 };
 
 } // namespace evaluation

@@ -190,11 +190,6 @@ struct DGRParameters {
   /// @brief The core solver's options with every distance resolved from the voxel size.
   core::DgrSolverOptions solverOptions() const;
 
-  /// @brief Sets one field by its name as written above (e.g. "ransac_max_hypotheses", "use_icp",
-  /// "policy.weight_threshold", "refinement.solver" = adam|irls), for command-line tools.
-  /// @throws std::invalid_argument for an unknown name or an unparsable value.
-  void set(const std::string& name, const std::string& value);
-
   /// @brief Empty if the parameters are usable, else a description of the first problem.
   std::string validate() const;
 };

@@ -89,9 +89,9 @@ int main(int argc, char** argv)
     params.pairs.loop_candidates = static_cast<int>(args.getInt("loop-candidates", params.pairs.loop_candidates));
     if (params.pairs.all_pairs_up_to < 0 || params.pairs.sequence_window < 1 || params.pairs.loop_candidates < 0)
       throw UsageError("--all-pairs-up-to and --loop-candidates must be >= 0, --window >= 1");
-    params.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
-    params.threads = static_cast<int>(args.getInt("threads", 0));
-    if (params.threads < 0)
+    params.pairwise.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
+    params.pairwise.threads = static_cast<int>(args.getInt("threads", 0));
+    if (params.pairwise.threads < 0)
       throw UsageError("--threads must be >= 0");
     if (const std::string problem = params.pairwise.validate(); !problem.empty())
       throw UsageError(problem);

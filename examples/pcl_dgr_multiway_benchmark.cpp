@@ -252,8 +252,8 @@ int main(int argc, char** argv)
         pcl::registration::DGRMultiwayRegistration<pcl::PointXYZ> multiway;
         pcl::registration::DGRMultiwayParameters params;
         params.pairwise = pcl_dgr::DGRParameters::forVoxelSize(voxel);
-        params.seed = seed;
-        params.threads = threads;
+        params.pairwise.seed = seed;
+        params.pairwise.threads = threads;
         params.pairs.all_pairs_up_to = static_cast<int>(args.getInt("all-pairs-up-to", params.pairs.all_pairs_up_to));
         params.pairs.sequence_window = static_cast<int>(args.getInt("window", params.pairs.sequence_window));
         params.pairs.loop_candidates = static_cast<int>(args.getInt("loop-candidates", params.pairs.loop_candidates));

@@ -94,7 +94,7 @@ int main(int argc, char** argv)
     params.use_icp = !args.has("no-icp");
     params.mutual_filter = args.has("mutual");
     params.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
-    params.num_threads = static_cast<int>(args.getInt("threads", 0));
+    params.threads = static_cast<int>(args.getInt("threads", 0));
     try {
       pcl_dgr_cli::setParameter(params, "safeguard_method", args.get("safeguard", "guided_ransac"));
     } catch (const std::invalid_argument& e) {

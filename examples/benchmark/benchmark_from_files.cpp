@@ -136,7 +136,7 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
                                             ? pcl_dgr::DGRParameters::forVoxelSize(options.voxel_size)
                                             : pcl_dgr::DGRParameters::automatic();
         params.seed = options.seed;
-        params.num_threads = options.threads;
+        params.threads = options.threads;
         pcl::DGRRegistration<pcl::PointXYZ> dgr(params);
         dgr.setInputSource(src);
         dgr.setInputTarget(tgt);

@@ -123,7 +123,7 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   else if (name == "fine_icp_min_motion_factor") P.fine_icp_min_motion_factor = num();
   else if (name == "min_confidence") P.min_confidence = num();
   else if (name == "seed") P.seed = static_cast<std::uint64_t>(integer());
-  else if (name == "num_threads") P.num_threads = integer();
+  else if (name == "threads") P.threads = integer();
   else throw std::invalid_argument("unknown parameter '" + name + "'");
   // clang-format on
 }

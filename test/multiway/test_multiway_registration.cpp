@@ -158,8 +158,8 @@ TEST_CASE("multi-way registration: the thread count does not change the poses", 
   for (int run = 0; run < 2; ++run) {
     Multiway multiway;
     auto p = multiway.getParameters();
-    p.threads = run + 1;
-    p.seed = 11;
+    p.pairwise.threads = run + 1;
+    p.pairwise.seed = 11;
     multiway.setParameters(p);
     for (int id : {0, 1, 4})
       multiway.addPointCloud(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pcl_dgr_test::dataFile(kFragments.at(id))));

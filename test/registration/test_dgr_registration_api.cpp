@@ -198,7 +198,7 @@ TEST_CASE("DGRRegistration is deterministic for a seed and across thread counts"
   const PreparedCloud& tgt = prepared(dataFile("stanford_bunny/xyz/bun000.ply"), 0.004);
   auto run = [&](int threads, std::uint64_t seed) {
     pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::forVoxelSize(0.004);
-    p.num_threads = threads;
+    p.threads = threads;
     p.seed = seed;
     pcl::DGRRegistration<pcl::PointXYZ> dgr(p);
     dgr.setInputSource(src.voxels);
@@ -228,7 +228,7 @@ TEST_CASE("Registrations sharing one network and one Procrustes estimator run in
   auto run = [&](const PreparedCloud& s, const PreparedCloud& t) {
     pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::indoor();
     p.downsample = false;
-    p.num_threads = 1;
+    p.threads = 1;
     pcl::DGRRegistration<pcl::PointXYZ> dgr(p);
     dgr.setWeighting(weighting);
     dgr.setInputSource(s.voxels);

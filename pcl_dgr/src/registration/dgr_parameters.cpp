@@ -80,7 +80,7 @@ frontend::FrontEndOptions DGRParameters::frontEndOptions() const
   o.mutual = mutual_filter;
   o.match_search = match_search;
   o.match_approximate_eps = static_cast<float>(match_approximate_eps);
-  o.threads = num_threads > 0 ? static_cast<unsigned>(num_threads) : 0u;
+  o.threads = threads > 0 ? static_cast<unsigned>(threads) : 0u;
   return o;
 }
 

@@ -145,7 +145,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
                        const DGRParameters& parameters, const PairContext& context)
 {
   DGRParameters P = parameters;
-  const ScopedOmpThreads threads(P.num_threads);
+  const ScopedOmpThreads team(P.threads);
   core::InlierWeighting* const weighting = context.weighting;
 
   if (const std::string problem = P.validate(); !problem.empty())

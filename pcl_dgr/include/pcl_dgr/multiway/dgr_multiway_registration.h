@@ -37,7 +37,10 @@ struct MultiwayPairPolicy {
 
 /// @brief Settings of DGRMultiwayRegistration.
 struct DGRMultiwayParameters {
-  pcl_dgr::DGRParameters pairwise = pcl_dgr::DGRParameters::indoor(); ///< each pairwise registration
+  /// Each pairwise registration. Its `threads` is the team that registers pairs in parallel (each
+  /// pair on one thread) and its `seed` the seed each pair's own is derived from, so that results
+  /// do not depend on the thread count; `downsample` applies once per cloud, not per pair.
+  pcl_dgr::DGRParameters pairwise = pcl_dgr::DGRParameters::indoor();
   MultiwayPairPolicy pairs;
   /// Correspondences of the information matrices: points closer than this factor x voxel after
   /// the pairwise pose (Open3D's multi-way tutorial: 1.5 voxels).
@@ -49,8 +52,6 @@ struct DGRMultiwayParameters {
   /// certain edges (never pruned), as odometry in Open3D's reconstruction system. Off by default:
   /// then every registration may be pruned.
   bool certain_sequence_neighbours = false;
-  int threads = 0;        ///< 0: the OpenMP default; pairs are registered in parallel
-  std::uint64_t seed = 0; ///< each pair's RANSAC seed is derived from it and the pair
 };
 
 /// @brief One pair: what its registration found and what the optimiser did with it.

@@ -162,7 +162,7 @@ struct DGRParameters {
   /// Seed of every random choice (RANSAC samples, prerejective's rand()).
   std::uint64_t seed = 0;
   /// OpenMP threads for the pipeline (0: leave the process setting).
-  int num_threads = 0;
+  int threads = 0;
 
   /// @brief Indoor RGB-D fragments (3DMatch-like): 5 cm voxels.
   static DGRParameters indoor();

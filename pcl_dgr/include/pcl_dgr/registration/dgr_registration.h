@@ -161,7 +161,7 @@ public:
   void setUseRefinement(bool use) { parameters_.use_refinement = use; }
   void setUseICP(bool use) { parameters_.use_icp = use; }
   void setSeed(std::uint64_t seed) { parameters_.seed = seed; }
-  void setNumberOfThreads(int threads) { parameters_.num_threads = threads; }
+  void setNumberOfThreads(int threads) { parameters_.threads = threads; }
 
   /** \brief The weighting stage. A null pointer means "none": every pair goes to the safeguard. */
   void setWeighting(const WeightingPtr& weighting) { weighting_ = weighting; }

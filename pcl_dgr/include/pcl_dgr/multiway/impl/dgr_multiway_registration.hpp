@@ -181,7 +181,7 @@ bool DGRMultiwayRegistration<PointT>::compute()
   const double voxel = parameters_.pairwise.voxel_size;
   const int threads =
 #ifdef _OPENMP
-      parameters_.threads > 0 ? parameters_.threads : omp_get_max_threads();
+      parameters_.pairwise.threads > 0 ? parameters_.pairwise.threads : omp_get_max_threads();
 #else
       1;
 #endif
@@ -245,10 +245,11 @@ bool DGRMultiwayRegistration<PointT>::compute()
     try {
       pcl_dgr::DGRParameters pairwise = parameters_.pairwise;
       pairwise.downsample = false; // the fragments are voxelised already
-      pairwise.num_threads = 1;
-      pairwise.seed = pcl_dgr::core::CounterRng(parameters_.seed, static_cast<std::uint64_t>(edge.i) * 1000003u +
-                                                                      static_cast<std::uint64_t>(edge.j))
-                          .next();
+      pairwise.threads = 1;
+      pairwise.seed =
+          pcl_dgr::core::CounterRng(parameters_.pairwise.seed,
+                                    static_cast<std::uint64_t>(edge.i) * 1000003u + static_cast<std::uint64_t>(edge.j))
+              .next();
       const std::size_t source = static_cast<std::size_t>(edge.j), target = static_cast<std::size_t>(edge.i);
       pcl_dgr::PairCloud source_cloud, target_cloud;
       source_cloud.points = pcl_dgr::frontend::pointsOf(*voxels_[source]);

@@ -181,7 +181,7 @@ int main(int argc, char** argv)
       out.num("automatic_voxel_size", r.automatic_voxel_size).num("voxels_across", r.voxels_across);
       out.num("num_correspondences", static_cast<double>(r.correspondences.size()));
       out.num("weight_sum", r.weight_sum).num("num_valid_weights", r.num_valid_weights);
-      out.num("inlier_ratio", r.inlier_ratio).num("fitness", r.fitness).num("confidence", r.confidence);
+      out.num("inlier_ratio", r.inlier_ratio).num("overlap", r.overlap).num("confidence", r.confidence);
       out.num("icp_iterations", r.icp_iterations);
       JsonObject features;
       const auto values = r.confidence_features.values();
@@ -208,7 +208,7 @@ int main(int argc, char** argv)
                 << "\npoints after downsampling: " << r.num_source_points << " / " << r.num_target_points
                 << "\npose found at voxel size: " << r.global_voxel_size << " m"
                 << "\ncorrespondences: " << r.correspondences.size() << "\ninlier ratio: " << std::setprecision(3)
-                << r.inlier_ratio << "  fitness: " << r.fitness << "\n";
+                << r.inlier_ratio << "  overlap: " << r.overlap << "\n";
       if (have_gt)
         std::cout << "error vs ground truth: RE " << re << " deg, TE " << te << " m ("
                   << (rule.accepts(error) ? "success" : "failure") << " at " << rule.max_rotation_deg << " deg / "

@@ -525,7 +525,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
       core::measureConfidenceFeatures(src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights, final_pose,
                                       thr, solution.path == RegistrationPath::Safeguard);
   result.inlier_ratio = result.confidence_features.inlier_ratio;
-  result.fitness = result.confidence_features.fitness;
+  result.overlap = result.confidence_features.fitness;
   result.confidence = P.confidence_model.predict(result.confidence_features);
   evaluate_timer.stop();
 
@@ -567,7 +567,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
           << result.inlier_threshold << " m of the target, below the inlier fraction " << P.inlier_fraction;
     if (!caller_rule && !confident)
       why << "; confidence " << result.confidence << " below min_confidence " << P.min_confidence << " (inlier ratio "
-          << result.inlier_ratio << ", overlap " << result.fitness << ", constraint "
+          << result.inlier_ratio << ", overlap " << result.overlap << ", constraint "
           << result.confidence_features.constraint << ")";
     why << ": pose not trusted";
     result.message += why.str();

@@ -47,15 +47,15 @@ public:
   using PointCloud = pcl::PointCloud<PointT>;
   using PointCloudConstPtr = typename PointCloud::ConstPtr;
 
-  /** \brief Uses the model shipped with the library. \throws pcl_dgr::sparse::ModelFileError if
+  /** \brief Uses the model shipped with the library. \throws pcl_dgr::ModelFileError if
    * this build has none. */
   CorrespondenceRejectorConvNet6D();
-  /** \brief Loads a model file. \throws pcl_dgr::sparse::ModelFileError with the reason. */
+  /** \brief Loads a model file. \throws pcl_dgr::ModelFileError with the reason. */
   explicit CorrespondenceRejectorConvNet6D(const std::string& model_path);
   /** \brief Shares an already loaded network. */
   explicit CorrespondenceRejectorConvNet6D(pcl_dgr::core::InlierNetwork::Ptr network);
 
-  /** \brief Loads another model file. \throws pcl_dgr::sparse::ModelFileError with the reason. */
+  /** \brief Loads another model file. \throws pcl_dgr::ModelFileError with the reason. */
   void setModel(const std::string& model_path);
   const pcl_dgr::core::InlierNetwork::Ptr& getNetwork() const { return network_; }
 

@@ -16,6 +16,9 @@ PCL_DGR_API_BEGIN
 
 namespace pcl_dgr {
 
+/// The path that produced a pose (DGR, safeguard, guess or none), under the library's namespace.
+using RegistrationPath = core::RegistrationPath;
+
 /// @brief Everything a caller may want to read after align().
 struct DGRResult {
   bool converged = false;
@@ -57,8 +60,9 @@ struct DGRResult {
   /// Fraction of correspondences within the RANSAC threshold after the final pose.
   double inlier_ratio = 0.0;
   /// Fraction of downsampled source points with a target point within that threshold after the
-  /// final pose (Open3D's "fitness").
-  double fitness = 0.0;
+  /// final pose: the overlap the pose explains, higher is better (Open3D's "fitness"; not
+  /// pcl::Registration::getFitnessScore(), a mean squared distance where lower is better).
+  double overlap = 0.0;
   /// Probability that the pose is right (RE < 15 deg, TE < 6 working voxels: 30 cm at 5 cm), from
   /// DGRParameters::confidence_model over `confidence_features`; `converged` requires
   /// confidence >= DGRParameters::min_confidence.

@@ -20,9 +20,8 @@
 #include <type_traits>
 
 
-namespace pcl {
-
-namespace dgr_detail {
+namespace pcl_dgr {
+namespace detail {
 
 /// The target search tree pcl::Registration::initCompute() builds on every align(): DGR never
 /// searches it, so the k-d tree is built only if someone does (getFitnessScore()).
@@ -98,7 +97,10 @@ void transformCloud(const pcl::PointCloud<PointT>& in, pcl::PointCloud<PointT>& 
     pcl::transformPointCloud(in, out, T);
 }
 
-} // namespace dgr_detail
+} // namespace detail
+} // namespace pcl_dgr
+
+namespace pcl {
 
 #define PCL_DGR_TPL template <typename PointSource, typename PointTarget, typename FeatureT>
 #define PCL_DGR_CLASS DGRRegistration<PointSource, PointTarget, FeatureT>
@@ -110,7 +112,7 @@ PCL_DGR_TPL
 PCL_DGR_CLASS::DGRRegistration(const pcl_dgr::DGRParameters& parameters) : weighting_(pcl_dgr::defaultWeighting())
 {
   reg_name_ = "DGRRegistration";
-  this->setSearchMethodTarget(pcl::make_shared<dgr_detail::LazyKdTree<PointTarget>>());
+  this->setSearchMethodTarget(pcl::make_shared<pcl_dgr::detail::LazyKdTree<PointTarget>>());
   setParameters(parameters);
 }
 
@@ -214,8 +216,8 @@ PCL_DGR_TPL
 std::vector<pcl::Indices> PCL_DGR_CLASS::countInliers(const InlierQuery& q,
                                                       const std::vector<Eigen::Matrix4d>& poses) const
 {
-  return pcl_dgr::countPointInliers(dgr_detail::pairCloud(*q.source, q.use_subset ? &q.subset : nullptr),
-                                    dgr_detail::pairCloud(*q.target, nullptr), q.threshold, poses);
+  return pcl_dgr::countPointInliers(pcl_dgr::detail::pairCloud(*q.source, q.use_subset ? &q.subset : nullptr),
+                                    pcl_dgr::detail::pairCloud(*q.target, nullptr), q.threshold, poses);
 }
 
 PCL_DGR_TPL
@@ -260,12 +262,12 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
     return fail(bad_indices_);
   const pcl::Indices* subset = indices_ && !this->fake_indices_ ? indices_.get() : nullptr;
 
-  pcl_dgr::PairCloud source = dgr_detail::pairCloud(*input_, subset);
-  pcl_dgr::PairCloud target = dgr_detail::pairCloud(*target_, nullptr);
+  pcl_dgr::PairCloud source = pcl_dgr::detail::pairCloud(*input_, subset);
+  pcl_dgr::PairCloud target = pcl_dgr::detail::pairCloud(*target_, nullptr);
   if (source_features_)
-    source.descriptors = dgr_detail::descriptorRows(*source_features_);
+    source.descriptors = pcl_dgr::detail::descriptorRows(*source_features_);
   if (target_features_)
-    target.descriptors = dgr_detail::descriptorRows(*target_features_);
+    target.descriptors = pcl_dgr::detail::descriptorRows(*target_features_);
   pcl_dgr::PairContext context;
   context.weighting = weighting_.get();
   context.guess = guess.template cast<double>();
@@ -294,7 +296,7 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   if (!converged_)
     PCL_WARN("[pcl::%s::computeTransformation] %s\n", reg_name_.c_str(), result_.message.c_str());
   else
-    dgr_detail::transformCloud(output, output, final_transformation_);
+    pcl_dgr::detail::transformCloud(output, output, final_transformation_);
 }
 
 PCL_DGR_TPL

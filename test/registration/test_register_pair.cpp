@@ -126,3 +126,16 @@ TEST_CASE("registerPair refuses bad input with a reason", "[registration]")
   r = pcl_dgr::registerPair(a, b, params, context);
   CHECK(r.message.find("guess is not finite") != std::string::npos);
 }
+
+TEST_CASE("DGRParameters::validate refuses settings that another one would override", "[registration]")
+{
+  pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::indoor();
+  CHECK(p.validate().empty());
+  p.refinement.quantization_size = 0.2; // follows refinement_quantization_factor x voxel
+  CHECK(p.validate().find("refinement_quantization_factor") != std::string::npos);
+  const std::vector<Eigen::Vector3f> some{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  pcl_dgr::PairCloud a;
+  a.points = pcl_dgr::frontend::viewOf(some);
+  const pcl_dgr::DGRResult r = pcl_dgr::registerPair(a, a, p);
+  CHECK(r.message.find("invalid parameters") != std::string::npos);
+}

@@ -14,3 +14,4 @@ static pcl::PointCloud<pcl::PointXYZ>::Ptr target(new pcl::PointCloud<pcl::Point
 static pcl::CorrespondencesPtr putative(new pcl::Correspondences);
 static Eigen::Matrix4f T = Eigen::Matrix4f::Identity();
 static std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> fragments;
+static Eigen::Matrix3Xf src(3, 0), tgt(3, 0); // points outside a pcl::PointCloud

@@ -123,6 +123,8 @@ core::DgrSolverOptions DGRParameters::solverOptions() const
 std::string DGRParameters::validate() const
 {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (refinement.quantization_size != core::RefinementOptions{}.quantization_size)
+    return "refinement.quantization_size follows the voxel: set refinement_quantization_factor instead";
   if (!(std::isfinite(voxel_size) && voxel_size >= 0.0))
     return "voxel_size must be a positive number, or 0 to read it off the clouds";
   if (!positive(automatic_voxels_across))

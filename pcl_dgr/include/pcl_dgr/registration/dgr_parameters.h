@@ -139,7 +139,7 @@ struct DGRParameters {
   int consensus_hypotheses = 100;
   bool use_refinement = true;
   double refinement_quantization_factor = 2.0; ///< q = factor x voxel (reference: 2)
-  core::RefinementOptions refinement;          ///< quantization_size is overwritten from the factor
+  core::RefinementOptions refinement;          ///< quantization_size follows the factor (validate() refuses another)
 
   // Final ICP, on as in the reference: without it the recall on the redkitchen pairs with random
   // rotations drops from 100 % to 88.9 % (docs/design_decisions.md).

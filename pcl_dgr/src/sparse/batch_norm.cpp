@@ -73,14 +73,19 @@ void BatchNorm::collectParameters(std::vector<Parameter*>& out)
   out.push_back(&running_var);
 }
 
+const FeatureMatrix& BatchNorm::checkedInput(const SparseTensor& x) const
+{
+  if (x.channels() != channels_)
+    throw std::invalid_argument("BatchNorm '" + weight.name() + "': input has " + std::to_string(x.channels()) +
+                                " channels, expected " + std::to_string(channels_));
+  return x.features();
+}
+
 SparseTensor BatchNorm::forward(const SparseTensor& x, bool training, BatchNormCache* cache)
 {
   if (!training)
     return forwardEval(x, cache);
-  if (x.channels() != channels_)
-    throw std::invalid_argument("BatchNorm '" + weight.name() + "': input has " + std::to_string(x.channels()) +
-                                " channels, expected " + std::to_string(channels_));
-  const FeatureMatrix& X = x.features();
+  const FeatureMatrix& X = checkedInput(x);
   const int64_t n = X.rows();
   const int C = channels_;
   if (n == 0)
@@ -132,10 +137,7 @@ SparseTensor BatchNorm::forward(const SparseTensor& x, bool training, BatchNormC
 
 SparseTensor BatchNorm::forwardEval(const SparseTensor& x, BatchNormCache* cache, bool relu) const
 {
-  if (x.channels() != channels_)
-    throw std::invalid_argument("BatchNorm '" + weight.name() + "': input has " + std::to_string(x.channels()) +
-                                " channels, expected " + std::to_string(channels_));
-  const FeatureMatrix& X = x.features();
+  const FeatureMatrix& X = checkedInput(x);
   const int64_t n = X.rows();
   const int C = channels_;
   std::vector<float> inv_std(static_cast<size_t>(C)), scale(static_cast<size_t>(C)), shift(static_cast<size_t>(C));

@@ -23,7 +23,9 @@ namespace synth {
 
 namespace {
 
+using detail::checkPairSampling;
 using detail::report;
+using detail::runTasks;
 using detail::secondsSince;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -74,12 +76,7 @@ std::string validate(const DatasetParams& p)
     e << "fragments_per_scene must be 0 (auto) or >= 2; ";
   if (p.frames_per_fragment < 1 || p.frames_per_fragment > 1000)
     e << "frames_per_fragment must be in [1, 1000]; ";
-  if (p.num_pairs < 0)
-    e << "num_pairs must be >= 0; ";
-  if (!(p.min_overlap >= 0 && p.max_overlap <= 1 && p.min_overlap < p.max_overlap))
-    e << "need 0 <= min_overlap < max_overlap <= 1; ";
-  if (!(p.bin_width > 0))
-    e << "bin_width must be > 0; ";
+  checkPairSampling(e, p.num_pairs, p.min_overlap, p.max_overlap, p.bin_width);
   if (!(p.overlap_threshold > 0))
     e << "overlap_threshold must be > 0; ";
   if (!(p.fusion.voxel_size >= 0.001 && p.fusion.voxel_size <= 0.2))
@@ -220,16 +217,13 @@ std::vector<Fragment> scanFragments(const Scene& scene, const DatasetParams& p, 
   std::vector<std::string> kinds;
   const std::vector<std::vector<Eigen::Matrix4d>> clips = planClips(scene, p, seed, &kinds);
   std::vector<Fragment> out(clips.size());
-  std::size_t done = 0;
-#pragma omp parallel for schedule(dynamic, 1) if (!detail::inParallel())
-  for (std::int64_t k = 0; k < static_cast<std::int64_t>(clips.size()); ++k) {
-    out[k] = scanFragment(scene, static_cast<int>(k), clips[k], p, seed);
-    out[k].start_kind = kinds[k];
-    std::size_t now;
-#pragma omp atomic capture
-    now = ++done;
-    report(progress, "fragments", now, clips.size());
-  }
+  runTasks(
+      clips.size(),
+      [&](std::size_t k) {
+        out[k] = scanFragment(scene, static_cast<int>(k), clips[k], p, seed);
+        out[k].start_kind = kinds[k];
+      },
+      progress, "fragments");
   return out;
 }
 
@@ -475,19 +469,10 @@ Dataset generateDataset(const DatasetParams& p, std::uint64_t seed, const Progre
   d.scenes.resize(p.num_scenes);
   std::vector<std::vector<std::vector<Eigen::Matrix4d>>> clips(p.num_scenes);
   std::vector<std::vector<std::string>> kinds(p.num_scenes);
-  std::vector<std::string> errors(p.num_scenes);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int s = 0; s < p.num_scenes; ++s) {
-    try {
-      d.scenes[s] = gen.makeScene(s);
-      clips[s] = planClips(d.scenes[s], p, seed, &kinds[s]);
-    } catch (const std::exception& e) {
-      errors[s] = e.what();
-    }
-  }
-  for (const std::string& e : errors)
-    if (!e.empty())
-      throw std::runtime_error(e);
+  runTasks(static_cast<std::size_t>(p.num_scenes), [&](std::size_t s) {
+    d.scenes[s] = gen.makeScene(static_cast<int>(s));
+    clips[s] = planClips(d.scenes[s], p, seed, &kinds[s]);
+  });
   d.seconds_scenes = secondsSince(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -496,26 +481,14 @@ Dataset generateDataset(const DatasetParams& p, std::uint64_t seed, const Progre
     for (std::size_t k = 0; k < clips[s].size(); ++k)
       jobs.push_back({s, static_cast<int>(k)});
   d.fragments.resize(jobs.size());
-  std::size_t done = 0;
-  std::string first_error;
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::int64_t j = 0; j < static_cast<std::int64_t>(jobs.size()); ++j) {
-    const int s = jobs[j].first, k = jobs[j].second;
-    try {
-      d.fragments[j] = scanFragment(d.scenes[s], k, clips[s][k], p, seed);
-      d.fragments[j].start_kind = kinds[s][k];
-    } catch (const std::exception& e) {
-#pragma omp critical(pcl_dgr_synth_error)
-      if (first_error.empty())
-        first_error = e.what();
-    }
-    std::size_t now;
-#pragma omp atomic capture
-    now = ++done;
-    report(progress, "fragments", now, jobs.size());
-  }
-  if (!first_error.empty())
-    throw std::runtime_error(first_error);
+  runTasks(
+      jobs.size(),
+      [&](std::size_t j) {
+        const int s = jobs[j].first, k = jobs[j].second;
+        d.fragments[j] = scanFragment(d.scenes[s], k, clips[s][k], p, seed);
+        d.fragments[j].start_kind = kinds[s][k];
+      },
+      progress, "fragments");
   d.seconds_fragments = secondsSince(t0);
 
   t0 = std::chrono::steady_clock::now();

@@ -337,12 +337,7 @@ std::string validate(const ObjectScanParams& p)
     e << "need 0 < min_size <= max_size <= 100 m; ";
   if (!(p.build_size >= 0.1 && p.build_size <= 2.0))
     e << "build_size must be in [0.1, 2] m; ";
-  if (p.num_pairs < 0)
-    e << "num_pairs must be >= 0; ";
-  if (!(p.min_overlap >= 0 && p.max_overlap <= 1 && p.min_overlap < p.max_overlap))
-    e << "need 0 <= min_overlap < max_overlap <= 1; ";
-  if (!(p.bin_width > 0))
-    e << "bin_width must be > 0; ";
+  detail::checkPairSampling(e, p.num_pairs, p.min_overlap, p.max_overlap, p.bin_width);
   if (!(p.overlap_threshold_spacings > 0))
     e << "overlap_threshold_spacings must be > 0; ";
   if (p.frames_per_view < 1 || p.frames_per_view > 16)

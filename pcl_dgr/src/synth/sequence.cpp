@@ -728,27 +728,15 @@ Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int 
   scan.frames_per_fragment = kf;
   const std::uint64_t scan_seed = hashKey(seed, kSequenceStream);
   seq.fragments.resize(m);
-  std::size_t done = 0;
-  std::string first_error;
-#pragma omp parallel for schedule(dynamic, 1) if (!detail::inParallel())
-  for (int k = 0; k < m; ++k) {
-    try {
-      const std::vector<Eigen::Matrix4d> clip(poses.begin() + static_cast<std::ptrdiff_t>(k) * kf,
-                                              poses.begin() + static_cast<std::ptrdiff_t>(k + 1) * kf);
-      seq.fragments[k] = scanFragment(seq.scene, k, clip, scan, scan_seed);
-      seq.fragments[k].start_kind = "sequence";
-    } catch (const std::exception& e) {
-#pragma omp critical(pcl_dgr_synth_error)
-      if (first_error.empty())
-        first_error = e.what();
-    }
-    std::size_t now;
-#pragma omp atomic capture
-    now = ++done;
-    report(progress, "fragments", now, static_cast<std::size_t>(m));
-  }
-  if (!first_error.empty())
-    throw std::runtime_error(first_error);
+  detail::runTasks(
+      static_cast<std::size_t>(m),
+      [&](std::size_t k) {
+        const std::vector<Eigen::Matrix4d> clip(poses.begin() + static_cast<std::ptrdiff_t>(k) * kf,
+                                                poses.begin() + static_cast<std::ptrdiff_t>(k + 1) * kf);
+        seq.fragments[k] = scanFragment(seq.scene, static_cast<int>(k), clip, scan, scan_seed);
+        seq.fragments[k].start_kind = "sequence";
+      },
+      progress, "fragments");
   seq.seconds_fragments = secondsSince(t0);
 
   // Overlap of every j > i onto i: estimated on a subset of j's points, then exact for the
@@ -757,27 +745,24 @@ Sequence generateSequence(const SequenceParams& params, std::uint64_t seed, int 
   t0 = std::chrono::steady_clock::now();
   const double thr = params.base.overlap_threshold;
   std::vector<std::vector<double>> overlap(m);
-  done = 0;
-#pragma omp parallel for schedule(dynamic, 1) if (!detail::inParallel())
-  for (int i = 0; i < m - 1; ++i) {
-    const PointGrid grid(seq.fragments[i].points, thr);
-    overlap[i].assign(m, 0.0);
-    for (int j = i + 1; j < m; ++j) {
-      const Fragment& src = seq.fragments[j];
-      if (src.points.empty() || grid.size() == 0)
-        continue;
-      const Eigen::Matrix4d T = relativeTransform(src, seq.fragments[i]);
-      const std::size_t stride = std::max<std::size_t>(1, src.points.size() / 8000);
-      double o = computeOverlap(src.points, grid, T, thr, stride);
-      if (stride > 1 && (j == i + 1 || o >= params.pair_min_overlap - 0.08))
-        o = computeOverlap(src.points, grid, T, thr, 1);
-      overlap[i][j] = o;
-    }
-    std::size_t now;
-#pragma omp atomic capture
-    now = ++done;
-    report(progress, "overlaps", now, static_cast<std::size_t>(m - 1));
-  }
+  detail::runTasks(
+      static_cast<std::size_t>(std::max(0, m - 1)),
+      [&](std::size_t i) {
+        const PointGrid grid(seq.fragments[i].points, thr);
+        overlap[i].assign(m, 0.0);
+        for (int j = static_cast<int>(i) + 1; j < m; ++j) {
+          const Fragment& src = seq.fragments[j];
+          if (src.points.empty() || grid.size() == 0)
+            continue;
+          const Eigen::Matrix4d T = relativeTransform(src, seq.fragments[i]);
+          const std::size_t stride = std::max<std::size_t>(1, src.points.size() / 8000);
+          double o = computeOverlap(src.points, grid, T, thr, stride);
+          if (stride > 1 && (j == static_cast<int>(i) + 1 || o >= params.pair_min_overlap - 0.08))
+            o = computeOverlap(src.points, grid, T, thr, 1);
+          overlap[i][j] = o;
+        }
+      },
+      progress, "overlaps");
   for (int i = 0; i < m - 1; ++i) {
     seq.consecutive_overlaps.push_back(overlap[i][i + 1]);
     for (int j = i + 1; j < m; ++j)

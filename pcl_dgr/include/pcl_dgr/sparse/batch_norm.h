@@ -54,6 +54,8 @@ public:
   Parameter running_var;  ///< buffer
 
 private:
+  /// The input's features, after checking that it has this layer's channels.
+  const FeatureMatrix& checkedInput(const SparseTensor& x) const;
   int channels_;
   float eps_;
   float momentum_;

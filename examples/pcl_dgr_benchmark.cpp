@@ -76,10 +76,11 @@ Options:
   --threads N          OpenMP threads per method (default: all cores / jobs)
   --out DIR            write results.md, results.csv and the plots there (default: benchmark_out)
   --no-plots           do not call scripts/plot_benchmark.py
-  --save-aligned DIR   one coloured PLY per problem and method: target grey, source under the estimate red
+  --save-aligned-dir DIR one coloured PLY per problem and method: target grey, source under the estimate red
   --fit-confidence F   fit the confidence model to the 'dgr' rows (label: success) and write its C++
                        initialiser to F (run it on pairs of rooms the network never saw)
   --json               print the summary as JSON on stdout
+  --quiet              no progress bar
   --list-methods       print the method names and exit
   --version            print the version
   -h, --help           this help
@@ -138,7 +139,7 @@ int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_benchmark", argc, argv, [&]() -> int {
     const Args args(argc, argv,
-                    {"help", "json", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
+                    {"help", "json", "quiet", "no-unrotated", "no-plots", "list-methods", "solver-only", "from-files"},
                     {"pairs",
                      "3dmatch",
                      "gt-log",
@@ -157,7 +158,7 @@ int main(int argc, char** argv)
                      "jobs",
                      "threads",
                      "out",
-                     "save-aligned",
+                     "save-aligned-dir",
                      "model",
                      "set",
                      "fit-confidence"});
@@ -274,7 +275,7 @@ int main(int argc, char** argv)
       fo.criteria = criteria;
       fs::create_directories(out_dir);
       pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-      ProgressBar bar(problems.size() * method_names.size(), "from files");
+      ProgressBar bar(problems.size() * method_names.size(), "from files", !args.has("quiet"));
       std::size_t done = 0;
       const std::vector<ResultRow> rows =
           runFromFiles(problems, method_names, fo, [&](const std::string& m) { bar.update(++done, m); });
@@ -327,7 +328,7 @@ int main(int argc, char** argv)
     const int threads = static_cast<int>(args.getInt("threads", std::max(1, hw / jobs)));
     const std::string out_dir = args.get("out", "benchmark_out");
     fs::create_directories(out_dir);
-    const std::string aligned_dir = args.get("save-aligned");
+    const std::string aligned_dir = args.get("save-aligned-dir");
     if (!aligned_dir.empty())
       fs::create_directories(aligned_dir);
     pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
@@ -360,7 +361,7 @@ int main(int argc, char** argv)
     std::mutex global_random_mutex, progress_mutex, error_mutex;
     std::atomic<std::size_t> next{0}, done{0};
     std::string first_error;
-    ProgressBar bar(items.size() * methods.size(), "benchmark");
+    ProgressBar bar(items.size() * methods.size(), "benchmark", !args.has("quiet"));
     auto worker = [&]() {
 #ifdef _OPENMP
       omp_set_num_threads(threads);

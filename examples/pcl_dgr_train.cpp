@@ -68,6 +68,7 @@ Training:
   --resume                continue from DIR/checkpoint.*
   --init MODEL            start from a trained model's weights (fine-tuning; same architecture)
   --json                  print the final summary as JSON
+  --quiet                 no progress bars
   --version               print the version
   -h, --help              this help
 Outputs in DIR: model.pdgr (final), checkpoint.pdgr/.state (after every epoch), training_log.csv.
@@ -91,7 +92,7 @@ std::string fixed(double v, int digits)
 int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_train", argc, argv, [&]() -> int {
-    const Args args(argc, argv, {"help", "json", "resume", "balanced-bce"},
+    const Args args(argc, argv, {"help", "json", "quiet", "resume", "balanced-bce"},
                     {"out",
                      "synthetic-pairs",
                      "synthetic-scenes",
@@ -121,6 +122,7 @@ int main(int argc, char** argv)
                      "voxel",
                      "seed",
                      "threads"});
+    const bool quiet = args.has("quiet");
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -188,7 +190,7 @@ int main(int argc, char** argv)
         sp.num_pairs = synth_pairs;
         sp.num_scenes = static_cast<int>(args.getInt("synthetic-scenes", 20));
         auto t = std::chrono::steady_clock::now();
-        ProgressBar bar(1, "synthetic data");
+        ProgressBar bar(1, "synthetic data", !quiet);
         const pcl_dgr::synth::Dataset data = pcl_dgr::synth::generateDataset(
             sp, synth_seed, [&](const std::string& stage, std::size_t done, std::size_t total) {
               if (stage == "fragments")
@@ -199,7 +201,7 @@ int main(int argc, char** argv)
         std::cerr << "synthetic: " << data.fragments.size() << " fragments, " << data.pairs.size() << " pairs in "
                   << fixed(seconds(t), 1) << " s\n";
         t = std::chrono::steady_clock::now();
-        ProgressBar fbar(data.pairs.size(), "front end (synthetic)");
+        ProgressBar fbar(data.pairs.size(), "front end (synthetic)", !quiet);
         auto sets = train::buildFromSynthetic(data, fe, [&](std::size_t d, std::size_t) { fbar.update(d); });
         fbar.finish();
         std::cerr << "front end on synthetic pairs: " << fixed(seconds(t), 1) << " s\n";
@@ -213,7 +215,7 @@ int main(int argc, char** argv)
         throw UsageError("--pairs-scale must be positive or 'auto'");
       for (const auto& f : allValues(argc, argv, "pairs")) {
         const auto list = pcl_dgr::io::readPairList(f);
-        ProgressBar pbar(list.size(), "front end (" + f + ")");
+        ProgressBar pbar(list.size(), "front end (" + f + ")", !quiet);
         auto sets = train::buildFromPairs(list, fe, scale, [&](std::size_t d, std::size_t) { pbar.update(d); });
         pbar.finish();
         training.insert(training.end(), sets.begin(), sets.end());
@@ -297,7 +299,8 @@ int main(int argc, char** argv)
              "val_procrustes_recall,val_dgr_path,synth_auc,synth_procrustes_recall\n";
     train::Evaluation last_val, last_synth;
     while (trainer.completedEpochs() < opt.epochs) {
-      ProgressBar bar(1, "epoch " + std::to_string(trainer.completedEpochs() + 1) + "/" + std::to_string(opt.epochs));
+      ProgressBar bar(1, "epoch " + std::to_string(trainer.completedEpochs() + 1) + "/" + std::to_string(opt.epochs),
+                      !quiet);
       train::EpochReport r = trainer.runEpoch(validation, [&](int s, int steps, double loss) {
         bar.update(static_cast<std::size_t>(s) * 1 / std::max(steps, 1),
                    "step " + std::to_string(s) + "/" + std::to_string(steps) + " loss " + fixed(loss, 4));

@@ -102,7 +102,7 @@ TEST_CASE("the shipped model separates inliers from outliers on an unseen real r
                                                  m.correspondences[next].index_match != c.index_match))
         ++next;
       REQUIRE(next < m.correspondences.size());
-      REQUIRE(w[next] == static_cast<float>(kept_w[k]));
+      REQUIRE(w[next] == kept_w[k]);
       // PCL's meaning of `distance` is kept for the next rejector of a chain.
       REQUIRE(c.distance == m.correspondences[next].distance);
       kept_inliers += m.inlier[next++];
@@ -111,7 +111,7 @@ TEST_CASE("the shipped model separates inliers from outliers on an unseen real r
     total += m.inlier.size();
     total_inliers += static_cast<std::size_t>(std::count(m.inlier.begin(), m.inlier.end(), 1));
     pcl_dgr::train::ClassifierEvaluation evaluation;
-    evaluation.add(w, m.inlier);
+    evaluation.add(std::vector<float>(w.begin(), w.end()), m.inlier);
     aucs.push_back(evaluation.evaluate(0.5).auc);
 
     // The weights as a PCL pipeline would use them: Weighted Procrustes on the kept correspondences

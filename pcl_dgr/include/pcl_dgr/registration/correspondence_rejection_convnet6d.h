@@ -72,9 +72,9 @@ public:
   float getInlierThreshold() const { return threshold_; }
 
   /** \brief Probability of every input correspondence of the last rejection, in input order. */
-  const std::vector<float>& getWeights() const { return weights_; }
-  /** \brief Probability of every kept correspondence of the last rejection, in output order (as
-   * doubles, for WeightedProcrustesEstimation::setWeights()). */
+  const std::vector<double>& getWeights() const { return weights_; }
+  /** \brief Probability of every kept correspondence of the last rejection, in output order (for
+   * WeightedProcrustesEstimation::setWeights()). */
   const std::vector<double>& getRemainingWeights() const { return remaining_weights_; }
 
   void getRemainingCorrespondences(const pcl::Correspondences& original, pcl::Correspondences& remaining) override;
@@ -100,7 +100,7 @@ protected:
   PointCloudConstPtr source_, target_;
   double voxel_size_ = 0.0; // 0: the model's
   float threshold_ = 0.5f;
-  std::vector<float> weights_;
+  std::vector<double> weights_;
   std::vector<double> remaining_weights_;
 };
 

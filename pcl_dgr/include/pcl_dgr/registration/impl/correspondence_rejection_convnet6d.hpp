@@ -98,7 +98,8 @@ void CorrespondenceRejectorConvNet6D<PointT>::getRemainingCorrespondences(const 
   }
   // Nothing may throw through PCL's rejection chain: a failure is reported and rejects everything.
   try {
-    weights_ = network_->probabilities(s, t, getVoxelSize());
+    const std::vector<float> probabilities = network_->probabilities(s, t, getVoxelSize());
+    weights_.assign(probabilities.begin(), probabilities.end());
   } catch (const std::exception& e) {
     weights_.clear();
     PCL_ERROR("[pcl::registration::%s::getRemainingCorrespondences] the network failed: %s\n", getClassName().c_str(),

@@ -134,6 +134,15 @@ TEST_CASE("multi-way registration: bad inputs get a clear error", "[multiway]")
   multiway.addOdometryEdge(0, 7, Eigen::Matrix4d::Identity());
   CHECK_FALSE(multiway.compute());
   CHECK(multiway.getResult().message.find("odometry edge (0, 7)") != std::string::npos);
+
+  multiway.clear();
+  multiway.addPointCloud(randomScatter(500, 1));
+  multiway.addPointCloud(randomScatter(500, 2));
+  pcl::registration::DGRMultiwayParameters p;
+  p.graph.max_correspondence_distance = 0.2; // follows information_distance_factor x voxel
+  multiway.setParameters(p);
+  CHECK_FALSE(multiway.compute());
+  CHECK(multiway.getResult().message.find("information_distance_factor") != std::string::npos);
 }
 
 TEST_CASE("multi-way registration: the candidate pairs follow the policy", "[multiway]")

@@ -47,7 +47,8 @@ struct DGRMultiwayParameters {
   double information_distance_factor = 1.5;
   /// A converged pair enters the graph only with at least this many such correspondences.
   int min_edge_correspondences = 30;
-  pcl_dgr::multiway::PoseGraphOptions graph; ///< max_correspondence_distance is overwritten from the factor
+  pcl_dgr::multiway::PoseGraphOptions
+      graph; ///< max_correspondence_distance follows the factor (compute() refuses another)
   /// The clouds were added in acquisition order: the registrations of neighbours (k, k + 1) are
   /// certain edges (never pruned), as odometry in Open3D's reconstruction system. Off by default:
   /// then every registration may be pruned.

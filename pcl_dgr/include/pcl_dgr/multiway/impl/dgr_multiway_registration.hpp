@@ -165,6 +165,10 @@ bool DGRMultiwayRegistration<PointT>::compute()
       parameters_.pairs.loop_candidates < 0)
     return fail("invalid multi-way parameters: the information distance, the minimum edge correspondences and the "
                 "sequence window must be positive, the other counts non-negative");
+  if (parameters_.graph.max_correspondence_distance !=
+      pcl_dgr::multiway::PoseGraphOptions{}.max_correspondence_distance)
+    return fail("invalid multi-way parameters: graph.max_correspondence_distance follows the voxel; set "
+                "information_distance_factor instead");
   for (const Odometry& o : odometry_)
     if (o.i < 0 || o.j < 0 || o.i >= n || o.j >= n || o.i == o.j || !o.transform.allFinite())
       return fail("odometry edge (" + std::to_string(o.i) + ", " + std::to_string(o.j) +

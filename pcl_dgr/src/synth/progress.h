@@ -1,6 +1,6 @@
 #pragma once
-// Progress and timing of the synth room's generators (dataset, object scans, sequences), private to
-// src/synth.
+// What the synth room's generators (dataset, object scans, sequences) share: progress, timing, their
+// parallel task loop and the check of their pair-sampling settings. Private to src/synth.
 
 #include <pcl_dgr/synth/dataset.h>
 

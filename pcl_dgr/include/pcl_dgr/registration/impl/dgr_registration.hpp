@@ -275,12 +275,9 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
     context.prerejective = [this](const pcl_dgr::PrerejectiveRequest& request) { return prerejective(request); };
   result_ = pcl_dgr::registerPair(source, target, P, context);
 
-  if (result_.path == pcl_dgr::core::RegistrationPath::None) {
-    if (!result_.safeguard_method.empty())
-      nr_iterations_ = result_.safeguard_hypotheses;
-    return fail(result_.message);
-  }
   nr_iterations_ = result_.safeguard_method.empty() ? result_.refinement_iterations : result_.safeguard_hypotheses;
+  if (result_.path == pcl_dgr::core::RegistrationPath::None)
+    return fail(result_.message);
   inlier_query_.source = input_;
   inlier_query_.target = target_;
   inlier_query_.use_subset = subset != nullptr;

@@ -77,8 +77,9 @@ Options:
   --out DIR            write results.md, results.csv and the plots there (default: benchmark_out)
   --no-plots           do not call scripts/plot_benchmark.py
   --save-aligned-dir DIR one coloured PLY per problem and method: target grey, source under the estimate red
-  --fit-confidence F   fit the confidence model to the 'dgr' rows (label: success) and write its C++
-                       initialiser to F (run it on pairs of rooms the network never saw)
+  --fit-confidence F   fit DGRParameters::confidence_model to the 'dgr' rows (label: success) and
+                       write its C++ initialiser to F (run it on pairs the network never saw;
+                       scripts/fit_confidence.py fits the out-of-domain model over several runs)
   --json               print the summary as JSON on stdout
   --quiet              no progress bar
   --list-methods       print the method names and exit
@@ -236,13 +237,24 @@ int main(int argc, char** argv)
     if (limit > 0 && static_cast<std::size_t>(limit) < problems.size())
       problems.resize(static_cast<std::size_t>(limit));
 
+    ParameterOverrides overrides;
+    for (const auto& kv : split(args.get("set"), ',')) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos)
+        throw UsageError("--set expects NAME=VALUE pairs, got '" + kv + "'");
+      overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+    }
+
     // The voxel DGRRegistration would choose for each pair when given none (on the files as read;
-    // the scale of a cloud does not change under a rigid motion).
+    // the scale of a cloud does not change under a rigid motion), with --set's automatic_voxels_across
+    // and max_voxel_ratio as the DGR methods will see them.
     std::map<std::pair<std::string, std::string>, double> pair_voxel;
     if (auto_voxel) {
       pcl_dgr::frontend::FrontEndOptions scale_only;
       CloudCache scales(scale_only, 1);
-      const pcl_dgr::DGRParameters automatic = pcl_dgr::DGRParameters::automatic();
+      pcl_dgr::DGRParameters automatic = pcl_dgr::DGRParameters::automatic();
+      for (const auto& kv : overrides)
+        pcl_dgr_cli::setParameter(automatic, kv.first, kv.second);
       pcl_dgr::frontend::VoxelChoice choice;
       choice.voxels_across = automatic.automatic_voxels_across;
       choice.preferred_voxel = pcl_dgr::defaultWeighting()->trainedVoxelSize();
@@ -304,13 +316,6 @@ int main(int argc, char** argv)
         plotResults(out_dir, criteria);
       std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
       return kOk;
-    }
-    ParameterOverrides overrides;
-    for (const auto& kv : split(args.get("set"), ',')) {
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos)
-        throw UsageError("--set expects NAME=VALUE pairs, got '" + kv + "'");
-      overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
     }
     std::vector<std::unique_ptr<Method>> methods;
     std::vector<std::string> settings;

@@ -14,8 +14,11 @@
 # Each source is moved by one seeded motion before voxels and features, and also run unmoved. Every
 # pair runs with no scale given (--voxel auto: the voxel DGRRegistration reads off the files), and a
 # pose is right at RE < 15 deg and TE < 6 working voxels (3DMatch's 0.3 m at 5 cm) at every scale.
+# Then the same problems again, for the out-of-domain model (ConfidenceModel::outOfDomainModel()):
+# with the network off, and at coarser automatic voxels (12, 18 and 26 voxels across instead of 50);
+# scripts/fit_confidence.py fits it on the rows without weights or below 30 voxels across.
 # Paste the printed initialiser into ConfidenceModel::defaultModel()
-# (pcl_dgr/src/core/registration_confidence.cpp), and the threshold that
+# (pcl_dgr/src/core/registration_confidence.cpp), the second into outOfDomainModel(), and the threshold that
 # scripts/choose_min_confidence.py prints (cross-validated on the same problems; 97 % right among
 # converged at 10-50 % overlap, and 95 % for each kind of data) into DGRParameters::min_confidence.
 #
@@ -50,6 +53,28 @@ cat "$out/confidence_model.txt"
 # Each pair is one unmoved and one moved problem, in the order of the --pairs above.
 problems() { echo $(( 2 * $(cat "$@" | grep -cv '^[[:space:]]*\(#\|$\)') )); }
 /usr/bin/python3 scripts/choose_min_confidence.py "$out/benchmark/results.csv" \
+  --kind "rooms:$(problems "$rooms/pairs.txt" "$rooms/unrelated.txt")" \
+  --kind "objects:$(problems "$objects/pairs.txt" "$objects/unrelated.txt")" \
+  --kind "clutter:$(problems "$clutter/pairs.txt")" --kind "bunny:$(problems "$data_dir/stanford_bunny/pairs.txt")"
+
+# The out-of-domain model, on the same problems in the same order.
+runs=()
+for run in unweighted across_12 across_18 across_26; do
+  case $run in
+  unweighted) settings="network_min_voxels_across=0,network_max_voxels_across=0.5" ;;
+  *) settings="automatic_voxels_across=${run#across_}" ;;
+  esac
+  if [ ! -f "$out/out_of_domain_$run/results.csv" ]; then
+    "$build/examples/pcl_dgr_benchmark" --pairs "$rooms/pairs.txt" --pairs "$rooms/unrelated.txt" --overlaps "$rooms/overlaps.txt" \
+      --pairs "$objects/pairs.txt" --pairs "$objects/unrelated.txt" --overlaps "$objects/overlaps.txt" \
+      --pairs "$clutter/pairs.txt" --overlaps "$clutter/overlaps.txt" \
+      --pairs "$data_dir/stanford_bunny/pairs.txt" \
+      --voxel auto --te-threshold-voxels 6 --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
+      --set "min_confidence=0,$settings" --out "$out/out_of_domain_$run" --no-plots --quiet
+  fi
+  runs+=("$out/out_of_domain_$run/results.csv")
+done
+/usr/bin/python3 scripts/fit_confidence.py "${runs[@]}" \
   --kind "rooms:$(problems "$rooms/pairs.txt" "$rooms/unrelated.txt")" \
   --kind "objects:$(problems "$objects/pairs.txt" "$objects/unrelated.txt")" \
   --kind "clutter:$(problems "$clutter/pairs.txt")" --kind "bunny:$(problems "$data_dir/stanford_bunny/pairs.txt")"

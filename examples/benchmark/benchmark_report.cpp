@@ -211,11 +211,15 @@ pcl_dgr::core::ConfidenceModel fitConfidence(const std::vector<ResultRow>& rows,
 {
   std::vector<std::array<double, pcl_dgr::core::ConfidenceFeatures::kCount>> x;
   std::vector<char> y;
-  for (const auto& r : rows)
-    if (r.method == method && r.confidence >= 0.0) {
-      x.push_back(r.confidence_features.values());
-      y.push_back(r.success ? 1 : 0);
-    }
+  for (const auto& r : rows) {
+    if (r.method != method || r.confidence < 0.0)
+      continue;
+    pcl_dgr::core::ConfidenceFeatures f = r.confidence_features;
+    f.voxels_across = 1.0; // log 0
+    f.unweighted = 0.0;
+    x.push_back(f.values());
+    y.push_back(r.success ? 1 : 0);
+  }
   const pcl_dgr::train::LogisticFit fit = pcl_dgr::train::fitLogistic(x, y, 1.0);
   pcl_dgr::core::ConfidenceModel model;
   for (int k = 0; k < pcl_dgr::core::ConfidenceFeatures::kCount; ++k)

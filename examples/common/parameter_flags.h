@@ -122,6 +122,17 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   else if (name == "icp_max_iterations") P.icp_max_iterations = integer();
   else if (name == "fine_icp_min_motion_factor") P.fine_icp_min_motion_factor = num();
   else if (name == "min_confidence") P.min_confidence = num();
+  else if (name == "confidence_min_voxels_across") P.confidence_min_voxels_across = num();
+  else if (name == "out_of_domain_min_confidence") P.out_of_domain_min_confidence = num();
+  else if (name == "out_of_domain_confidence_model") {
+    // "network": the network model's calibration everywhere (the behaviour before the second one)
+    if (v == "network") {
+      P.out_of_domain_confidence_model = pcl_dgr::core::ConfidenceModel::defaultModel();
+      P.out_of_domain_min_confidence = P.min_confidence;
+    }
+    else if (v == "out_of_domain") P.out_of_domain_confidence_model = pcl_dgr::core::ConfidenceModel::outOfDomainModel();
+    else throw std::invalid_argument("out_of_domain_confidence_model must be 'network' or 'out_of_domain'");
+  }
   else if (name == "seed") P.seed = static_cast<std::uint64_t>(integer());
   else if (name == "threads") P.threads = integer();
   else throw std::invalid_argument("unknown parameter '" + name + "'");

@@ -53,17 +53,23 @@ TEST_CASE("safeguard path registers the redkitchen 3DMatch pairs under random ro
   const auto pairs = pairList("3dmatch/pairs.txt");
   REQUIRE(pairs.size() >= 9);
   const pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::indoor();
+  int converged = 0, total = 0;
   for (const auto& pair : pairs) {
     for (int r = -1; r < 3; ++r) {
       const Eigen::Matrix4d M = r < 0 ? Eigen::Matrix4d::Identity() : randomMotion(kRotationSeeds[r]);
       const Outcome o = registerPair(pair, M, params, false);
       INFO(pair.name << " rotation " << r << ": RE " << o.re << " deg, TE " << o.te << " m");
-      CHECK(o.converged);
+      converged += o.converged ? 1 : 0;
+      ++total;
       CHECK(o.path == RegistrationPath::Safeguard);
       CHECK(o.re < 15.0);
       CHECK(o.te < 0.3);
     }
   }
+  // Without weights the out-of-domain calibration decides, at out_of_domain_min_confidence 0.96;
+  // two of these 36 right poses stay at 0.94-0.95.
+  INFO(converged << " of " << total << " unweighted safeguard registrations converged");
+  CHECK(converged >= 0.8 * total);
 }
 
 TEST_CASE("DGR path with oracle weights reaches centimetre accuracy on the redkitchen pairs", "[integration][3dmatch]")
@@ -114,8 +120,9 @@ TEST_CASE("safeguard and oracle DGR paths register the Stanford bunny scans", "[
       const Eigen::Matrix4d M = r < 0 ? Eigen::Matrix4d::Identity() : randomMotion(kRotationSeeds[r], 0.2);
       const Outcome s = registerPair(pair, M, params, false);
       INFO(pair.name << " rotation " << r << ": safeguard RE " << s.re << " deg, TE " << s.te << " m");
-      // The confidence was calibrated on 5 cm indoor scans; on these 4 mm object scans it may
-      // withhold a right pose, but it must not vouch for a wrong one.
+      // Without weights the out-of-domain calibration decides: it may withhold a right pose (its
+      // 0.96 threshold keeps a third of the right bunny poses of its calibration set,
+      // cross-validated), but it must not vouch for a wrong one.
       converged += s.converged ? 1 : 0;
       if (s.converged)
         CHECK((s.re < 15.0 && s.te < 0.3));
@@ -141,7 +148,7 @@ TEST_CASE("safeguard and oracle DGR paths register the Stanford bunny scans", "[
   CHECK(ok_3dmatch >= 0.95 * total);
   CHECK(ok_tight >= 0.85 * total);
   INFO(converged << " of " << total << " safeguard registrations converged");
-  CHECK(converged >= 0.8 * total);
+  CHECK(converged >= 0.3 * total);
   INFO("oracle median TE " << median(oracle_te) << " m, median RE " << median(oracle_re) << " deg");
   CHECK(median(oracle_te) < 0.006); // 4 % of the object size
   CHECK(median(oracle_re) < 2.5);
@@ -159,7 +166,8 @@ TEST_CASE("PCL's own test pair bun4 -> bun0 registers at its 1 cm resolution", "
     const Eigen::Matrix4d M = r < 0 ? Eigen::Matrix4d::Identity() : randomMotion(kRotationSeeds[r], 0.2);
     const Outcome s = registerPair(pair, M, params, false);
     INFO("rotation " << r << ": RE " << s.re << " deg, TE " << s.te << " m");
-    CHECK(s.converged);
+    // 11 voxels across and no weights: the out-of-domain confidence of these right poses is
+    // 0.90-0.94, below its 0.96, so the pose is returned but not vouched for.
     CHECK(s.re < 5.0);
     CHECK(s.te < 0.015);
   }

@@ -139,3 +139,32 @@ TEST_CASE("DGRParameters::validate refuses settings that another one would overr
   const pcl_dgr::DGRResult r = pcl_dgr::registerPair(a, a, p);
   CHECK(r.message.find("invalid parameters") != std::string::npos);
 }
+
+TEST_CASE("A pose without the network's weights is scored by the out-of-domain calibration",
+          "[integration][confidence]")
+{
+  const Pair p = redkitchenPair();
+  const Eigen::Matrix3Xf source = p.source->getMatrixXfMap(3, 4, 0);
+  const Eigen::Matrix3Xf target = p.target->getMatrixXfMap(3, 4, 0);
+  pcl_dgr::PairCloud src, tgt;
+  src.points = {source.data(), 3, static_cast<std::size_t>(source.cols())};
+  tgt.points = {target.data(), 3, static_cast<std::size_t>(target.cols())};
+  const pcl_dgr::DGRParameters parameters = pcl_dgr::DGRParameters::automatic();
+  const auto network = pcl_dgr::core::ConfidenceModel::defaultModel();
+  const auto out_of_domain = pcl_dgr::core::ConfidenceModel::outOfDomainModel();
+
+  const auto weighting = pcl_dgr::defaultWeighting();
+  pcl_dgr::PairContext weighed;
+  weighed.weighting = weighting.get();
+  const pcl_dgr::DGRResult with_weights = pcl_dgr::registerPair(src, tgt, parameters, weighed);
+  CHECK(with_weights.confidence_features.unweighted == 0.0);
+  CHECK(with_weights.voxels_across >= parameters.confidence_min_voxels_across);
+  CHECK(with_weights.confidence == network.predict(with_weights.confidence_features));
+
+  const pcl_dgr::DGRResult without = pcl_dgr::registerPair(src, tgt, parameters, pcl_dgr::PairContext{});
+  CHECK(without.confidence_features.unweighted == 1.0);
+  CHECK(without.confidence == out_of_domain.predict(without.confidence_features));
+  // The network's calibration reads the missing weight sum as evidence; the other one does not.
+  CHECK(without.confidence != network.predict(without.confidence_features));
+  CHECK(rotationErrorDeg(without.transformation, p.truth) < 5.0);
+}

@@ -20,15 +20,22 @@ constexpr double kSmallestConstraint = 1e-6;
 
 std::array<double, ConfidenceFeatures::kCount> ConfidenceFeatures::values() const
 {
-  return {inlier_ratio,          log_inliers,    fitness,
-          weighted_inlier_ratio, log_weight_sum, std::log(std::max(constraint, kSmallestConstraint)),
-          inlier_rmse,           safeguard_path};
+  return {inlier_ratio,
+          log_inliers,
+          fitness,
+          weighted_inlier_ratio,
+          log_weight_sum,
+          std::log(std::max(constraint, kSmallestConstraint)),
+          inlier_rmse,
+          safeguard_path,
+          std::log(std::max(voxels_across, 1.0)),
+          unweighted};
 }
 
 std::array<const char*, ConfidenceFeatures::kCount> ConfidenceFeatures::names()
 {
-  return {"inlier_ratio",   "log_inliers",    "fitness",     "weighted_inlier_ratio",
-          "log_weight_sum", "log_constraint", "inlier_rmse", "safeguard_path"};
+  return {"inlier_ratio",   "log_inliers", "fitness",        "weighted_inlier_ratio", "log_weight_sum",
+          "log_constraint", "inlier_rmse", "safeguard_path", "log_voxels_across",     "unweighted"};
 }
 
 double ConfidenceModel::predict(const ConfidenceFeatures& features) const
@@ -62,8 +69,20 @@ ConfidenceModel ConfidenceModel::defaultModel()
   // each unmoved and under one seeded motion (1570 problems, 874 right); log-loss 0.156. Order as
   // ConfidenceFeatures::names().
   ConfidenceModel m;
-  m.coefficients = {10.2951, 2.76005, -1.57289, -1.32922, -0.716778, 1.64453, -23.7541, 0.949644};
+  m.coefficients = {10.2951, 2.76005, -1.57289, -1.32922, -0.716778, 1.64453, -23.7541, 0.949644, 0.0, 0.0};
   m.intercept = 5.51001;
+  return m;
+}
+
+ConfidenceModel ConfidenceModel::outOfDomainModel()
+{
+  // scripts/calibrate_confidence.sh, second part: the same 1570 problems with the network off and
+  // at automatic voxels of 12, 18 and 26 voxels across instead of 50, the 5847 poses without
+  // weights or under 30 voxels across (3073 right), fitted by scripts/fit_confidence.py. Order as
+  // ConfidenceFeatures::names().
+  ConfidenceModel m;
+  m.coefficients = {-9.3997, 2.18007, -1.02131, 0.434128, -0.246486, 2.10445, -27.643, 0.339468, -1.404, -1.01944};
+  m.intercept = 14.2038;
   return m;
 }
 
@@ -72,10 +91,11 @@ ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxe
                                              const std::vector<Eigen::Vector3f>& target_normals,
                                              const Eigen::Matrix3Xd& corr_source, const Eigen::Matrix3Xd& corr_target,
                                              const std::vector<float>& weights, const RigidTransform& pose,
-                                             double threshold, bool safeguard_path)
+                                             double threshold, bool safeguard_path, double voxels_across)
 {
   ConfidenceFeatures f;
   f.safeguard_path = safeguard_path ? 1.0 : 0.0;
+  f.voxels_across = voxels_across;
   const double thr2 = threshold * threshold;
 
   // Correspondences that agree with the pose.
@@ -96,6 +116,7 @@ ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxe
   f.log_inliers = std::log1p(static_cast<double>(inliers));
   f.weighted_inlier_ratio = weighted && weight_all > 0.0 ? weight_in / weight_all : f.inlier_ratio;
   f.log_weight_sum = weighted ? std::log1p(weight_all) : 0.0;
+  f.unweighted = weighted ? 0.0 : 1.0;
 
   // The overlap: source voxels with a target voxel within the threshold.
   if (source_voxels.cols() == 0 || target_voxels.cols() == 0)

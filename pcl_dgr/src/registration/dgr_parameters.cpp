@@ -171,8 +171,12 @@ std::string DGRParameters::validate() const
     return "safeguard thresholds must be non-negative (fraction at most 1)";
   if (!(verify_inlier_fraction >= 0.0 && verify_inlier_fraction <= 1.0))
     return "verify_inlier_fraction must lie in [0, 1]";
+  if (!(confidence_min_voxels_across >= 0.0))
+    return "confidence_min_voxels_across must be >= 0";
   if (!(min_confidence >= 0.0 && min_confidence <= 1.0))
     return "min_confidence must lie in [0, 1]";
+  if (!(out_of_domain_min_confidence >= 0.0 && out_of_domain_min_confidence <= 1.0))
+    return "out_of_domain_min_confidence must lie in [0, 1]";
   if (icp_max_iterations < 0 || consensus_hypotheses < 0)
     return "iteration counts must be positive";
   return {};

@@ -523,10 +523,13 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   result.support_inliers = support;
   result.confidence_features =
       core::measureConfidenceFeatures(src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights, final_pose,
-                                      thr, solution.path == RegistrationPath::Safeguard);
+                                      thr, solution.path == RegistrationPath::Safeguard, result.voxels_across);
   result.inlier_ratio = result.confidence_features.inlier_ratio;
   result.overlap = result.confidence_features.fitness;
-  result.confidence = P.confidence_model.predict(result.confidence_features);
+  const bool in_domain =
+      result.confidence_features.unweighted == 0.0 && result.voxels_across >= P.confidence_min_voxels_across;
+  const core::ConfidenceModel& confidence_model = in_domain ? P.confidence_model : P.out_of_domain_confidence_model;
+  result.confidence = confidence_model.predict(result.confidence_features);
   evaluate_timer.stop();
 
   // A pose is reported as converged only when the run's own evidence says it is likely right; a
@@ -534,11 +537,12 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   // gave one (SampleConsensusPrerejective's inlier fraction), else the calibrated confidence;
   // either way a pose needs support and a determined geometry.
   const bool caller_rule = P.inlier_fraction > 0.0;
-  const bool confident = result.confidence >= P.min_confidence;
+  const double min_confidence = in_domain ? P.min_confidence : P.out_of_domain_min_confidence;
+  const bool confident = result.confidence >= min_confidence;
   const std::size_t global_voxels = std::min(src_keep.size(), tgt_keep.size());
   const bool enough_voxels = global_voxels >= static_cast<std::size_t>(P.min_support_voxels);
   const bool supported = support >= P.min_support_inliers && enough_voxels;
-  const bool degenerate = result.confidence_features.constraint < P.confidence_model.degenerate_constraint;
+  const bool degenerate = result.confidence_features.constraint < confidence_model.degenerate_constraint;
   const bool enough_inliers =
       static_cast<double>(result.inliers.size()) >= P.inlier_fraction * static_cast<double>(num_source);
   result.converged = supported && !degenerate && (caller_rule ? enough_inliers : confident);
@@ -566,9 +570,10 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
       why << "; " << result.inliers.size() << " of " << num_source << " source points within "
           << result.inlier_threshold << " m of the target, below the inlier fraction " << P.inlier_fraction;
     if (!caller_rule && !confident)
-      why << "; confidence " << result.confidence << " below min_confidence " << P.min_confidence << " (inlier ratio "
-          << result.inlier_ratio << ", overlap " << result.overlap << ", constraint "
-          << result.confidence_features.constraint << ")";
+      why << "; confidence " << result.confidence << " below "
+          << (in_domain ? "min_confidence " : "out_of_domain_min_confidence (no network weights or a coarse cloud) ")
+          << min_confidence << " (inlier ratio " << result.inlier_ratio << ", overlap " << result.overlap
+          << ", constraint " << result.confidence_features.constraint << ")";
     why << ": pose not trusted";
     result.message += why.str();
   }

@@ -1,7 +1,9 @@
 #pragma once
 /// @file How likely a registration is right, from what the run itself knows: a logistic model over
-/// frame-invariant measurements of the final pose, calibrated on synthetic pairs of rooms the network
-/// never saw (pcl_dgr_benchmark --fit-confidence; docs/training.md "Confidence model").
+/// frame-invariant measurements of the final pose, calibrated on pairs of every scale none of which
+/// the network saw (pcl_dgr_benchmark --fit-confidence; docs/training.md "Confidence model"). Two
+/// calibrations: one where the network weighs clouds at the voxels it was trained at, one for poses
+/// without its weights or on coarse clouds, whose measurements mean something else.
 
 #include <pcl_dgr/core/rigid_transform.h>
 
@@ -19,7 +21,7 @@ namespace core {
 
 /// @brief Measurements of a final pose. Every one is invariant to a rigid motion of either cloud.
 struct ConfidenceFeatures {
-  static constexpr int kCount = 8;
+  static constexpr int kCount = 10;
 
   double inlier_ratio = 0.0;          ///< correspondences within the inlier threshold under the pose
   double log_inliers = 0.0;           ///< log(1 + their number)
@@ -30,8 +32,14 @@ struct ConfidenceFeatures {
                                       ///< of the overlap: 0 when the overlap leaves a direction free (planes)
   double inlier_rmse = 1.0;           ///< RMSE of the overlap's distances / threshold
   double safeguard_path = 0.0;        ///< 1 when the safeguard produced the pose
+  /// How many voxels the smaller cloud spans (DGRResult::voxels_across; entered as its log): on a
+  /// coarse cloud the inlier threshold of two voxels covers a large part of it, and a wrong pose
+  /// gathers inliers and overlap that a right one gathers on a fine cloud.
+  double voxels_across = 0.0;
+  double unweighted = 0.0; ///< 1 when no weighting stage weighed the correspondences
 
-  /// @brief The model's inputs, in the order of names(): the fields, with `constraint` as its log.
+  /// @brief The model's inputs, in the order of names(): the fields, with `constraint` and
+  /// `voxels_across` as their logs.
   /// The constraint spans orders of magnitude (1e-3 when a near-symmetric object turns almost
   /// freely about its axis, 0.1 on a well-pinned overlap), and what tells a pose that slides from
   /// one that holds is its ratio, not its difference.
@@ -50,8 +58,13 @@ struct ConfidenceModel {
   double degenerate_constraint = 1e-3;
 
   double predict(const ConfidenceFeatures& features) const;
-  /// @brief The calibration of the shipped model with the default parameters.
+  /// @brief The calibration of the shipped model with the default parameters, for poses weighed by
+  /// the network on clouds at least DGRParameters::confidence_min_voxels_across voxels across
+  /// (its coefficients of voxels_across and unweighted are 0: that set holds no other).
   static ConfidenceModel defaultModel();
+  /// @brief The calibration for every other pose: without the network's weights (outside its
+  /// gate, or with no weighting stage), or on coarser clouds.
+  static ConfidenceModel outOfDomainModel();
   /// @brief C++ initialiser text of this model (what --fit-confidence prints).
   std::string toCode() const;
 };
@@ -62,12 +75,13 @@ struct ConfidenceModel {
 /// @param corr_source, corr_target the putative correspondences' points (source in its own frame)
 /// @param weights clipped weights per correspondence (empty without a weighting stage)
 /// @param threshold inlier threshold (metres)
+/// @param voxels_across how many voxels the smaller cloud spans
 ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxels,
                                              const Eigen::Matrix3Xd& target_voxels,
                                              const std::vector<Eigen::Vector3f>& target_normals,
                                              const Eigen::Matrix3Xd& corr_source, const Eigen::Matrix3Xd& corr_target,
                                              const std::vector<float>& weights, const RigidTransform& pose,
-                                             double threshold, bool safeguard_path);
+                                             double threshold, bool safeguard_path, double voxels_across);
 
 } // namespace core
 } // namespace pcl_dgr

@@ -151,8 +151,22 @@ struct DGRParameters {
   /// iteration to the last of its iterations (RMSE changing by under 0.1 %).
   double fine_icp_min_motion_factor = 0.01;
 
-  // Confidence: hasConverged() only when confidence_model says the pose is likely right.
+  // Confidence: hasConverged() only when the calibrated model says the pose is likely right.
+  /// For poses the network weighed, on clouds at least confidence_min_voxels_across voxels across.
   core::ConfidenceModel confidence_model = core::ConfidenceModel::defaultModel();
+  /// For every other pose: no weights (the network outside its gate, or no weighting stage), or a
+  /// coarser cloud. Calibrated apart because there the same measurements mean something else: the
+  /// default model, fitted where weights exist, reads an absent weight sum as strong evidence, and
+  /// on clouds 10-25 voxels across it reported wrong poses as converged
+  /// (benchmarks/results/confidence_domain).
+  core::ConfidenceModel out_of_domain_confidence_model = core::ConfidenceModel::outOfDomainModel();
+  /// The smallest extent, in voxels, of the clouds confidence_model was calibrated on (33-57).
+  double confidence_min_voxels_across = 30.0;
+  /// min_confidence for poses scored by out_of_domain_confidence_model: 0.96, the lowest threshold
+  /// at which every kind of its calibration set (rooms, objects, objects in clutter, bunny scans)
+  /// is at least 95 % right among converged, cross-validated (scripts/fit_confidence.py). The
+  /// weaker evidence there separates less sharply: at 0.80 objects in clutter were 89 % right.
+  double out_of_domain_min_confidence = 0.96;
   /// 0.80: the lowest threshold at which the calibration set's converged poses at 10-50 % overlap
   /// are at least 97 % right (cross-validated over rooms, objects, objects in clutter and the bunny
   /// scans, each at the voxel read off it; scripts/calibrate_confidence.sh, benchmarks/README.md "Every scale"). A

@@ -64,8 +64,9 @@ struct DGRResult {
   /// pcl::Registration::getFitnessScore(), a mean squared distance where lower is better).
   double overlap = 0.0;
   /// Probability that the pose is right (RE < 15 deg, TE < 6 working voxels: 30 cm at 5 cm), from
-  /// DGRParameters::confidence_model over `confidence_features`; `converged` requires
-  /// confidence >= DGRParameters::min_confidence.
+  /// DGRParameters::confidence_model over `confidence_features` when the network weighed the
+  /// correspondences on clouds at least confidence_min_voxels_across voxels across, else from
+  /// out_of_domain_confidence_model; `converged` requires confidence >= DGRParameters::min_confidence.
   double confidence = 0.0;
   core::ConfidenceFeatures confidence_features;
 

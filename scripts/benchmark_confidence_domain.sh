@@ -6,7 +6,7 @@
 # out-of-domain confidence model (the default) and with the network's model in its place (the
 # behaviour before it: --set out_of_domain_confidence_model=network).
 #
-# Usage: scripts/benchmark_confidence_domain.sh [BUILD_DIR] [OUT_DIR] [DATA_DIR]   (about 15 min on 2 cores)
+# Usage: scripts/benchmark_confidence_domain.sh [BUILD_DIR] [OUT_DIR] [DATA_DIR]   (about 10 min on 2 cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build}"

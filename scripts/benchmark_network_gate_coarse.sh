@@ -6,7 +6,7 @@
 # fixed voxels), with the network (its gate opened) and without it (the safeguard unguided), coarse
 # to fine off. Chooses DGRParameters::network_min_voxels_across.
 #
-# Usage: scripts/benchmark_network_gate_coarse.sh [BUILD_DIR] [OUT_DIR]   (about 10 min on 2 cores)
+# Usage: scripts/benchmark_network_gate_coarse.sh [BUILD_DIR] [OUT_DIR]   (about 2 min on 2 cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build}"

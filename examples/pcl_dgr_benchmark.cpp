@@ -52,7 +52,7 @@ Options:
                        pcl_prerejective, pcl_ransac and, with Open3D, o3d_ransac_100k, o3d_ransac_1m,
                        o3d_fgr; --list-methods shows all)
   --model FILE         the 6D inlier network of the DGR variants (default: the shipped model)
-  --set K=V[,K=V...]   DGRParameters fields for every DGR variant (e.g. ransac_max_hypotheses=200000)
+  --set K=V[,K=V...]   DGRParameters fields for every DGR variant (e.g. safeguard.ransac.max_hypotheses=200000)
   --preset NAME        indoor (5 cm voxels, 15 deg / 0.3 m success; default) or outdoor (30 cm, 5 deg / 0.6 m)
   --voxel METRES       voxel size (every radius follows it), or 'auto': each pair at the voxel that
                        pcl::DGRRegistration reads off its two files when given none (its point
@@ -77,7 +77,7 @@ Options:
   --out DIR            write results.md, results.csv and the plots there (default: benchmark_out)
   --no-plots           do not call scripts/plot_benchmark.py
   --save-aligned-dir DIR one coloured PLY per problem and method: target grey, source under the estimate red
-  --fit-confidence F   fit DGRParameters::confidence_model to the 'dgr' rows (label: success) and
+  --fit-confidence F   fit DGRParameters::confidence.model to the 'dgr' rows (label: success) and
                        write its C++ initialiser to F (run it on pairs the network never saw;
                        scripts/fit_confidence.py fits the out-of-domain model over several runs)
   --json               print the summary as JSON on stdout
@@ -256,9 +256,9 @@ int main(int argc, char** argv)
       for (const auto& kv : overrides)
         pcl_dgr_cli::setParameter(automatic, kv.first, kv.second);
       pcl_dgr::frontend::VoxelChoice choice;
-      choice.voxels_across = automatic.automatic_voxels_across;
+      choice.voxels_across = automatic.front_end.automatic_voxels_across;
       choice.preferred_voxel = pcl_dgr::defaultWeighting()->trainedVoxelSize();
-      choice.snap_ratio = automatic.max_voxel_ratio;
+      choice.snap_ratio = automatic.front_end.max_voxel_ratio;
       for (auto& p : problems) {
         auto [it, fresh] = pair_voxel.try_emplace({p.source_path, p.target_path}, 0.0);
         if (fresh)

@@ -81,22 +81,22 @@ int main(int argc, char** argv)
 
     pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::preset(args.get("preset", "automatic"));
     params.voxel_size = args.getDouble("voxel", params.voxel_size);
-    params.use_safeguard = !args.has("no-safeguard");
-    const std::string refinement = args.get("refinement", pcl_dgr::core::toString(params.refinement.solver));
+    params.safeguard.enabled = !args.has("no-safeguard");
+    const std::string refinement = args.get("refinement", pcl_dgr::core::toString(params.refinement.options.solver));
     if (refinement == "none")
-      params.use_refinement = false;
+      params.refinement.enabled = false;
     else if (refinement == "adam")
-      params.refinement.solver = pcl_dgr::core::RefinementSolver::Adam;
+      params.refinement.options.solver = pcl_dgr::core::RefinementSolver::Adam;
     else if (refinement == "irls")
-      params.refinement.solver = pcl_dgr::core::RefinementSolver::Irls;
+      params.refinement.options.solver = pcl_dgr::core::RefinementSolver::Irls;
     else
       throw UsageError("--refinement must be 'adam', 'irls' or 'none'");
-    params.use_icp = !args.has("no-icp");
-    params.mutual_filter = args.has("mutual");
+    params.icp.enabled = !args.has("no-icp");
+    params.front_end.mutual_filter = args.has("mutual");
     params.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
     params.threads = static_cast<int>(args.getInt("threads", 0));
     try {
-      pcl_dgr_cli::setParameter(params, "safeguard_method", args.get("safeguard", "guided_ransac"));
+      pcl_dgr_cli::setParameter(params, "safeguard.method", args.get("safeguard", "guided_ransac"));
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }

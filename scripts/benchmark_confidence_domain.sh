@@ -4,7 +4,7 @@
 # Velodyne pairs; synthetic objects, clutter and rooms of seed 777; none calibrated on) with the
 # network off, and at automatic voxels 12, 18 and 26 voxels across instead of 50, each with the
 # out-of-domain confidence model (the default) and with the network's model in its place (the
-# behaviour before it: --set out_of_domain_confidence_model=network).
+# behaviour before it: --set confidence.out_of_domain_model=network).
 #
 # Usage: scripts/benchmark_confidence_domain.sh [BUILD_DIR] [OUT_DIR] [DATA_DIR]   (about 10 min on 2 cores)
 set -euo pipefail
@@ -34,8 +34,8 @@ declare -A sets=(
 for name in redkitchen pcl_tutorial velodyne objects clutter rooms; do
   for run in unweighted across_12 across_18 across_26; do
     case $run in
-    unweighted) settings="network_min_voxels_across=0,network_max_voxels_across=0.5" ;;
-    *) settings="automatic_voxels_across=${run#across_}" ;;
+    unweighted) settings="weighting.network_min_voxels_across=0,weighting.network_max_voxels_across=0.5" ;;
+    *) settings="front_end.automatic_voxels_across=${run#across_}" ;;
     esac
     for model in out_of_domain network; do
       dir="$out/$name/${run}_$model"
@@ -43,7 +43,7 @@ for name in redkitchen pcl_tutorial velodyne objects clutter rooms; do
       echo "== $name, $run, $model model" >&2
       # shellcheck disable=SC2086
       "$bench" ${sets[$name]} --voxel auto --methods dgr --jobs 2 --threads 1 --seed 0 --no-plots --quiet \
-        --set "$settings,out_of_domain_confidence_model=$model" --out "$dir" > /dev/null
+        --set "$settings,confidence.out_of_domain_model=$model" --out "$dir" > /dev/null
     done
   done
 done

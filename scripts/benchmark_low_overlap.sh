@@ -30,7 +30,7 @@ run() { # NAME METHODS SETTINGS INPUT...
 }
 for variant in default compatibility; do
   settings=""
-  [ "$variant" = compatibility ] && settings="compatibility_consensus=true"
+  [ "$variant" = compatibility ] && settings="safeguard.compatibility.enabled=true"
   run "low_$variant" dgr,dgr_oracle "$settings" --pairs "$low/pairs.txt" --overlaps "$low/overlaps.txt" --rotations 1 --no-unrotated --voxel 0.05
   run "rooms_$variant" dgr "$settings" --pairs "$rooms/pairs.txt" --overlaps "$rooms/overlaps.txt" --rotations 1 --no-unrotated --voxel 0.05
   run "redkitchen_$variant" dgr "$settings" --pairs "$data/3dmatch/pairs.txt" --rotations 3 --voxel 0.05

@@ -2,7 +2,7 @@
 # How far beyond its training clouds (35-50 voxels across) the network still pays: the synthetic
 # rooms of seed 777 (never trained on) at finer and finer voxels, so that they span 35 to 117
 # voxels, with the network (its gate opened) and without it (the safeguard unguided), coarse to
-# fine off so that the pose is found at the voxel named. Chooses DGRParameters::network_max_voxels_across.
+# fine off so that the pose is found at the voxel named. Chooses DGRParameters::weighting.network_max_voxels_across.
 #
 # Usage: scripts/benchmark_network_gate.sh [BUILD_DIR] [OUT_DIR]   (about 25 min on 2 cores)
 set -euo pipefail
@@ -19,12 +19,12 @@ common=(--pairs "$rooms/pairs.txt" --rotations 1 --no-unrotated --te-threshold-v
         --threads 1 --seed 0 --no-plots)
 for v in 0.05 0.035 0.025 0.02 0.015; do
   echo "== network, $v m" >&2
-  "$bench" "${common[@]}" --voxel "$v" --set coarse_to_fine=false,network_max_voxels_across=1000 \
+  "$bench" "${common[@]}" --voxel "$v" --set front_end.coarse_to_fine=false,weighting.network_max_voxels_across=1000 \
     --out "$out/network_$v" > /dev/null
 done
 for v in 0.025 0.015; do
   echo "== unguided, $v m" >&2
-  "$bench" "${common[@]}" --voxel "$v" --set coarse_to_fine=false,network_min_voxels_across=0,network_max_voxels_across=1 \
+  "$bench" "${common[@]}" --voxel "$v" --set front_end.coarse_to_fine=false,weighting.network_min_voxels_across=0,weighting.network_max_voxels_across=1 \
     --out "$out/unguided_$v" > /dev/null
 done
 /usr/bin/python3 - "$out" <<'PY' | tee "$out/results.md"

@@ -4,7 +4,7 @@
 # scale table), each source moved before voxels and features, at coarser and coarser voxels so that
 # the smaller cloud spans 8-50 voxels (objects: the automatic voxel at fewer voxels across; rooms:
 # fixed voxels), with the network (its gate opened) and without it (the safeguard unguided), coarse
-# to fine off. Chooses DGRParameters::network_min_voxels_across.
+# to fine off. Chooses DGRParameters::weighting.network_min_voxels_across.
 #
 # Usage: scripts/benchmark_network_gate_coarse.sh [BUILD_DIR] [OUT_DIR]   (about 2 min on 2 cores)
 set -euo pipefail
@@ -20,13 +20,13 @@ rooms="$build/gate_data/rooms_s4242"
 [ -f "$rooms/pairs.txt" ] || "$synth" --out "$rooms" --seed 4242 --scenes 6 --pairs 60 --quiet
 mkdir -p "$out"
 common=(--rotations 1 --no-unrotated --te-threshold-voxels 6 --methods dgr --jobs 2 --threads 1 --seed 0 --no-plots --quiet)
-open="coarse_to_fine=false,network_min_voxels_across=0,network_max_voxels_across=1000"
-closed="coarse_to_fine=false,network_min_voxels_across=0,network_max_voxels_across=0.5"
+open="front_end.coarse_to_fine=false,weighting.network_min_voxels_across=0,weighting.network_max_voxels_across=1000"
+closed="front_end.coarse_to_fine=false,weighting.network_min_voxels_across=0,weighting.network_max_voxels_across=0.5"
 for across in 50 20 14 11 8; do
   for gate in network unguided; do
     settings=$open; [ $gate = unguided ] && settings=$closed
     echo "== objects, $gate, $across voxels across" >&2
-    "$bench" --pairs "$objects/pairs.txt" "${common[@]}" --voxel auto --set "$settings,automatic_voxels_across=$across" \
+    "$bench" --pairs "$objects/pairs.txt" "${common[@]}" --voxel auto --set "$settings,front_end.automatic_voxels_across=$across" \
       --out "$out/objects_${gate}_$across" > /dev/null
   done
 done

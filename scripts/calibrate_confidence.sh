@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Calibrates DGRParameters::confidence_model for the shipped model on data of every scale the
+# Calibrates DGRParameters::confidence.model for the shipped model on data of every scale the
 # pipeline meets, none of it trained on and none of it evaluated on:
 #   - synthetic rooms of seed 4242 (training: seed 1, its validation 1001, the benchmarks 777):
 #     300 pairs of 30 rooms at 10-90 % overlap and 60 pairs of fragments of two different rooms;
@@ -20,7 +20,7 @@
 # Paste the printed initialiser into ConfidenceModel::defaultModel()
 # (pcl_dgr/src/core/registration_confidence.cpp), the second into outOfDomainModel(), and the threshold that
 # scripts/choose_min_confidence.py prints (cross-validated on the same problems; 97 % right among
-# converged at 10-50 % overlap, and 95 % for each kind of data) into DGRParameters::min_confidence.
+# converged at 10-50 % overlap, and 95 % for each kind of data) into DGRParameters::confidence.min_confidence.
 #
 # Usage: scripts/calibrate_confidence.sh [BUILD_DIR] [OUT_DIR] [DATA_DIR]
 set -euo pipefail
@@ -48,7 +48,7 @@ fi
   --pairs "$clutter/pairs.txt" --overlaps "$clutter/overlaps.txt" \
   --pairs "$data_dir/stanford_bunny/pairs.txt" \
   --voxel auto --te-threshold-voxels 6 --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
-  --set min_confidence=0 --fit-confidence "$out/confidence_model.txt" --out "$out/benchmark" --no-plots
+  --set confidence.min_confidence=0 --fit-confidence "$out/confidence_model.txt" --out "$out/benchmark" --no-plots
 cat "$out/confidence_model.txt"
 # Each pair is one unmoved and one moved problem, in the order of the --pairs above.
 problems() { echo $(( 2 * $(cat "$@" | grep -cv '^[[:space:]]*\(#\|$\)') )); }
@@ -61,8 +61,8 @@ problems() { echo $(( 2 * $(cat "$@" | grep -cv '^[[:space:]]*\(#\|$\)') )); }
 runs=()
 for run in unweighted across_12 across_18 across_26; do
   case $run in
-  unweighted) settings="network_min_voxels_across=0,network_max_voxels_across=0.5" ;;
-  *) settings="automatic_voxels_across=${run#across_}" ;;
+  unweighted) settings="weighting.network_min_voxels_across=0,weighting.network_max_voxels_across=0.5" ;;
+  *) settings="front_end.automatic_voxels_across=${run#across_}" ;;
   esac
   if [ ! -f "$out/out_of_domain_$run/results.csv" ]; then
     "$build/examples/pcl_dgr_benchmark" --pairs "$rooms/pairs.txt" --pairs "$rooms/unrelated.txt" --overlaps "$rooms/overlaps.txt" \
@@ -70,7 +70,7 @@ for run in unweighted across_12 across_18 across_26; do
       --pairs "$clutter/pairs.txt" --overlaps "$clutter/overlaps.txt" \
       --pairs "$data_dir/stanford_bunny/pairs.txt" \
       --voxel auto --te-threshold-voxels 6 --rotations 1 --seed 4242 --methods dgr --jobs 2 --threads 1 \
-      --set "min_confidence=0,$settings" --out "$out/out_of_domain_$run" --no-plots --quiet
+      --set "confidence.min_confidence=0,$settings" --out "$out/out_of_domain_$run" --no-plots --quiet
   fi
   runs+=("$out/out_of_domain_$run/results.csv")
 done

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Chooses DGRParameters::min_confidence from the calibration run, never from a test set.
+"""Chooses DGRParameters::confidence.min_confidence from the calibration run, never from a test set.
 
   scripts/choose_min_confidence.py build/confidence_calibration/benchmark/results.csv
 
@@ -40,7 +40,7 @@ def fit(x, y, l2=1.0):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("csv", help="results.csv of the calibration run (pcl_dgr_benchmark, min_confidence=0)")
+    ap.add_argument("csv", help="results.csv of the calibration run (pcl_dgr_benchmark, confidence.min_confidence=0)")
     ap.add_argument("--target", type=float, default=0.97, help="precision wanted at 10-50 %% overlap")
     ap.add_argument("--folds", type=int, default=10)
     ap.add_argument("--degenerate-constraint", type=float, default=1e-3)

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Fits DGRParameters::out_of_domain_confidence_model over several calibration runs.
+"""Fits DGRParameters::confidence.out_of_domain_model over several calibration runs.
 
   scripts/fit_confidence.py RUN.csv [RUN.csv ...] --kind rooms:720 --kind objects:560 ...
 
@@ -11,7 +11,7 @@ is the one of choose_min_confidence.py (standardised features, L2 1.0, Newton's 
 conf_ column. Prints the 10-fold cross-validated precision among converged and the right poses not
 trusted per threshold (folds grouped by pair, so no problem is scored by a model that saw it or its
 moved copy in any run), the lowest threshold at which every kind reaches --kind-target (0.95)
-precision (DGRParameters::out_of_domain_min_confidence) with the table per kind there, then the C++
+precision (DGRParameters::confidence.out_of_domain_min_confidence) with the table per kind there, then the C++
 initialiser of the model fitted on all of them.
 """
 import argparse
@@ -34,7 +34,7 @@ def main():
     ap.add_argument("--kind", action="append", default=[], metavar="NAME:PROBLEMS",
                     help="the next PROBLEMS rows of each CSV are of kind NAME; repeat per kind")
     ap.add_argument("--min-voxels-across", type=float, default=30.0,
-                    help="DGRParameters::confidence_min_voxels_across")
+                    help="DGRParameters::confidence.min_voxels_across")
     ap.add_argument("--kind-target", type=float, default=0.95, help="precision every kind must reach")
     ap.add_argument("--folds", type=int, default=10)
     ap.add_argument("--degenerate-constraint", type=float, default=1e-3)

@@ -37,9 +37,9 @@ public:
     const pcl_dgr::DGRParameters p = parameters(0.05);
     std::ostringstream s;
     s << "pcl::DGRRegistration, weighting " << weightingName() << (model_path_.empty() ? "" : " (" + model_path_ + ")")
-      << ", safeguard " << (p.use_safeguard ? pcl_dgr::toString(p.safeguard_method) : "off") << ", refinement "
-      << (p.use_refinement ? pcl_dgr::core::toString(p.refinement.solver) : "off") << ", ICP "
-      << (p.use_icp ? "on" : "off");
+      << ", safeguard " << (p.safeguard.enabled ? pcl_dgr::toString(p.safeguard.method) : "off") << ", refinement "
+      << (p.refinement.enabled ? pcl_dgr::core::toString(p.refinement.options.solver) : "off") << ", ICP "
+      << (p.icp.enabled ? "on" : "off");
     for (const auto& kv : overrides_)
       s << ", " << kv.first << "=" << kv.second;
     return s.str();
@@ -125,22 +125,22 @@ private:
     for (const auto& kv : overrides_)
       pcl_dgr_cli::setParameter(p, kv.first, kv.second);
     p.voxel_size = voxel;
-    p.downsample = false; // every method gets the same voxelised points
+    p.front_end.downsample = false; // every method gets the same voxelised points
     switch (variant_) {
-    case DgrVariant::NoSafeguard: p.use_safeguard = false; break;
+    case DgrVariant::NoSafeguard: p.safeguard.enabled = false; break;
     // "Without the network": uniform weights through the same DGR path; a safeguard would hide
     // what the weights contribute (with it, uniform weights are just the safeguard).
-    case DgrVariant::Uniform: p.use_safeguard = false; break;
-    case DgrVariant::WithIcp: p.use_icp = true; break;
-    case DgrVariant::NoIcp: p.use_icp = false; break;
+    case DgrVariant::Uniform: p.safeguard.enabled = false; break;
+    case DgrVariant::WithIcp: p.icp.enabled = true; break;
+    case DgrVariant::NoIcp: p.icp.enabled = false; break;
     case DgrVariant::PrerejectiveSafeguard: // with the tutorial's sampling, as before the settings were shared
-      p.safeguard_method = pcl_dgr::SafeguardMethod::Prerejective;
-      p.ransac_max_hypotheses = 50000;
-      p.ransac_sample_size = 3;
-      p.correspondence_randomness = 5;
-      p.ransac_edge_length_similarity = 0.9;
+      p.safeguard.method = pcl_dgr::SafeguardMethod::Prerejective;
+      p.safeguard.ransac.max_hypotheses = 50000;
+      p.safeguard.ransac.sample_size = 3;
+      p.safeguard.correspondence_randomness = 5;
+      p.safeguard.ransac.edge_length_similarity = 0.9;
       break;
-    case DgrVariant::UniformSafeguard: p.safeguard_method = pcl_dgr::SafeguardMethod::CorrespondenceRansac; break;
+    case DgrVariant::UniformSafeguard: p.safeguard.method = pcl_dgr::SafeguardMethod::CorrespondenceRansac; break;
     default: break;
     }
     return p;

@@ -90,7 +90,7 @@ void writeMarkdown(std::ostream& out, const std::vector<MethodSummary>& summarie
                    const std::string& header);
 void writeCsv(std::ostream& out, const std::vector<ResultRow>& rows);
 
-/// Fits DGRParameters::confidence_model to the rows of `method` (label: success) by L2-regularised
+/// Fits DGRParameters::confidence.model to the rows of `method` (label: success) by L2-regularised
 /// logistic regression and writes the C++ initialiser and the fit's statistics to `out`. The inputs
 /// of the out-of-domain model alone (voxels_across, unweighted) are held constant, so they get 0.
 pcl_dgr::core::ConfidenceModel fitConfidence(const std::vector<ResultRow>& rows, const std::string& method,

@@ -35,7 +35,7 @@ inline bool parseBool(const std::string& name, const std::string& v)
 
 } // namespace detail
 
-/// @brief Sets one DGRParameters field by its name (the tools' --param name=value); throws
+/// @brief Sets one DGRParameters field by its path in the struct (`icp.max_iterations`, `safeguard.ransac.max_hypotheses`; the tools' --set name=value); throws
 /// std::invalid_argument for an unknown name or a value that does not parse.
 inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, const std::string& v)
 {
@@ -51,87 +51,87 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   // One line per parameter reads as a table.
   // clang-format off
   if (name == "voxel_size") P.voxel_size = num();
-  else if (name == "downsample") P.downsample = flag();
-  else if (name == "normal_radius_factor") P.normal_radius_factor = num();
-  else if (name == "feature_radius_factor") P.feature_radius_factor = num();
-  else if (name == "normal_orientation") {
-    if (v == "neighbourhood") P.normal_orientation = frontend::NormalOrientation::Neighbourhood;
-    else if (v == "sensor_origin") P.normal_orientation = frontend::NormalOrientation::SensorOrigin;
-    else throw std::invalid_argument("normal_orientation must be 'neighbourhood' or 'sensor_origin'");
+  else if (name == "front_end.downsample") P.front_end.downsample = flag();
+  else if (name == "front_end.normal_radius_factor") P.front_end.normal_radius_factor = num();
+  else if (name == "front_end.feature_radius_factor") P.front_end.feature_radius_factor = num();
+  else if (name == "front_end.normal_orientation") {
+    if (v == "neighbourhood") P.front_end.normal_orientation = frontend::NormalOrientation::Neighbourhood;
+    else if (v == "sensor_origin") P.front_end.normal_orientation = frontend::NormalOrientation::SensorOrigin;
+    else throw std::invalid_argument("front_end.normal_orientation must be 'neighbourhood' or 'sensor_origin'");
   }
-  else if (name == "use_input_normals") P.use_input_normals = flag();
-  else if (name == "mutual_filter") P.mutual_filter = flag();
-  else if (name == "match_search") {
-    if (v == "auto") P.match_search = frontend::MatchSearch::Auto;
-    else if (v == "brute_force") P.match_search = frontend::MatchSearch::BruteForce;
-    else if (v == "kdtree") P.match_search = frontend::MatchSearch::KdTree;
-    else if (v == "approximate_kdtree") P.match_search = frontend::MatchSearch::ApproximateKdTree;
-    else throw std::invalid_argument("match_search must be 'auto', 'brute_force', 'kdtree' or 'approximate_kdtree'");
+  else if (name == "front_end.use_input_normals") P.front_end.use_input_normals = flag();
+  else if (name == "front_end.mutual_filter") P.front_end.mutual_filter = flag();
+  else if (name == "front_end.match_search") {
+    if (v == "auto") P.front_end.match_search = frontend::MatchSearch::Auto;
+    else if (v == "brute_force") P.front_end.match_search = frontend::MatchSearch::BruteForce;
+    else if (v == "kdtree") P.front_end.match_search = frontend::MatchSearch::KdTree;
+    else if (v == "approximate_kdtree") P.front_end.match_search = frontend::MatchSearch::ApproximateKdTree;
+    else throw std::invalid_argument("front_end.match_search must be 'auto', 'brute_force', 'kdtree' or 'approximate_kdtree'");
   }
-  else if (name == "match_approximate_eps") P.match_approximate_eps = num();
-  else if (name == "max_voxel_ratio") P.max_voxel_ratio = num();
-  else if (name == "network_min_voxels_across") P.network_min_voxels_across = num();
-  else if (name == "network_max_voxels_across") P.network_max_voxels_across = num();
-  else if (name == "coarse_to_fine") P.coarse_to_fine = flag();
-  else if (name == "coarse_min_points") P.coarse_min_points = integer();
-  else if (name == "policy.weight_threshold") P.policy.weight_threshold = num();
-  else if (name == "policy.min_weight_sum") P.policy.min_weight_sum = num();
-  else if (name == "policy.min_weight_fraction") P.policy.min_weight_fraction = num();
-  else if (name == "use_safeguard") P.use_safeguard = flag();
-  else if (name == "verify_inlier_fraction") P.verify_inlier_fraction = num();
-  else if (name == "safeguard_method") {
-    if (v == "guided_ransac" || v == "guided") P.safeguard_method = SafeguardMethod::GuidedRansac;
-    else if (v == "correspondence_ransac" || v == "ransac") P.safeguard_method = SafeguardMethod::CorrespondenceRansac;
-    else if (v == "prerejective") P.safeguard_method = SafeguardMethod::Prerejective;
-    else throw std::invalid_argument("safeguard_method must be 'guided_ransac', 'correspondence_ransac' or 'prerejective'");
+  else if (name == "front_end.match_approximate_eps") P.front_end.match_approximate_eps = num();
+  else if (name == "front_end.max_voxel_ratio") P.front_end.max_voxel_ratio = num();
+  else if (name == "weighting.network_min_voxels_across") P.weighting.network_min_voxels_across = num();
+  else if (name == "weighting.network_max_voxels_across") P.weighting.network_max_voxels_across = num();
+  else if (name == "front_end.coarse_to_fine") P.front_end.coarse_to_fine = flag();
+  else if (name == "front_end.coarse_min_points") P.front_end.coarse_min_points = integer();
+  else if (name == "weighting.policy.weight_threshold") P.weighting.policy.weight_threshold = num();
+  else if (name == "weighting.policy.min_weight_sum") P.weighting.policy.min_weight_sum = num();
+  else if (name == "weighting.policy.min_weight_fraction") P.weighting.policy.min_weight_fraction = num();
+  else if (name == "safeguard.enabled") P.safeguard.enabled = flag();
+  else if (name == "safeguard.verify_inlier_fraction") P.safeguard.verify_inlier_fraction = num();
+  else if (name == "safeguard.method") {
+    if (v == "guided_ransac" || v == "guided") P.safeguard.method = SafeguardMethod::GuidedRansac;
+    else if (v == "correspondence_ransac" || v == "ransac") P.safeguard.method = SafeguardMethod::CorrespondenceRansac;
+    else if (v == "prerejective") P.safeguard.method = SafeguardMethod::Prerejective;
+    else throw std::invalid_argument("safeguard.method must be 'guided_ransac', 'correspondence_ransac' or 'prerejective'");
   }
-  else if (name == "min_safeguard_inliers") P.min_safeguard_inliers = integer();
-  else if (name == "automatic_voxels_across") P.automatic_voxels_across = num();
+  else if (name == "safeguard.min_inliers") P.safeguard.min_inliers = integer();
+  else if (name == "front_end.automatic_voxels_across") P.front_end.automatic_voxels_across = num();
   else if (name == "inlier_threshold") P.inlier_threshold = num();
-  else if (name == "correspondence_randomness") P.correspondence_randomness = integer();
-  else if (name == "inlier_fraction") P.inlier_fraction = num();
-  else if (name == "safeguard_restarts") P.safeguard_restarts = integer();
-  else if (name == "min_support_inliers") P.min_support_inliers = integer();
-  else if (name == "min_support_voxels") P.min_support_voxels = integer();
-  else if (name == "ransac_threshold_factor") P.ransac_threshold_factor = num();
-  else if (name == "ransac_max_hypotheses") P.ransac_max_hypotheses = integer();
-  else if (name == "ransac_sample_size") P.ransac_sample_size = integer();
-  else if (name == "ransac_edge_length_similarity") P.ransac_edge_length_similarity = num();
-  else if (name == "ransac_confidence") P.ransac_confidence = num();
-  else if (name == "ransac_refine_on_inliers") P.ransac_refine_on_inliers = flag();
-  else if (name == "guided_sample_size") P.guided_sample_size = integer();
-  else if (name == "guided_confidence") P.guided_confidence = num();
-  else if (name == "guided_uniform_share") P.guided_uniform_share = num();
-  else if (name == "guided_weight_score") P.guided_weight_score = num();
-  else if (name == "guided_min_hypotheses") P.guided_min_hypotheses = integer();
-  else if (name == "compatibility_consensus") P.compatibility_consensus = flag();
-  else if (name == "compatibility_candidates") P.compatibility_candidates = integer();
-  else if (name == "compatibility_seeds") P.compatibility_seeds = integer();
-  else if (name == "compatibility_group_size") P.compatibility_group_size = integer();
-  else if (name == "compatibility_tolerance_factor") P.compatibility_tolerance_factor = num();
-  else if (name == "use_refinement") P.use_refinement = flag();
-  else if (name == "consensus_hypotheses") P.consensus_hypotheses = integer();
-  else if (name == "refinement_quantization_factor") P.refinement_quantization_factor = num();
-  else if (name == "refinement.solver") {
-    if (v == "adam") P.refinement.solver = core::RefinementSolver::Adam;
-    else if (v == "irls") P.refinement.solver = core::RefinementSolver::Irls;
-    else throw std::invalid_argument("refinement.solver must be 'adam' or 'irls'");
+  else if (name == "safeguard.correspondence_randomness") P.safeguard.correspondence_randomness = integer();
+  else if (name == "confidence.inlier_fraction") P.confidence.inlier_fraction = num();
+  else if (name == "safeguard.restarts") P.safeguard.restarts = integer();
+  else if (name == "confidence.min_support_inliers") P.confidence.min_support_inliers = integer();
+  else if (name == "confidence.min_support_voxels") P.confidence.min_support_voxels = integer();
+  else if (name == "inlier_threshold_factor") P.inlier_threshold_factor = num();
+  else if (name == "safeguard.ransac.max_hypotheses") P.safeguard.ransac.max_hypotheses = integer();
+  else if (name == "safeguard.ransac.sample_size") P.safeguard.ransac.sample_size = integer();
+  else if (name == "safeguard.ransac.edge_length_similarity") P.safeguard.ransac.edge_length_similarity = num();
+  else if (name == "safeguard.ransac.confidence") P.safeguard.ransac.confidence = num();
+  else if (name == "safeguard.ransac.refine_on_inliers") P.safeguard.ransac.refine_on_inliers = flag();
+  else if (name == "safeguard.guided.sample_size") P.safeguard.guided.sample_size = integer();
+  else if (name == "safeguard.guided.confidence") P.safeguard.guided.confidence = num();
+  else if (name == "safeguard.guided.uniform_share") P.safeguard.guided.uniform_share = num();
+  else if (name == "safeguard.guided.weight_score") P.safeguard.guided.weight_score = num();
+  else if (name == "safeguard.guided.min_hypotheses") P.safeguard.guided.min_hypotheses = integer();
+  else if (name == "safeguard.compatibility.enabled") P.safeguard.compatibility.enabled = flag();
+  else if (name == "safeguard.compatibility.candidates") P.safeguard.compatibility.candidates = integer();
+  else if (name == "safeguard.compatibility.seeds") P.safeguard.compatibility.seeds = integer();
+  else if (name == "safeguard.compatibility.group_size") P.safeguard.compatibility.group_size = integer();
+  else if (name == "safeguard.compatibility.tolerance_factor") P.safeguard.compatibility.tolerance_factor = num();
+  else if (name == "refinement.enabled") P.refinement.enabled = flag();
+  else if (name == "refinement.consensus_hypotheses") P.refinement.consensus_hypotheses = integer();
+  else if (name == "refinement.quantization_factor") P.refinement.quantization_factor = num();
+  else if (name == "refinement.options.solver") {
+    if (v == "adam") P.refinement.options.solver = core::RefinementSolver::Adam;
+    else if (v == "irls") P.refinement.options.solver = core::RefinementSolver::Irls;
+    else throw std::invalid_argument("refinement.options.solver must be 'adam' or 'irls'");
   }
-  else if (name == "use_icp") P.use_icp = flag();
-  else if (name == "icp_distance_factor") P.icp_distance_factor = num();
-  else if (name == "icp_max_iterations") P.icp_max_iterations = integer();
-  else if (name == "fine_icp_min_motion_factor") P.fine_icp_min_motion_factor = num();
-  else if (name == "min_confidence") P.min_confidence = num();
-  else if (name == "confidence_min_voxels_across") P.confidence_min_voxels_across = num();
-  else if (name == "out_of_domain_min_confidence") P.out_of_domain_min_confidence = num();
-  else if (name == "out_of_domain_confidence_model") {
+  else if (name == "icp.enabled") P.icp.enabled = flag();
+  else if (name == "icp.distance_factor") P.icp.distance_factor = num();
+  else if (name == "icp.max_iterations") P.icp.max_iterations = integer();
+  else if (name == "icp.fine_min_motion_factor") P.icp.fine_min_motion_factor = num();
+  else if (name == "confidence.min_confidence") P.confidence.min_confidence = num();
+  else if (name == "confidence.min_voxels_across") P.confidence.min_voxels_across = num();
+  else if (name == "confidence.out_of_domain_min_confidence") P.confidence.out_of_domain_min_confidence = num();
+  else if (name == "confidence.out_of_domain_model") {
     // "network": the network model's calibration everywhere (the behaviour before the second one)
     if (v == "network") {
-      P.out_of_domain_confidence_model = pcl_dgr::core::ConfidenceModel::defaultModel();
-      P.out_of_domain_min_confidence = P.min_confidence;
+      P.confidence.out_of_domain_model = pcl_dgr::core::ConfidenceModel::defaultModel();
+      P.confidence.out_of_domain_min_confidence = P.confidence.min_confidence;
     }
-    else if (v == "out_of_domain") P.out_of_domain_confidence_model = pcl_dgr::core::ConfidenceModel::outOfDomainModel();
-    else throw std::invalid_argument("out_of_domain_confidence_model must be 'network' or 'out_of_domain'");
+    else if (v == "out_of_domain") P.confidence.out_of_domain_model = pcl_dgr::core::ConfidenceModel::outOfDomainModel();
+    else throw std::invalid_argument("confidence.out_of_domain_model must be 'network' or 'out_of_domain'");
   }
   else if (name == "seed") P.seed = static_cast<std::uint64_t>(integer());
   else if (name == "threads") P.threads = integer();

@@ -1,5 +1,5 @@
 // Fine voxels: the pose is found at the shipped network's voxel size and refined by ICP at the
-// caller's (DGRParameters::coarse_to_fine), on real scans moved before voxels and features.
+// caller's (DGRParameters::front_end.coarse_to_fine), on real scans moved before voxels and features.
 #include "registration_test_utils.h"
 
 #include <pcl_dgr/core/radius_grid.h>
@@ -90,9 +90,9 @@ TEST_CASE("The caller's voxel is kept when the coarse clouds are too small or co
   pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::forVoxelSize(0.01);
   const bool off = GENERATE(false, true);
   if (off)
-    params.coarse_to_fine = false;
+    params.front_end.coarse_to_fine = false;
   else
-    params.coarse_min_points = 1000000; // more voxels than either cloud has at 5 cm
+    params.front_end.coarse_min_points = 1000000; // more voxels than either cloud has at 5 cm
   pcl::DGRRegistration<pcl::PointXYZ> dgr(params);
   dgr.setInputSource(rawCloud(pairs[0].source_path));
   dgr.setInputTarget(rawCloud(pairs[0].target_path));
@@ -101,7 +101,7 @@ TEST_CASE("The caller's voxel is kept when the coarse clouds are too small or co
   const pcl_dgr::DGRResult& r = dgr.getResult();
   INFO(r.message);
   CHECK(r.global_voxel_size == 0.01);
-  CHECK(r.voxels_across > params.network_max_voxels_across);
+  CHECK(r.voxels_across > params.weighting.network_max_voxels_across);
   CHECK(r.message.find("not on clouds") != std::string::npos);
   CHECK(r.path == RegistrationPath::Safeguard);
 }
@@ -130,7 +130,7 @@ TEST_CASE("A LiDAR scan and its voxelised copy span the same voxels, so the netw
   // At the same voxel: the voxelised copy's automatic voxel is coarser (its median radius is the
   // larger one), and coarse to fine would find its pose there.
   pcl_dgr::DGRParameters same = pcl_dgr::DGRParameters::forVoxelSize(voxel);
-  same.coarse_to_fine = false;
+  same.front_end.coarse_to_fine = false;
   pcl::DGRRegistration<pcl::PointXYZ> pre(same);
   pre.setInputSource(voxelised(*source));
   pre.setInputTarget(voxelised(*target));

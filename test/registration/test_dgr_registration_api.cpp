@@ -227,7 +227,7 @@ TEST_CASE("Registrations sharing one network and one Procrustes estimator run in
   const auto weighting = pcl_dgr::defaultWeighting();
   auto run = [&](const PreparedCloud& s, const PreparedCloud& t) {
     pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::indoor();
-    p.downsample = false;
+    p.front_end.downsample = false;
     p.threads = 1;
     pcl::DGRRegistration<pcl::PointXYZ> dgr(p);
     dgr.setWeighting(weighting);

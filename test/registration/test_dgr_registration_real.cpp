@@ -77,7 +77,7 @@ TEST_CASE("DGR path with oracle weights reaches centimetre accuracy on the redki
   // Weighted Procrustes + robust refinement alone (no ICP), weights from ground-truth inlier labels.
   const auto pairs = pairList("3dmatch/pairs.txt");
   pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::indoor();
-  params.use_icp = false;
+  params.icp.enabled = false;
   std::vector<double> tes, res;
   for (const auto& pair : pairs)
     for (int r = -1; r < 3; ++r) {
@@ -111,8 +111,8 @@ TEST_CASE("safeguard and oracle DGR paths register the Stanford bunny scans", "[
   REQUIRE(pairs.size() == 24);
   const pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::forVoxelSize(0.004);
   pcl_dgr::DGRParameters oracle_params = params;
-  oracle_params.use_icp = false;
-  oracle_params.policy.min_weight_sum = 50.0; // the scans have only ~1-2k voxels (bun4: 350)
+  oracle_params.icp.enabled = false;
+  oracle_params.weighting.policy.min_weight_sum = 50.0; // the scans have only ~1-2k voxels (bun4: 350)
   int ok_3dmatch = 0, ok_tight = 0, total = 0, converged = 0;
   std::vector<double> oracle_te, oracle_re;
   for (const auto& pair : pairs) {

@@ -157,7 +157,7 @@ TEST_CASE("setMaximumIterations() caps the safeguard, and getFinalNumIteration()
     dgr.setMaximumIterations(cap);
     dgr.align(aligned);
     CAPTURE(cap);
-    CHECK(dgr.getParameters().ransac_max_hypotheses == cap);
+    CHECK(dgr.getParameters().safeguard.ransac.max_hypotheses == cap);
     CHECK(dgr.getFinalNumIteration() > 0);
     CHECK(dgr.getFinalNumIteration() <= cap);
   }
@@ -329,8 +329,8 @@ TEST_CASE("the network weighs the object's correspondences at the voxel read off
   const pcl_dgr::DGRResult& a = automatic.getResult();
   INFO(a.message);
   CHECK(a.automatic_voxel_size == a.voxel_size);
-  CHECK(a.voxels_across >= pcl_dgr::DGRParameters{}.network_min_voxels_across);
-  CHECK(a.voxels_across <= pcl_dgr::DGRParameters{}.network_max_voxels_across);
+  CHECK(a.voxels_across >= pcl_dgr::DGRParameters{}.weighting.network_min_voxels_across);
+  CHECK(a.voxels_across <= pcl_dgr::DGRParameters{}.weighting.network_max_voxels_across);
   CHECK(a.weighting == "convnet6d");
   CHECK(a.weights.size() == a.correspondences.size());
 
@@ -340,7 +340,7 @@ TEST_CASE("the network weighs the object's correspondences at the voxel read off
   coarse.align(aligned);
   const pcl_dgr::DGRResult& c = coarse.getResult();
   INFO(c.message);
-  CHECK(c.voxels_across < pcl_dgr::DGRParameters{}.network_min_voxels_across);
+  CHECK(c.voxels_across < pcl_dgr::DGRParameters{}.weighting.network_min_voxels_across);
   CHECK(c.weighting == "convnet6d (not used)");
   CHECK(c.weights.empty());
   CHECK(c.message.find("voxels across") != std::string::npos);

@@ -68,7 +68,7 @@ TEST_CASE("registerPair: descriptors given as a matrix, and indices, as the PCL 
     half.push_back(static_cast<pcl::index_t>(i));
 
   pcl_dgr::DGRParameters params = pcl_dgr::DGRParameters::indoor();
-  params.inlier_fraction = 0.05; // counts the point inliers inside registerPair
+  params.confidence.inlier_fraction = 0.05; // counts the point inliers inside registerPair
   pcl::DGRRegistration<pcl::PointXYZ> dgr(params);
   dgr.setInputSource(s.voxels);
   dgr.setSourceFeatures(s.features);
@@ -131,8 +131,8 @@ TEST_CASE("DGRParameters::validate refuses settings that another one would overr
 {
   pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::indoor();
   CHECK(p.validate().empty());
-  p.refinement.quantization_size = 0.2; // follows refinement_quantization_factor x voxel
-  CHECK(p.validate().find("refinement_quantization_factor") != std::string::npos);
+  p.refinement.options.quantization_size = 0.2; // follows refinement_quantization_factor x voxel
+  CHECK(p.validate().find("refinement.quantization_factor") != std::string::npos);
   const std::vector<Eigen::Vector3f> some{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   pcl_dgr::PairCloud a;
   a.points = pcl_dgr::frontend::viewOf(some);
@@ -158,7 +158,7 @@ TEST_CASE("A pose without the network's weights is scored by the out-of-domain c
   weighed.weighting = weighting.get();
   const pcl_dgr::DGRResult with_weights = pcl_dgr::registerPair(src, tgt, parameters, weighed);
   CHECK(with_weights.confidence_features.unweighted == 0.0);
-  CHECK(with_weights.voxels_across >= parameters.confidence_min_voxels_across);
+  CHECK(with_weights.voxels_across >= parameters.confidence.min_voxels_across);
   CHECK(with_weights.confidence == network.predict(with_weights.confidence_features));
 
   const pcl_dgr::DGRResult without = pcl_dgr::registerPair(src, tgt, parameters, pcl_dgr::PairContext{});

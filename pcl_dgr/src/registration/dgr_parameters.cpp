@@ -29,18 +29,18 @@ DGRParameters DGRParameters::automatic()
   // At a scale the presets were not tuned for the final ICP may need more than the reference's 30
   // iterations (a near-symmetric object turns slowly about its axis); it still stops once the
   // fitness and RMSE settle.
-  p.icp_max_iterations = 100;
+  p.icp.max_iterations = 100;
   return p;
 }
 
 int DGRParameters::safeguardSampleSize() const
 {
-  switch (safeguard_method) {
-  case SafeguardMethod::GuidedRansac: return guided_sample_size;
-  case SafeguardMethod::CorrespondenceRansac: return ransac_sample_size;
-  case SafeguardMethod::Prerejective: return ransac_sample_size;
+  switch (safeguard.method) {
+  case SafeguardMethod::GuidedRansac: return safeguard.guided.sample_size;
+  case SafeguardMethod::CorrespondenceRansac: return safeguard.ransac.sample_size;
+  case SafeguardMethod::Prerejective: return safeguard.ransac.sample_size;
   }
-  return ransac_sample_size;
+  return safeguard.ransac.sample_size;
 }
 
 DGRParameters DGRParameters::outdoor()
@@ -72,14 +72,14 @@ frontend::FrontEndOptions DGRParameters::frontEndOptions() const
 {
   frontend::FrontEndOptions o;
   o.voxel_size = voxel_size;
-  o.normal_radius_factor = normal_radius_factor;
-  o.feature_radius_factor = feature_radius_factor;
-  o.downsample = downsample;
-  o.orientation = normal_orientation;
-  o.use_input_normals = use_input_normals;
-  o.mutual = mutual_filter;
-  o.match_search = match_search;
-  o.match_approximate_eps = static_cast<float>(match_approximate_eps);
+  o.normal_radius_factor = front_end.normal_radius_factor;
+  o.feature_radius_factor = front_end.feature_radius_factor;
+  o.downsample = front_end.downsample;
+  o.orientation = front_end.normal_orientation;
+  o.use_input_normals = front_end.use_input_normals;
+  o.mutual = front_end.mutual_filter;
+  o.match_search = front_end.match_search;
+  o.match_approximate_eps = static_cast<float>(front_end.match_approximate_eps);
   o.threads = threads > 0 ? static_cast<unsigned>(threads) : 0u;
   return o;
 }
@@ -87,97 +87,101 @@ frontend::FrontEndOptions DGRParameters::frontEndOptions() const
 core::DgrSolverOptions DGRParameters::solverOptions() const
 {
   core::DgrSolverOptions o;
-  o.policy = policy;
-  o.use_safeguard = use_safeguard;
-  o.min_safeguard_inliers = min_safeguard_inliers;
-  o.use_refinement = use_refinement;
-  o.consensus_hypotheses = consensus_hypotheses;
-  o.verify_inlier_fraction = verify_inlier_fraction;
-  o.consensus_threshold = ransac_threshold_factor * voxel_size;
-  o.refinement = refinement;
-  o.refinement.quantization_size = refinement_quantization_factor * voxel_size;
+  o.policy = weighting.policy;
+  o.use_safeguard = safeguard.enabled;
+  o.min_safeguard_inliers = safeguard.min_inliers;
+  o.use_refinement = refinement.enabled;
+  o.consensus_hypotheses = refinement.consensus_hypotheses;
+  o.verify_inlier_fraction = safeguard.verify_inlier_fraction;
+  o.consensus_threshold = inlier_threshold_factor * voxel_size;
+  o.refinement = refinement.options;
+  o.refinement.quantization_size = refinement.quantization_factor * voxel_size;
   o.ransac.inlier_threshold = inlierThreshold(voxel_size);
-  o.ransac.max_hypotheses = ransac_max_hypotheses;
-  o.ransac.sample_size = ransac_sample_size;
-  o.ransac.edge_length_similarity = ransac_edge_length_similarity;
-  o.ransac.confidence = ransac_confidence;
-  o.ransac.refine_on_inliers = ransac_refine_on_inliers;
+  o.ransac.max_hypotheses = safeguard.ransac.max_hypotheses;
+  o.ransac.sample_size = safeguard.ransac.sample_size;
+  o.ransac.edge_length_similarity = safeguard.ransac.edge_length_similarity;
+  o.ransac.confidence = safeguard.ransac.confidence;
+  o.ransac.refine_on_inliers = safeguard.ransac.refine_on_inliers;
   o.ransac.seed = seed;
-  o.guided_safeguard = safeguard_method == SafeguardMethod::GuidedRansac;
+  o.guided_safeguard = safeguard.method == SafeguardMethod::GuidedRansac;
   if (o.guided_safeguard) {
-    o.ransac.sample_size = guided_sample_size;
-    o.ransac.confidence = guided_confidence;
-    o.ransac.uniform_share = guided_uniform_share;
-    o.ransac.weight_score = guided_weight_score;
-    o.ransac.min_hypotheses = guided_min_hypotheses;
+    o.ransac.sample_size = safeguard.guided.sample_size;
+    o.ransac.confidence = safeguard.guided.confidence;
+    o.ransac.uniform_share = safeguard.guided.uniform_share;
+    o.ransac.weight_score = safeguard.guided.weight_score;
+    o.ransac.min_hypotheses = safeguard.guided.min_hypotheses;
   }
-  o.compatibility_consensus = compatibility_consensus;
+  o.compatibility_consensus = safeguard.compatibility.enabled;
   o.compatibility.inlier_threshold = o.ransac.inlier_threshold;
-  o.compatibility.max_candidates = compatibility_candidates;
-  o.compatibility.max_seeds = compatibility_seeds;
-  o.compatibility.group_size = compatibility_group_size;
-  o.compatibility.compatibility_tolerance = compatibility_tolerance_factor * voxel_size;
+  o.compatibility.max_candidates = safeguard.compatibility.candidates;
+  o.compatibility.max_seeds = safeguard.compatibility.seeds;
+  o.compatibility.group_size = safeguard.compatibility.group_size;
+  o.compatibility.compatibility_tolerance = safeguard.compatibility.tolerance_factor * voxel_size;
   return o;
 }
 
 std::string DGRParameters::validate() const
 {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (refinement.quantization_size != core::RefinementOptions{}.quantization_size)
-    return "refinement.quantization_size follows the voxel: set refinement_quantization_factor instead";
+  if (refinement.options.quantization_size != core::RefinementOptions{}.quantization_size)
+    return "refinement.options.quantization_size follows the voxel: set refinement.quantization_factor instead";
   if (!(std::isfinite(voxel_size) && voxel_size >= 0.0))
     return "voxel_size must be a positive number, or 0 to read it off the clouds";
-  if (!positive(automatic_voxels_across))
-    return "automatic_voxels_across must be positive";
+  if (!positive(front_end.automatic_voxels_across))
+    return "front_end.automatic_voxels_across must be positive";
   if (!(std::isfinite(inlier_threshold) && inlier_threshold >= 0.0))
-    return "inlier_threshold must be a distance >= 0 (0: ransac_threshold_factor x voxel)";
-  if (correspondence_randomness < 1)
-    return "correspondence_randomness must be at least 1";
-  if (safeguard_restarts < 1)
-    return "safeguard_restarts must be at least 1";
-  if (!(inlier_fraction >= 0.0 && inlier_fraction <= 1.0))
-    return "inlier_fraction must lie in [0, 1]";
-  if (min_support_inliers < 0 || min_support_voxels < 0)
-    return "min_support_inliers and min_support_voxels must be >= 0";
-  if (!(ransac_edge_length_similarity >= 0.0 && ransac_edge_length_similarity < 1.0))
+    return "inlier_threshold must be a distance >= 0 (0: inlier_threshold_factor x voxel)";
+  if (safeguard.correspondence_randomness < 1)
+    return "safeguard.correspondence_randomness must be at least 1";
+  if (safeguard.restarts < 1)
+    return "safeguard.restarts must be at least 1";
+  if (!(confidence.inlier_fraction >= 0.0 && confidence.inlier_fraction <= 1.0))
+    return "confidence.inlier_fraction must lie in [0, 1]";
+  if (confidence.min_support_inliers < 0 || confidence.min_support_voxels < 0)
+    return "confidence.min_support_inliers and confidence.min_support_voxels must be >= 0";
+  if (!(safeguard.ransac.edge_length_similarity >= 0.0 && safeguard.ransac.edge_length_similarity < 1.0))
     return "the edge-length similarity must lie in [0, 1)";
-  if (!(std::isfinite(max_voxel_ratio) && max_voxel_ratio >= 1.0))
-    return "max_voxel_ratio must be at least 1";
-  if (!(network_min_voxels_across >= 0.0 && network_max_voxels_across >= network_min_voxels_across))
-    return "network_min_voxels_across must be >= 0 and at most network_max_voxels_across";
-  if (!(std::isfinite(fine_icp_min_motion_factor) && fine_icp_min_motion_factor >= 0.0))
-    return "fine_icp_min_motion_factor must be a number >= 0";
-  if (coarse_min_points < 3)
-    return "coarse_min_points must be at least 3";
-  if (!positive(normal_radius_factor) || !positive(feature_radius_factor))
+  if (!(std::isfinite(front_end.max_voxel_ratio) && front_end.max_voxel_ratio >= 1.0))
+    return "front_end.max_voxel_ratio must be at least 1";
+  if (!(weighting.network_min_voxels_across >= 0.0 &&
+        weighting.network_max_voxels_across >= weighting.network_min_voxels_across))
+    return "weighting.network_min_voxels_across must be >= 0 and at most weighting.network_max_voxels_across";
+  if (!(std::isfinite(icp.fine_min_motion_factor) && icp.fine_min_motion_factor >= 0.0))
+    return "icp.fine_min_motion_factor must be a number >= 0";
+  if (front_end.coarse_min_points < 3)
+    return "front_end.coarse_min_points must be at least 3";
+  if (!positive(front_end.normal_radius_factor) || !positive(front_end.feature_radius_factor))
     return "normal and feature radius factors must be positive";
-  if (!(std::isfinite(match_approximate_eps) && match_approximate_eps >= 0.0))
-    return "match_approximate_eps must be a number >= 0";
-  if (!positive(ransac_threshold_factor) || !positive(refinement_quantization_factor) || !positive(icp_distance_factor))
+  if (!(std::isfinite(front_end.match_approximate_eps) && front_end.match_approximate_eps >= 0.0))
+    return "front_end.match_approximate_eps must be a number >= 0";
+  if (!positive(inlier_threshold_factor) || !positive(refinement.quantization_factor) || !positive(icp.distance_factor))
     return "distance factors must be positive";
-  if (ransac_max_hypotheses <= 0 || ransac_sample_size < 3 || ransac_sample_size > 16 || guided_sample_size < 3 ||
-      guided_sample_size > 16)
+  if (safeguard.ransac.max_hypotheses <= 0 || safeguard.ransac.sample_size < 3 || safeguard.ransac.sample_size > 16 ||
+      safeguard.guided.sample_size < 3 || safeguard.guided.sample_size > 16)
     return "RANSAC needs max_hypotheses > 0 and a sample size in [3, 16]";
-  if (!(ransac_confidence > 0.0 && ransac_confidence <= 1.0) || !(guided_confidence > 0.0 && guided_confidence <= 1.0))
+  if (!(safeguard.ransac.confidence > 0.0 && safeguard.ransac.confidence <= 1.0) ||
+      !(safeguard.guided.confidence > 0.0 && safeguard.guided.confidence <= 1.0))
     return "RANSAC confidence must be in (0, 1]";
-  if (!(guided_uniform_share >= 0.0 && guided_uniform_share <= 1.0) || !(guided_weight_score >= 0.0) ||
-      guided_min_hypotheses < 0)
+  if (!(safeguard.guided.uniform_share >= 0.0 && safeguard.guided.uniform_share <= 1.0) ||
+      !(safeguard.guided.weight_score >= 0.0) || safeguard.guided.min_hypotheses < 0)
     return "guided safeguard: uniform share in [0, 1], weight score >= 0, min hypotheses >= 0";
-  if (compatibility_candidates < 3 || compatibility_seeds < 1 || compatibility_group_size < 2)
+  if (safeguard.compatibility.candidates < 3 || safeguard.compatibility.seeds < 1 ||
+      safeguard.compatibility.group_size < 2)
     return "compatibility consensus: at least 3 candidates, 1 seed and groups of 2";
-  if (!(policy.weight_threshold >= 0.0 && policy.weight_threshold < 1.0))
+  if (!(weighting.policy.weight_threshold >= 0.0 && weighting.policy.weight_threshold < 1.0))
     return "weight threshold must be in [0, 1)";
-  if (policy.min_weight_sum < 0.0 || policy.min_weight_fraction < 0.0 || policy.min_weight_fraction > 1.0)
+  if (weighting.policy.min_weight_sum < 0.0 || weighting.policy.min_weight_fraction < 0.0 ||
+      weighting.policy.min_weight_fraction > 1.0)
     return "safeguard thresholds must be non-negative (fraction at most 1)";
-  if (!(verify_inlier_fraction >= 0.0 && verify_inlier_fraction <= 1.0))
-    return "verify_inlier_fraction must lie in [0, 1]";
-  if (!(confidence_min_voxels_across >= 0.0))
-    return "confidence_min_voxels_across must be >= 0";
-  if (!(min_confidence >= 0.0 && min_confidence <= 1.0))
-    return "min_confidence must lie in [0, 1]";
-  if (!(out_of_domain_min_confidence >= 0.0 && out_of_domain_min_confidence <= 1.0))
-    return "out_of_domain_min_confidence must lie in [0, 1]";
-  if (icp_max_iterations < 0 || consensus_hypotheses < 0)
+  if (!(safeguard.verify_inlier_fraction >= 0.0 && safeguard.verify_inlier_fraction <= 1.0))
+    return "safeguard.verify_inlier_fraction must lie in [0, 1]";
+  if (!(confidence.min_voxels_across >= 0.0))
+    return "confidence.min_voxels_across must be >= 0";
+  if (!(confidence.min_confidence >= 0.0 && confidence.min_confidence <= 1.0))
+    return "confidence.min_confidence must lie in [0, 1]";
+  if (!(confidence.out_of_domain_min_confidence >= 0.0 && confidence.out_of_domain_min_confidence <= 1.0))
+    return "confidence.out_of_domain_min_confidence must lie in [0, 1]";
+  if (icp.max_iterations < 0 || refinement.consensus_hypotheses < 0)
     return "iteration counts must be positive";
   return {};
 }

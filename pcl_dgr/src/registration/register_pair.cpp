@@ -86,9 +86,10 @@ std::vector<double> fineIcpLevels(double coarse, double fine)
 /// The automatic voxel where the pose is found for a finer working voxel (coarse to fine), else 0.
 double coarseVoxelSize(const DGRParameters& P, double automatic_voxel, bool has_weighting)
 {
-  if (!P.coarse_to_fine || !P.downsample || !P.use_icp || P.icp_max_iterations <= 0 || !has_weighting)
+  if (!P.front_end.coarse_to_fine || !P.front_end.downsample || !P.icp.enabled || P.icp.max_iterations <= 0 ||
+      !has_weighting)
     return 0.0;
-  return automatic_voxel > 0.0 && P.voxel_size * P.max_voxel_ratio < automatic_voxel ? automatic_voxel : 0.0;
+  return automatic_voxel > 0.0 && P.voxel_size * P.front_end.max_voxel_ratio < automatic_voxel ? automatic_voxel : 0.0;
 }
 
 /// A failure: the identity, not converged, no path, and why.
@@ -184,9 +185,9 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     const fe::CloudScale source_scale = fe::measureCloudScale(source_points);
     const fe::CloudScale target_scale = fe::measureCloudScale(target_points);
     fe::VoxelChoice choice;
-    choice.voxels_across = P.automatic_voxels_across;
+    choice.voxels_across = P.front_end.automatic_voxels_across;
     choice.preferred_voxel = weighting ? weighting->trainedVoxelSize() : 0.0;
-    choice.snap_ratio = P.max_voxel_ratio;
+    choice.snap_ratio = P.front_end.max_voxel_ratio;
     automatic_voxel = fe::chooseVoxelSize(source_scale, target_scale, choice);
   }
   result.automatic_voxel_size = automatic_voxel;
@@ -228,11 +229,11 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     if (const double coarse = coarseVoxelSize(P, automatic_voxel, weighting != nullptr); coarse > 0.0) {
       src_keep = fe::voxelDownsampleIndices(source_points, coarse);
       tgt_keep = fe::voxelDownsampleIndices(target_points, coarse);
-      if (std::min(src_keep.size(), tgt_keep.size()) >= static_cast<std::size_t>(P.coarse_min_points))
+      if (std::min(src_keep.size(), tgt_keep.size()) >= static_cast<std::size_t>(P.front_end.coarse_min_points))
         P.voxel_size = coarse;
     }
     if (P.voxel_size == fine_voxel) {
-      if (P.downsample) {
+      if (P.front_end.downsample) {
         src_keep = fe::voxelDownsampleIndices(source_points, fine_voxel);
         tgt_keep = fe::voxelDownsampleIndices(target_points, fine_voxel);
       } else {
@@ -269,7 +270,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
           src_valid.size() != src_input.size() || tgt_valid.size() != tgt_keep.size())
         return fail(result, "the descriptors do not match the points asked for (one row each, of equal length)");
       ScopedStageTimer t(result.timings, "normals"); // FPFH computes them on the way otherwise
-      tgt_normals = fe::voxelNormals(tgt_voxels, P.normal_radius_factor * voxel);
+      tgt_normals = fe::voxelNormals(tgt_voxels, P.front_end.normal_radius_factor * voxel);
     } catch (const std::exception& e) {
       return fail(result, e.what());
     }
@@ -302,8 +303,8 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
       return fail(result, "only " + std::to_string(src_ok) + " of " + std::to_string(src_valid.size()) +
                               " source and " + std::to_string(tgt_ok) + " of " + std::to_string(tgt_valid.size()) +
                               " target voxels have an FPFH descriptor: FPFH needs neighbours within " +
-                              std::to_string(P.normal_radius_factor * voxel) + " m (normals) and " +
-                              std::to_string(P.feature_radius_factor * voxel) +
+                              std::to_string(P.front_end.normal_radius_factor * voxel) + " m (normals) and " +
+                              std::to_string(P.front_end.feature_radius_factor * voxel) +
                               " m (histograms), so the voxel size is probably far below the point spacing");
   }
 
@@ -338,11 +339,12 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   result.voxels_across =
       std::min(fe::measureCloudScale(src_voxels).size, fe::measureCloudScale(tgt_voxels).size) / voxel;
   if (weighting && weighting->trainedVoxelSize() > 0.0 &&
-      !(result.voxels_across >= P.network_min_voxels_across && result.voxels_across <= P.network_max_voxels_across)) {
+      !(result.voxels_across >= P.weighting.network_min_voxels_across &&
+        result.voxels_across <= P.weighting.network_max_voxels_across)) {
     std::ostringstream note;
-    note << "the network is used on clouds " << P.network_min_voxels_across << "-" << P.network_max_voxels_across
-         << " voxels across, not on clouds " << result.voxels_across << " voxels across (at " << voxel
-         << " m): the safeguard decides; ";
+    note << "the network is used on clouds " << P.weighting.network_min_voxels_across << "-"
+         << P.weighting.network_max_voxels_across << " voxels across, not on clouds " << result.voxels_across
+         << " voxels across (at " << voxel << " m): the safeguard decides; ";
     weighting_note = note.str();
     result.weighting += " (not used)";
     use_weighting = false;
@@ -369,7 +371,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   // The safeguard's pool when it draws among the k nearest descriptors (correspondence randomness).
   Eigen::Matrix3Xd pool_src, pool_tgt;
   std::vector<float> pool_weights;
-  if (P.safeguard_method == SafeguardMethod::Prerejective) {
+  if (P.safeguard.method == SafeguardMethod::Prerejective) {
     if (!context.prerejective)
       return fail(result, "the prerejective safeguard needs PCL's point and descriptor types: use "
                           "pcl::DGRRegistration, or another safeguard");
@@ -377,12 +379,13 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
       return context.prerejective(
           PrerejectiveRequest{src_input, tgt_keep, src_desc, tgt_desc, src_valid, tgt_valid, voxel, P});
     };
-  } else if (P.correspondence_randomness > 1) {
+  } else if (P.safeguard.correspondence_randomness > 1) {
     fe::FeatureMatches pool;
     {
       ScopedStageTimer t(result.timings, "matching_k_nearest");
       try {
-        pool = fe::matchFeaturesKNearest(src_desc, tgt_desc, P.correspondence_randomness, &src_valid, &tgt_valid);
+        pool = fe::matchFeaturesKNearest(src_desc, tgt_desc, P.safeguard.correspondence_randomness, &src_valid,
+                                         &tgt_valid);
       } catch (const std::exception& e) {
         return fail(result, std::string("feature matching failed: ") + e.what());
       }
@@ -407,10 +410,10 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     }
     core::CandidatePoolOptions pool_options;
     pool_options.ransac = solver_options.ransac;
-    pool_options.restarts = P.safeguard_restarts;
+    pool_options.restarts = P.safeguard.restarts;
     pool_options.landing_threshold = P.inlierThreshold(voxel);
-    pool_options.icp.max_correspondence_distance = P.icp_distance_factor * voxel;
-    pool_options.icp.max_iterations = P.use_icp ? P.icp_max_iterations : 0;
+    pool_options.icp.max_correspondence_distance = P.icp.distance_factor * voxel;
+    pool_options.icp.max_iterations = P.icp.enabled ? P.icp.max_iterations : 0;
     safeguard = [&, pool_options](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
       return core::candidatePoolSafeguard(pool_src, pool_tgt, pool_weights.empty() ? nullptr : &pool_weights, src_all,
                                           tgt_all, pool_options);
@@ -443,11 +446,11 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   Eigen::Matrix4d T = solution.transform.matrix();
   if (solution.converged) {
     // 6. Optional ICP on the downsampled clouds.
-    if (P.use_icp && P.icp_max_iterations > 0) {
+    if (P.icp.enabled && P.icp.max_iterations > 0) {
       ScopedStageTimer t(result.timings, "icp");
       core::IcpOptions io;
-      io.max_correspondence_distance = P.icp_distance_factor * voxel;
-      io.max_iterations = P.icp_max_iterations;
+      io.max_correspondence_distance = P.icp.distance_factor * voxel;
+      io.max_iterations = P.icp.max_iterations;
       const core::IcpResult icp = core::pointToPointIcp(src_all, tgt_all, core::RigidTransform::fromMatrix(T), io);
       result.icp_converged = icp.ok;
       result.icp_iterations = icp.iterations;
@@ -474,9 +477,9 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
         const Eigen::Matrix3Xd tgt_level =
             gatherPoints(target_points, last ? tgt_fine : fe::voxelDownsampleIndices(target_points, level));
         core::IcpOptions io;
-        io.max_correspondence_distance = P.icp_distance_factor * level;
-        io.max_iterations = P.icp_max_iterations;
-        io.min_point_motion = P.fine_icp_min_motion_factor * level;
+        io.max_correspondence_distance = P.icp.distance_factor * level;
+        io.max_iterations = P.icp.max_iterations;
+        io.min_point_motion = P.icp.fine_min_motion_factor * level;
         const core::IcpResult icp =
             core::pointToPointIcp(src_level, tgt_level, core::RigidTransform::fromMatrix(T), io);
         result.icp_iterations += icp.iterations;
@@ -496,7 +499,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   bool from_guess = !solution.converged;
   if (from_guess)
     T = guess.cast<double>();
-  if (guess_competes || P.inlier_fraction > 0.0) {
+  if (guess_competes || P.confidence.inlier_fraction > 0.0) {
     std::vector<Eigen::Matrix4d> poses{T};
     if (guess_competes && !from_guess)
       poses.push_back(guess.cast<double>());
@@ -510,7 +513,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     result.inliers_counted = true;
   }
   const std::size_t num_source = subset ? subset->size() : source.points.size;
-  const double thr = P.ransac_threshold_factor * voxel;
+  const double thr = P.inlier_threshold_factor * voxel;
   const core::RigidTransform final_pose = core::RigidTransform::fromMatrix(T);
   Eigen::Matrix3Xd corr_src(3, static_cast<Eigen::Index>(matches.size())), corr_tgt(3, corr_src.cols());
   int support = 0; // correspondences within the threshold under the final pose
@@ -527,8 +530,8 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   result.inlier_ratio = result.confidence_features.inlier_ratio;
   result.overlap = result.confidence_features.fitness;
   const bool in_domain =
-      result.confidence_features.unweighted == 0.0 && result.voxels_across >= P.confidence_min_voxels_across;
-  const core::ConfidenceModel& confidence_model = in_domain ? P.confidence_model : P.out_of_domain_confidence_model;
+      result.confidence_features.unweighted == 0.0 && result.voxels_across >= P.confidence.min_voxels_across;
+  const core::ConfidenceModel& confidence_model = in_domain ? P.confidence.model : P.confidence.out_of_domain_model;
   result.confidence = confidence_model.predict(result.confidence_features);
   evaluate_timer.stop();
 
@@ -536,15 +539,15 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   // weaker one is still returned but not as converged. The caller's acceptance rule when they
   // gave one (SampleConsensusPrerejective's inlier fraction), else the calibrated confidence;
   // either way a pose needs support and a determined geometry.
-  const bool caller_rule = P.inlier_fraction > 0.0;
-  const double min_confidence = in_domain ? P.min_confidence : P.out_of_domain_min_confidence;
+  const bool caller_rule = P.confidence.inlier_fraction > 0.0;
+  const double min_confidence = in_domain ? P.confidence.min_confidence : P.confidence.out_of_domain_min_confidence;
   const bool confident = result.confidence >= min_confidence;
   const std::size_t global_voxels = std::min(src_keep.size(), tgt_keep.size());
-  const bool enough_voxels = global_voxels >= static_cast<std::size_t>(P.min_support_voxels);
-  const bool supported = support >= P.min_support_inliers && enough_voxels;
+  const bool enough_voxels = global_voxels >= static_cast<std::size_t>(P.confidence.min_support_voxels);
+  const bool supported = support >= P.confidence.min_support_inliers && enough_voxels;
   const bool degenerate = result.confidence_features.constraint < confidence_model.degenerate_constraint;
   const bool enough_inliers =
-      static_cast<double>(result.inliers.size()) >= P.inlier_fraction * static_cast<double>(num_source);
+      static_cast<double>(result.inliers.size()) >= P.confidence.inlier_fraction * static_cast<double>(num_source);
   result.converged = supported && !degenerate && (caller_rule ? enough_inliers : confident);
   result.path = from_guess ? RegistrationPath::Guess : solution.path;
   result.transformation = T;
@@ -560,15 +563,15 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
       why << "; degenerate geometry: the overlap leaves the pose free along some direction";
     if (!enough_voxels)
       why << "; the pose was found on " << src_keep.size() << " source and " << tgt_keep.size() << " target voxels of "
-          << voxel << " m, fewer than min_support_voxels " << P.min_support_voxels
+          << voxel << " m, fewer than min_support_voxels " << P.confidence.min_support_voxels
           << ": the clouds are too small for this voxel size (a smaller one, or 0 to read it off the clouds)";
     else if (!supported)
       why << "; only " << support << " correspondences (of " << matches.size() << ", on " << src_keep.size()
-          << " source voxels) agree with the pose, below min_support_inliers " << P.min_support_inliers
+          << " source voxels) agree with the pose, below min_support_inliers " << P.confidence.min_support_inliers
           << ": too little support to trust it";
     if (caller_rule && !enough_inliers)
       why << "; " << result.inliers.size() << " of " << num_source << " source points within "
-          << result.inlier_threshold << " m of the target, below the inlier fraction " << P.inlier_fraction;
+          << result.inlier_threshold << " m of the target, below the inlier fraction " << P.confidence.inlier_fraction;
     if (!caller_rule && !confident)
       why << "; confidence " << result.confidence << " below "
           << (in_domain ? "min_confidence " : "out_of_domain_min_confidence (no network weights or a coarse cloud) ")

@@ -59,7 +59,7 @@ struct ConfidenceModel {
 
   double predict(const ConfidenceFeatures& features) const;
   /// @brief The calibration of the shipped model with the default parameters, for poses weighed by
-  /// the network on clouds at least DGRParameters::confidence_min_voxels_across voxels across
+  /// the network on clouds at least DGRParameters::confidence.min_voxels_across voxels across
   /// (its coefficients of voxels_across and unweighted are 0: that set holds no other).
   static ConfidenceModel defaultModel();
   /// @brief The calibration for every other pose: without the network's weights (outside its

@@ -39,7 +39,7 @@ struct MultiwayPairPolicy {
 struct DGRMultiwayParameters {
   /// Each pairwise registration. Its `threads` is the team that registers pairs in parallel (each
   /// pair on one thread) and its `seed` the seed each pair's own is derived from, so that results
-  /// do not depend on the thread count; `downsample` applies once per cloud, not per pair.
+  /// do not depend on the thread count; `front_end.downsample` applies once per cloud, not per pair.
   pcl_dgr::DGRParameters pairwise = pcl_dgr::DGRParameters::indoor();
   MultiwayPairPolicy pairs;
   /// Correspondences of the information matrices: points closer than this factor x voxel after

@@ -30,21 +30,27 @@ enum class SafeguardMethod {
 
 const char* toString(SafeguardMethod method);
 
-/// @brief Every setting of pcl::DGRRegistration. Distances are given as multiples of
-/// `voxel_size`, so the voxel size enters in one place and every radius follows it.
-struct DGRParameters {
-  /// Voxel size of the downsampling (metres); also the unit of the network's 6D coordinates.
-  /// 0: read off the clouds at align() (frontend::chooseVoxelSize(); automatic()).
-  double voxel_size = 0.05;
+/// @brief The front end: how the working voxel is chosen, the voxels, normals, FPFH and matching.
+struct FrontEndParameters {
   /// With voxel_size 0: the voxel resolves the smaller cloud by at least this many voxels across
   /// its size (and is never finer than the coarser cloud's point spacing).
   double automatic_voxels_across = 50.0;
+  /// The automatic voxel (voxel_size = 0) is moved onto the learned weighting's training voxel
+  /// when within this factor of it, and a caller's voxel finer than the automatic one by more
+  /// than this factor is refined from it (coarse_to_fine).
+  double max_voxel_ratio = 1.5;
+  /// Below the automatic voxel / max_voxel_ratio (the voxel read off the clouds: 5 cm for rooms),
+  /// find the pose at the automatic voxel (features, matching, weights, solver, ICP, confidence
+  /// there) and refine it by ICP on the clouds voxelised at voxel_size, halving the voxel from one
+  /// ICP level to the next, instead of an unguided safeguard on the fine voxels (benchmarks/README.md "Fine
+  /// voxels"). Needs `front_end.downsample` and `icp.enabled`; used only when both clouds keep at least
+  /// `front_end.coarse_min_points` voxels at the coarse size.
+  bool coarse_to_fine = true;
+  int coarse_min_points = 1000;
   /// Downsample the inputs (first point per voxel). Turn off only for clouds that are already
   /// voxelised at voxel_size and must be used point for point (benchmarks feeding every method
   /// the same points); non-finite points are still dropped.
   bool downsample = true;
-
-  // Front end
   double normal_radius_factor = 2.0;  ///< normals radius = factor x voxel (0.10 m indoors)
   double feature_radius_factor = 5.0; ///< FPFH radius = factor x voxel (0.25 m indoors)
   /// How normal signs are decided for FPFH; the default does not depend on the frame of the clouds.
@@ -57,49 +63,114 @@ struct DGRParameters {
   frontend::MatchSearch match_search = frontend::MatchSearch::Auto;
   /// The approximate search's bound: squared distance within (1 + eps) of the nearest.
   double match_approximate_eps = 2.0;
+};
 
-  // Weights and the safeguard decision
+/// @brief The learned weighting: where the network is used, and what its weights decide.
+struct WeightingParameters {
   /// The network sees integer voxel coordinates, so what it knows is not metres but how many
   /// voxels a cloud spans: it is used when the smaller cloud's voxels span between these many
   /// voxels across (DGRResult::voxels_across); outside it the safeguard decides unguided, and
   /// getResult().message says so. Its training clouds span about 35-50; on synthetic rooms at
   /// 70-117 voxels across it still guides the safeguard to more right poses in a fifth of the
   /// time of the unguided one, and on the real street scan at 102 it decides
-  /// (benchmarks/results/network_gate).
+  /// (benchmarks/results/network_gate); below 15 it guides to fewer right poses than the
+  /// unguided safeguard (benchmarks/results/network_gate_coarse).
   double network_min_voxels_across = 15.0;
   double network_max_voxels_across = 150.0;
-  /// The automatic voxel (voxel_size = 0) is moved onto the learned weighting's training voxel
-  /// when within this factor of it, and a caller's voxel finer than the automatic one by more
-  /// than this factor is refined from it (coarse_to_fine).
-  double max_voxel_ratio = 1.5;
-  /// Below the automatic voxel / max_voxel_ratio (the voxel read off the clouds: 5 cm for rooms),
-  /// find the pose at the automatic voxel (features, matching, weights, solver, ICP, confidence
-  /// there) and refine it by ICP on the clouds voxelised at voxel_size, halving the voxel from one
-  /// ICP level to the next, instead of an unguided safeguard on the fine voxels (benchmarks/README.md "Fine
-  /// voxels"). Needs `downsample` and `use_icp`; used only when both clouds keep at least
-  /// `coarse_min_points` voxels at the coarse size.
-  bool coarse_to_fine = true;
-  int coarse_min_points = 1000;
+  /// When the weights say too few correspondences are valid: then the safeguard decides.
   core::SafeguardPolicy policy;
-  bool use_safeguard = true;
+};
+
+/// @brief The safeguard: the estimator used when the weights say too few correspondences are valid.
+struct SafeguardParameters {
+  bool enabled = true;
+  SafeguardMethod method = SafeguardMethod::GuidedRansac;
   /// Check a weakly supported DGR pose against the safeguard (see core::DgrSolverOptions; 0: off,
   /// the reference).
   double verify_inlier_fraction = 0.05;
-  SafeguardMethod safeguard_method = SafeguardMethod::GuidedRansac;
-  int min_safeguard_inliers = 10;
-
-  // The safeguard's sampling, whichever method (pcl::DGRRegistration's PCL setters map here)
-  /// Inlier threshold in metres (setMaxCorrespondenceDistance()): the safeguard's, and that of
-  /// getInliers() and inlier_fraction. 0: ransac_threshold_factor x voxel.
-  double inlier_threshold = 0.0;
+  int min_inliers = 10;
   /// The safeguard draws each sampled correspondence among the k nearest target descriptors of
   /// its source point (SampleConsensusPrerejective's correspondence randomness); 1: the nearest.
   int correspondence_randomness = 1;
   /// With correspondence_randomness > 1: the hypothesis budget is split over this many
   /// independent restarts, and the restart whose pose lands the most source voxels within the
   /// inlier threshold of the target wins (SampleConsensusPrerejective's ranking).
-  int safeguard_restarts = 8;
-  /// When > 0, the caller's acceptance rule replaces min_confidence (SampleConsensusPrerejective's
+  int restarts = 8;
+
+  /// Correspondence RANSAC (and the hypothesis cap of every method).
+  struct Ransac {
+    int max_hypotheses = 80000; ///< reference: exactly 80 000
+    int sample_size = 4;
+    double edge_length_similarity = 0.0;
+    double confidence = 1.0; ///< uniform safeguard: 1 = all hypotheses (the reference)
+    bool refine_on_inliers = false;
+  } ransac;
+
+  /// Guided RANSAC (the threshold and the hypothesis cap are the ones above).
+  struct Guided {
+    int sample_size = 3;         ///< minimal samples: the weighted draws are inliers far more often
+    double confidence = 0.999;   ///< stop once a better pose is this unlikely to be missed
+    double uniform_share = 0.25; ///< share of uniformly drawn samples
+    double weight_score = 1.0;   ///< score = inliers + this x their summed weight
+    int min_hypotheses = 1000;
+  } guided;
+
+  /// Compatibility consensus challenges the safeguard's pose (core::DgrSolverOptions::compatibility_consensus;
+  /// off by default, see there).
+  struct Compatibility {
+    bool enabled = false;
+    int candidates = 1000; ///< correspondences in the compatibility graph (cost quadratic)
+    int seeds = 100;
+    int group_size = 30;
+    /// x voxel (0: the inlier threshold); looser lets chance pairs drown the inliers
+    double tolerance_factor = 1.0;
+  } compatibility;
+};
+
+/// @brief The DGR path after the weighted Procrustes fit: consensus and robust refinement.
+struct RefinementParameters {
+  /// Weighted-consensus hypotheses beside the weighted Procrustes fit (0: the reference).
+  int consensus_hypotheses = 100;
+  bool enabled = true;
+  double quantization_factor = 2.0; ///< q = factor x voxel (reference: 2)
+  core::RefinementOptions options;  ///< quantization_size follows the factor (validate() refuses another)
+};
+
+/// @brief The final ICP, on as in the reference: without it the recall on the redkitchen pairs with
+/// random rotations drops from 100 % to 88.9 % (docs/design_decisions.md).
+struct IcpParameters {
+  bool enabled = true;
+  double distance_factor = 2.0; ///< max correspondence distance = factor x voxel
+  int max_iterations = 30;
+  /// coarse_to_fine's ICP levels also stop once an iteration moves no point by more than this x
+  /// the level's voxel: point-to-point ICP on a fine scan creeps on by tens of micrometres per
+  /// iteration to the last of its iterations (RMSE changing by under 0.1 %).
+  double fine_min_motion_factor = 0.01;
+};
+
+/// @brief When hasConverged() vouches for the pose.
+struct ConfidenceParameters {
+  /// For poses the network weighed, on clouds at least min_voxels_across voxels across.
+  core::ConfidenceModel model = core::ConfidenceModel::defaultModel();
+  /// 0.80: the lowest threshold at which the calibration set's converged poses at 10-50 % overlap
+  /// are at least 97 % right (cross-validated over rooms, objects, objects in clutter and the bunny
+  /// scans, each at the voxel read off it; scripts/calibrate_confidence.sh, benchmarks/README.md "Every scale"). A
+  /// wrong pose reported as converged corrupts a map silently; a right one not trusted costs a retry.
+  double min_confidence = 0.80;
+  /// For every other pose: no weights (the network outside its gate, or no weighting stage), or a
+  /// coarser cloud. Calibrated apart because there the same measurements mean something else: the
+  /// default model, fitted where weights exist, reads an absent weight sum as strong evidence, and
+  /// on clouds 10-25 voxels across it reported wrong poses as converged
+  /// (benchmarks/results/confidence_domain).
+  core::ConfidenceModel out_of_domain_model = core::ConfidenceModel::outOfDomainModel();
+  /// min_confidence for poses scored by out_of_domain_model: 0.96, the lowest threshold at which
+  /// every kind of its calibration set (rooms, objects, objects in clutter, bunny scans) is at
+  /// least 95 % right among converged, cross-validated (scripts/fit_confidence.py). The weaker
+  /// evidence there separates less sharply: at 0.80 objects in clutter were 89 % right.
+  double out_of_domain_min_confidence = 0.96;
+  /// The smallest extent, in voxels, of the clouds `model` was calibrated on (33-57).
+  double min_voxels_across = 30.0;
+  /// When > 0, the caller's acceptance rule replaces the confidence (SampleConsensusPrerejective's
   /// inlier fraction): hasConverged() needs this fraction of the (indexed) source points within
   /// the inlier threshold of the target under the pose (and still min_support_inliers and a
   /// determined geometry).
@@ -110,73 +181,30 @@ struct DGRParameters {
   /// hasConverged() needs both clouds to keep at least this many voxels where the pose is found:
   /// on fewer, the inlier threshold (2 voxels) spans the object and any pose gathers "inliers".
   int min_support_voxels = 100;
+};
 
-  // Correspondence RANSAC safeguard
-  double ransac_threshold_factor = 2.0; ///< inlier threshold = factor x voxel (reference: 2)
-  int ransac_max_hypotheses = 80000;    ///< reference: exactly 80 000
-  int ransac_sample_size = 4;
-  double ransac_edge_length_similarity = 0.0;
-  double ransac_confidence = 1.0; ///< uniform safeguard: 1 = all hypotheses (the reference)
-  bool ransac_refine_on_inliers = false;
-
-  // Guided RANSAC safeguard (the threshold and the hypothesis cap are the ones above)
-  int guided_sample_size = 3;         ///< minimal samples: the weighted draws are inliers far more often
-  double guided_confidence = 0.999;   ///< stop once a better pose is this unlikely to be missed
-  double guided_uniform_share = 0.25; ///< share of uniformly drawn samples
-  double guided_weight_score = 1.0;   ///< score = inliers + this x their summed weight
-  int guided_min_hypotheses = 1000;
-  /// Compatibility consensus challenges the safeguard's pose (core::DgrSolverOptions::compatibility_consensus;
-  /// off by default, see there).
-  bool compatibility_consensus = false;
-  int compatibility_candidates = 1000; ///< correspondences in the compatibility graph (cost quadratic)
-  int compatibility_seeds = 100;
-  int compatibility_group_size = 30;
-  double compatibility_tolerance_factor =
-      1.0; ///< x voxel (0: the inlier threshold); looser lets chance pairs drown the inliers
-
-  // DGR path
-  /// Weighted-consensus hypotheses beside the weighted Procrustes fit (0: the reference).
-  int consensus_hypotheses = 100;
-  bool use_refinement = true;
-  double refinement_quantization_factor = 2.0; ///< q = factor x voxel (reference: 2)
-  core::RefinementOptions refinement;          ///< quantization_size follows the factor (validate() refuses another)
-
-  // Final ICP, on as in the reference: without it the recall on the redkitchen pairs with random
-  // rotations drops from 100 % to 88.9 % (docs/design_decisions.md).
-  bool use_icp = true;
-  double icp_distance_factor = 2.0; ///< max correspondence distance = factor x voxel
-  int icp_max_iterations = 30;
-  /// coarse_to_fine's ICP levels also stop once an iteration moves no point by more than this x
-  /// the level's voxel: point-to-point ICP on a fine scan creeps on by tens of micrometres per
-  /// iteration to the last of its iterations (RMSE changing by under 0.1 %).
-  double fine_icp_min_motion_factor = 0.01;
-
-  // Confidence: hasConverged() only when the calibrated model says the pose is likely right.
-  /// For poses the network weighed, on clouds at least confidence_min_voxels_across voxels across.
-  core::ConfidenceModel confidence_model = core::ConfidenceModel::defaultModel();
-  /// For every other pose: no weights (the network outside its gate, or no weighting stage), or a
-  /// coarser cloud. Calibrated apart because there the same measurements mean something else: the
-  /// default model, fitted where weights exist, reads an absent weight sum as strong evidence, and
-  /// on clouds 10-25 voxels across it reported wrong poses as converged
-  /// (benchmarks/results/confidence_domain).
-  core::ConfidenceModel out_of_domain_confidence_model = core::ConfidenceModel::outOfDomainModel();
-  /// The smallest extent, in voxels, of the clouds confidence_model was calibrated on (33-57).
-  double confidence_min_voxels_across = 30.0;
-  /// min_confidence for poses scored by out_of_domain_confidence_model: 0.96, the lowest threshold
-  /// at which every kind of its calibration set (rooms, objects, objects in clutter, bunny scans)
-  /// is at least 95 % right among converged, cross-validated (scripts/fit_confidence.py). The
-  /// weaker evidence there separates less sharply: at 0.80 objects in clutter were 89 % right.
-  double out_of_domain_min_confidence = 0.96;
-  /// 0.80: the lowest threshold at which the calibration set's converged poses at 10-50 % overlap
-  /// are at least 97 % right (cross-validated over rooms, objects, objects in clutter and the bunny
-  /// scans, each at the voxel read off it; scripts/calibrate_confidence.sh, benchmarks/README.md "Every scale"). A
-  /// wrong pose reported as converged corrupts a map silently; a right one not trusted costs a retry.
-  double min_confidence = 0.80;
-
+/// @brief Every setting of pcl::DGRRegistration, grouped by the stage that reads it. Distances are
+/// given as multiples of `voxel_size`, so the voxel size enters in one place and every radius
+/// follows it.
+struct DGRParameters {
+  /// Voxel size of the downsampling (metres); also the unit of the network's 6D coordinates.
+  /// 0: read off the clouds at align() (frontend::chooseVoxelSize(); automatic()).
+  double voxel_size = 0.05;
+  /// Inlier threshold in metres (setMaxCorrespondenceDistance()): the safeguard's, and that of
+  /// getInliers() and confidence.inlier_fraction. 0: inlier_threshold_factor x voxel.
+  double inlier_threshold = 0.0;
+  double inlier_threshold_factor = 2.0; ///< (reference: 2)
   /// Seed of every random choice (RANSAC samples, prerejective's rand()).
   std::uint64_t seed = 0;
   /// OpenMP threads for the pipeline (0: leave the process setting).
   int threads = 0;
+
+  FrontEndParameters front_end;
+  WeightingParameters weighting;
+  SafeguardParameters safeguard;
+  RefinementParameters refinement;
+  IcpParameters icp;
+  ConfidenceParameters confidence;
 
   /// @brief Indoor RGB-D fragments (3DMatch-like): 5 cm voxels.
   static DGRParameters indoor();
@@ -193,7 +221,7 @@ struct DGRParameters {
   /// @brief The inlier threshold in metres at `voxel` (inlier_threshold, or the factor x voxel).
   double inlierThreshold(double voxel) const
   {
-    return inlier_threshold > 0.0 ? inlier_threshold : ransac_threshold_factor * voxel;
+    return inlier_threshold > 0.0 ? inlier_threshold : inlier_threshold_factor * voxel;
   }
   /// @brief Points per hypothesis of the safeguard that safeguard_method selects.
   int safeguardSampleSize() const;

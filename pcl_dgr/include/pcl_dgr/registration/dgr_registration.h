@@ -39,7 +39,7 @@ namespace pcl {
  *     in SampleConsensusPrerejective: the one with more inliers is kept.
  *
  * hasConverged() is true only when the pose's own evidence says it is likely right: the
- * confidence reaches DGRParameters::min_confidence, at least min_support_inliers correspondences
+ * confidence reaches DGRParameters::confidence.min_confidence, at least min_support_inliers correspondences
  * agree with it, and at least the inlier fraction (setInlierFraction()) of the source points lies
  * within the inlier threshold of the target. getResult() says which path produced the pose, and
  * holds the weights, the correspondences, the time of every stage and the confidence. `output` is
@@ -118,26 +118,29 @@ public:
    * DGR path does not sample. */
   void setNumberOfSamples(int nr_samples)
   {
-    parameters_.ransac_sample_size = nr_samples;
-    parameters_.guided_sample_size = nr_samples;
+    parameters_.safeguard.ransac.sample_size = nr_samples;
+    parameters_.safeguard.guided.sample_size = nr_samples;
   }
   int getNumberOfSamples() const { return parameters_.safeguardSampleSize(); }
   /** \brief The safeguard pairs each source point with one of its k nearest target descriptors
    * (drawn at random per hypothesis); k = 1: the nearest only. The network always weighs the
    * nearest: it was trained on nearest-neighbour correspondences. */
-  void setCorrespondenceRandomness(int k) { parameters_.correspondence_randomness = k; }
-  int getCorrespondenceRandomness() const { return parameters_.correspondence_randomness; }
+  void setCorrespondenceRandomness(int k) { parameters_.safeguard.correspondence_randomness = k; }
+  int getCorrespondenceRandomness() const { return parameters_.safeguard.correspondence_randomness; }
   /** \brief Edge-length prerejection of the safeguard's samples, in [0, 1): every edge between two
    * sampled source points and the edge between their matches must be within this ratio. 0: off. */
   void setSimilarityThreshold(float similarity_threshold)
   {
-    parameters_.ransac_edge_length_similarity = similarity_threshold;
+    parameters_.safeguard.ransac.edge_length_similarity = similarity_threshold;
   }
-  float getSimilarityThreshold() const { return static_cast<float>(parameters_.ransac_edge_length_similarity); }
+  float getSimilarityThreshold() const
+  {
+    return static_cast<float>(parameters_.safeguard.ransac.edge_length_similarity);
+  }
   /** \brief Required fraction, in [0, 1], of the source points (setIndices()' if given) that lie
    * within the inlier threshold of a target point under the pose, for hasConverged(). */
-  void setInlierFraction(float inlier_fraction) { parameters_.inlier_fraction = inlier_fraction; }
-  float getInlierFraction() const { return static_cast<float>(parameters_.inlier_fraction); }
+  void setInlierFraction(float inlier_fraction) { parameters_.confidence.inlier_fraction = inlier_fraction; }
+  float getInlierFraction() const { return static_cast<float>(parameters_.confidence.inlier_fraction); }
 
   /** \brief Replaces every setting; the base classes' maximum iterations and correspondence
    * distance follow them. */
@@ -147,19 +150,19 @@ public:
   /** \brief Voxel size in metres (0: read off the clouds); every radius of the pipeline scales with it. */
   void setVoxelSize(double voxel_size) { parameters_.voxel_size = voxel_size; }
   double getVoxelSize() const { return parameters_.voxel_size; }
-  void setMutualFilter(bool mutual) { parameters_.mutual_filter = mutual; }
+  void setMutualFilter(bool mutual) { parameters_.front_end.mutual_filter = mutual; }
   /** \brief tau: weights below it are set to zero. */
-  void setWeightThreshold(double tau) { parameters_.policy.weight_threshold = tau; }
+  void setWeightThreshold(double tau) { parameters_.weighting.policy.weight_threshold = tau; }
   /** \brief tau_s: the safeguard runs when the clipped weights sum to less than max(min_sum, tau_s N). */
   void setSafeguardThreshold(double tau_s, double min_weight_sum = 200.0)
   {
-    parameters_.policy.min_weight_fraction = tau_s;
-    parameters_.policy.min_weight_sum = min_weight_sum;
+    parameters_.weighting.policy.min_weight_fraction = tau_s;
+    parameters_.weighting.policy.min_weight_sum = min_weight_sum;
   }
-  void setUseSafeguard(bool use) { parameters_.use_safeguard = use; }
-  void setSafeguardMethod(pcl_dgr::SafeguardMethod method) { parameters_.safeguard_method = method; }
-  void setUseRefinement(bool use) { parameters_.use_refinement = use; }
-  void setUseICP(bool use) { parameters_.use_icp = use; }
+  void setUseSafeguard(bool use) { parameters_.safeguard.enabled = use; }
+  void setSafeguardMethod(pcl_dgr::SafeguardMethod method) { parameters_.safeguard.method = method; }
+  void setUseRefinement(bool use) { parameters_.refinement.enabled = use; }
+  void setUseICP(bool use) { parameters_.icp.enabled = use; }
   void setSeed(std::uint64_t seed) { parameters_.seed = seed; }
   void setNumberOfThreads(int threads) { parameters_.threads = threads; }
 
@@ -195,7 +198,7 @@ protected:
   /** \brief Records a failure: identity, not converged, message and PCL_ERROR. */
   void fail(const std::string& message);
   /// The automatic voxel when the pose is to be found there and refined at the finer working
-  /// voxel (DGRParameters::coarse_to_fine), else 0.
+  /// voxel (DGRParameters::front_end.coarse_to_fine), else 0.
   /** \brief SafeguardMethod::Prerejective: PCL's SampleConsensusPrerejective on the voxel points. */
   pcl_dgr::core::SafeguardOutcome prerejective(const pcl_dgr::PrerejectiveRequest& request) const;
 

@@ -37,7 +37,7 @@ struct DGRResult {
   double automatic_voxel_size = 0.0;
   /// The smaller cloud's size (frontend::CloudScale::size of its voxels, so not of how densely
   /// its points were sampled) in voxels of global_voxel_size: the network is used only within
-  /// DGRParameters::network_min_voxels_across .. network_max_voxels_across.
+  /// DGRParameters::weighting.network_min_voxels_across .. network_max_voxels_across.
   double voxels_across = 0.0;
   /// Putative correspondences; index_query/index_match are indices into the *input* clouds and
   /// `weight` holds phi(w) (0 when no weighting ran).
@@ -55,7 +55,7 @@ struct DGRResult {
   bool icp_converged = false;
 
   /// Correspondences within the RANSAC threshold after the final pose (hasConverged() needs
-  /// DGRParameters::min_support_inliers of them).
+  /// DGRParameters::confidence.min_support_inliers of them).
   int support_inliers = 0;
   /// Fraction of correspondences within the RANSAC threshold after the final pose.
   double inlier_ratio = 0.0;
@@ -64,13 +64,13 @@ struct DGRResult {
   /// pcl::Registration::getFitnessScore(), a mean squared distance where lower is better).
   double overlap = 0.0;
   /// Probability that the pose is right (RE < 15 deg, TE < 6 working voxels: 30 cm at 5 cm), from
-  /// DGRParameters::confidence_model over `confidence_features` when the network weighed the
+  /// DGRParameters::confidence.model over `confidence_features` when the network weighed the
   /// correspondences on clouds at least confidence_min_voxels_across voxels across, else from
-  /// out_of_domain_confidence_model; `converged` requires confidence >= DGRParameters::min_confidence.
+  /// out_of_domain_confidence_model; `converged` requires confidence >= DGRParameters::confidence.min_confidence.
   double confidence = 0.0;
   core::ConfidenceFeatures confidence_features;
 
-  /// The inlier threshold of `inliers` and of DGRParameters::inlier_fraction, in metres.
+  /// The inlier threshold of `inliers` and of DGRParameters::confidence.inlier_fraction, in metres.
   double inlier_threshold = 0.0;
   /// Source points (of setIndices() when given) whose nearest target point lies within
   /// `inlier_threshold` under the pose: counted here only when the guess competed or an inlier

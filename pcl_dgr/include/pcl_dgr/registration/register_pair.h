@@ -32,7 +32,7 @@ DescriptorRows descriptorRowsOf(const frontend::FeatureMatrix& descriptors);
 /// @brief One cloud of a pair, read in place.
 struct PairCloud {
   frontend::PointView points;  ///< x, y, z per point; non-finite points are skipped
-  frontend::PointView normals; ///< optional, one per point (DGRParameters::use_input_normals)
+  frontend::PointView normals; ///< optional, one per point (DGRParameters::front_end.use_input_normals)
   Eigen::Vector3f sensor_origin = Eigen::Vector3f::Zero(); ///< for NormalOrientation::SensorOrigin
   /// Optional: only these points take part (every index reported stays an index into `points`).
   const pcl::Indices* indices = nullptr;

@@ -248,7 +248,7 @@ bool DGRMultiwayRegistration<PointT>::compute()
     const auto pair_start = std::chrono::steady_clock::now();
     try {
       pcl_dgr::DGRParameters pairwise = parameters_.pairwise;
-      pairwise.downsample = false; // the fragments are voxelised already
+      pairwise.front_end.downsample = false; // the fragments are voxelised already
       pairwise.threads = 1;
       pairwise.seed =
           pcl_dgr::core::CounterRng(parameters_.pairwise.seed,

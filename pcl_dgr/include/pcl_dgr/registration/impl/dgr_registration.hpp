@@ -120,7 +120,7 @@ PCL_DGR_TPL
 void PCL_DGR_CLASS::setParameters(const pcl_dgr::DGRParameters& parameters)
 {
   parameters_ = parameters;
-  max_iterations_ = parameters.ransac_max_hypotheses;
+  max_iterations_ = parameters.safeguard.ransac.max_hypotheses;
   corr_dist_threshold_ =
       parameters.inlier_threshold > 0.0 ? parameters.inlier_threshold : std::sqrt(std::numeric_limits<double>::max());
 }
@@ -131,7 +131,7 @@ pcl_dgr::DGRParameters PCL_DGR_CLASS::getParameters() const
   // The base classes' setters write these two members; PCL's default distance (sqrt of the
   // largest double, "everything is an inlier") means "not given": the threshold follows the voxel.
   pcl_dgr::DGRParameters P = parameters_;
-  P.ransac_max_hypotheses = max_iterations_;
+  P.safeguard.ransac.max_hypotheses = max_iterations_;
   P.inlier_threshold = std::isfinite(corr_dist_threshold_) && corr_dist_threshold_ > 0.0 && corr_dist_threshold_ < 1e30
                            ? corr_dist_threshold_
                            : 0.0;
@@ -329,18 +329,18 @@ pcl_dgr::core::SafeguardOutcome PCL_DGR_CLASS::prerejective(const pcl_dgr::Prere
   sac.setSourceFeatures(sf);
   sac.setInputTarget(t);
   sac.setTargetFeatures(tf);
-  sac.setMaximumIterations(P.ransac_max_hypotheses);
-  sac.setNumberOfSamples(P.ransac_sample_size);
-  sac.setCorrespondenceRandomness(P.correspondence_randomness);
-  sac.setSimilarityThreshold(static_cast<float>(P.ransac_edge_length_similarity));
+  sac.setMaximumIterations(P.safeguard.ransac.max_hypotheses);
+  sac.setNumberOfSamples(P.safeguard.ransac.sample_size);
+  sac.setCorrespondenceRandomness(P.safeguard.correspondence_randomness);
+  sac.setSimilarityThreshold(static_cast<float>(P.safeguard.ransac.edge_length_similarity));
   sac.setMaxCorrespondenceDistance(P.inlierThreshold(request.voxel_size));
-  sac.setInlierFraction(static_cast<float>(P.inlier_fraction));
+  sac.setInlierFraction(static_cast<float>(P.confidence.inlier_fraction));
   // SampleConsensusPrerejective draws from the process-wide rand(); reseeding it would change
   // the caller's random state, so this option is not deterministic per seed (docs/design_decisions.md).
   PointCloudSource aligned;
   sac.align(aligned);
   out.ok = sac.hasConverged();
-  out.hypotheses = P.ransac_max_hypotheses;
+  out.hypotheses = P.safeguard.ransac.max_hypotheses;
   out.transform = pcl_dgr::core::RigidTransform::fromMatrix(sac.getFinalTransformation().template cast<double>());
   out.num_inliers = static_cast<int>(sac.getInliers().size());
   out.fitness = s->empty() ? 0.0 : static_cast<double>(out.num_inliers) / s->size();

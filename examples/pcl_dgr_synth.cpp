@@ -18,22 +18,21 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <initializer_list>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 namespace synth = pcl_dgr::synth;
 
 namespace {
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using pcl_dgr_cli::UsageError;
 
 const char* kUsage = R"(Usage: pcl_dgr_synth --out DIR [options]
        pcl_dgr_synth --sequence --out DIR [sequence options]
@@ -181,192 +180,151 @@ struct Options {
   synth::SequenceParams sequence_params; ///< with --sequence; its base is `params`
 };
 
-Options parse(int argc, char** argv, bool& help)
+Options parse(const pcl_dgr_cli::Args& args)
 {
   Options o;
-  help = false;
-  int width = 320, height = 240;
-  bool size_given = false;
-  std::vector<std::string> pair_options, sequence_options; // given options that only one mode knows
-  std::vector<std::string> room_options, object_options, given;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    given.push_back(a);
-    if (a == "--overlap-threshold" || a == "--frames-per-fragment" || a == "--fragments-per-scene" || a == "--voxel" ||
-        a == "--fusion" || a == "--max-points" || a == "--sequence" || a == "--fragments-per-sequence" ||
-        a == "--loops" || a == "--pair-overlap")
-      room_options.push_back(a);
-    if (a == "--views" || a == "--min-size" || a == "--max-size" || a == "--frames-per-view" || a == "--clutter")
-      object_options.push_back(a);
-    if (a == "--pairs" || a == "--unrelated" || a == "--min-overlap" || a == "--max-overlap" || a == "--bin-width" ||
-        a == "--fragments-per-scene")
-      pair_options.push_back(a);
-    if (a == "--fragments-per-sequence" || a == "--loops" || a == "--pair-overlap")
-      sequence_options.push_back(a);
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc)
-        throw UsageError(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      help = true;
-      return o;
-    } else if (a == "--out")
-      o.out = value();
-    else if (a == "--seed")
-      o.seed = parseSeed(value());
-    else if (a == "--scenes")
-      o.params.num_scenes = static_cast<int>(parseInt(a, value(), 1, 100000));
-    else if (a == "--pairs")
-      o.params.num_pairs = static_cast<int>(parseInt(a, value(), 0, 10000000));
-    else if (a == "--unrelated")
-      o.unrelated = static_cast<int>(parseInt(a, value(), 0, 10000000));
-    else if (a == "--min-overlap")
-      o.params.min_overlap = parseDouble(a, value());
-    else if (a == "--max-overlap")
-      o.params.max_overlap = parseDouble(a, value());
-    else if (a == "--bin-width")
-      o.params.bin_width = parseDouble(a, value());
-    else if (a == "--overlap-threshold")
-      o.params.overlap_threshold = parseDouble(a, value());
-    else if (a == "--frames-per-fragment")
-      o.params.frames_per_fragment = static_cast<int>(parseInt(a, value(), 1, 1000));
-    else if (a == "--fragments-per-scene")
-      o.params.fragments_per_scene = static_cast<int>(parseInt(a, value(), 2, 10000));
-    else if (a == "--voxel")
-      o.params.fusion.voxel_size = parseDouble(a, value());
-    else if (a == "--fusion") {
-      const std::string m = value();
-      if (m == "tsdf")
-        o.params.fusion.method = synth::FusionMethod::Tsdf;
-      else if (m == "average")
-        o.params.fusion.method = synth::FusionMethod::VoxelAverage;
-      else
-        throw UsageError("--fusion: expected 'tsdf' or 'average', got '" + m + "'");
-    } else if (a == "--width") {
-      width = static_cast<int>(parseInt(a, value(), 16, 4096));
-      size_given = true;
-    } else if (a == "--height") {
-      height = static_cast<int>(parseInt(a, value(), 12, 4096));
-      size_given = true;
-    } else if (a == "--max-points")
-      o.params.max_points = static_cast<std::size_t>(parseInt(a, value(), 0, 1000000000));
-    else if (a == "--threads")
-      o.params.threads = static_cast<int>(parseInt(a, value(), 0, 1024));
-    else if (a == "--no-noise") {
-      o.params.sensor.enable_noise = false;
-      o.params.sensor.enable_dropout = false;
-    } else if (a == "--sequence")
-      o.sequence = true;
-    else if (a == "--objects")
-      o.objects = true;
-    else if (a == "--views")
-      o.object_params.views_per_object = static_cast<int>(parseInt(a, value(), 2, 360));
-    else if (a == "--min-size")
-      o.object_params.min_size = parseDouble(a, value());
-    else if (a == "--max-size")
-      o.object_params.max_size = parseDouble(a, value());
-    else if (a == "--frames-per-view")
-      o.object_params.frames_per_view = static_cast<int>(parseInt(a, value(), 1, 16));
-    else if (a == "--clutter")
-      o.object_params.clutter_objects = static_cast<int>(parseInt(a, value(), 0, 16));
-    else if (a == "--fragments-per-sequence")
-      o.sequence_params.fragments = static_cast<int>(parseInt(a, value(), 2, 100000));
-    else if (a == "--loops")
-      o.sequence_params.loops = parseDouble(a, value());
-    else if (a == "--pair-overlap")
-      o.sequence_params.pair_min_overlap = parseDouble(a, value());
-    else if (a == "--json")
-      o.json = true;
-    else if (a == "--quiet")
-      o.quiet = true;
+  if (!args.positional().empty())
+    throw UsageError("unexpected argument '" + args.positional().front() + "'");
+  auto given = [&](std::initializer_list<const char*> names) {
+    for (const char* n : names)
+      if (args.has(n))
+        return std::string("--") + n;
+    return std::string();
+  };
+  const std::string room_option =
+      given({"overlap-threshold", "frames-per-fragment", "fragments-per-scene", "voxel", "fusion", "max-points",
+             "sequence", "fragments-per-sequence", "loops", "pair-overlap"});
+  const std::string object_option = given({"views", "min-size", "max-size", "frames-per-view", "clutter"});
+  const std::string pair_option =
+      given({"pairs", "unrelated", "min-overlap", "max-overlap", "bin-width", "fragments-per-scene"});
+  const std::string sequence_option = given({"fragments-per-sequence", "loops", "pair-overlap"});
+  auto integer = [&](const char* name, long long lo, long long hi, long long fallback) {
+    return args.has(name) ? parseInt(std::string("--") + name, args.get(name), lo, hi) : fallback;
+  };
+  auto number = [&](const char* name, double fallback) {
+    return args.has(name) ? parseDouble(std::string("--") + name, args.get(name)) : fallback;
+  };
+
+  o.out = args.get("out");
+  if (args.has("seed"))
+    o.seed = parseSeed(args.get("seed"));
+  synth::DatasetParams& d = o.params;
+  d.num_scenes = static_cast<int>(integer("scenes", 1, 100000, d.num_scenes));
+  d.num_pairs = static_cast<int>(integer("pairs", 0, 10000000, d.num_pairs));
+  o.unrelated = static_cast<int>(integer("unrelated", 0, 10000000, o.unrelated));
+  d.min_overlap = number("min-overlap", d.min_overlap);
+  d.max_overlap = number("max-overlap", d.max_overlap);
+  d.bin_width = number("bin-width", d.bin_width);
+  d.overlap_threshold = number("overlap-threshold", d.overlap_threshold);
+  d.frames_per_fragment = static_cast<int>(integer("frames-per-fragment", 1, 1000, d.frames_per_fragment));
+  d.fragments_per_scene = static_cast<int>(integer("fragments-per-scene", 2, 10000, d.fragments_per_scene));
+  d.fusion.voxel_size = number("voxel", d.fusion.voxel_size);
+  if (args.has("fusion")) {
+    const std::string m = args.get("fusion");
+    if (m == "tsdf")
+      d.fusion.method = synth::FusionMethod::Tsdf;
+    else if (m == "average")
+      d.fusion.method = synth::FusionMethod::VoxelAverage;
     else
-      throw UsageError("unknown option '" + a + "'");
+      throw UsageError("--fusion: expected 'tsdf' or 'average', got '" + m + "'");
   }
+  const bool size_given = args.has("width") || args.has("height");
+  const int width = static_cast<int>(integer("width", 16, 4096, 320));
+  const int height = static_cast<int>(integer("height", 12, 4096, 240));
+  d.max_points = static_cast<std::size_t>(integer("max-points", 0, 1000000000, static_cast<long long>(d.max_points)));
+  d.threads = static_cast<int>(integer("threads", 0, 1024, d.threads));
+  if (args.has("no-noise")) {
+    d.sensor.enable_noise = false;
+    d.sensor.enable_dropout = false;
+  }
+  o.sequence = args.has("sequence");
+  o.objects = args.has("objects");
+  synth::ObjectScanParams& q = o.object_params;
+  q.views_per_object = static_cast<int>(integer("views", 2, 360, q.views_per_object));
+  q.min_size = number("min-size", q.min_size);
+  q.max_size = number("max-size", q.max_size);
+  q.frames_per_view = static_cast<int>(integer("frames-per-view", 1, 16, q.frames_per_view));
+  q.clutter_objects = static_cast<int>(integer("clutter", 0, 16, q.clutter_objects));
+  synth::SequenceParams& sq = o.sequence_params;
+  sq.fragments = static_cast<int>(integer("fragments-per-sequence", 2, 100000, sq.fragments));
+  sq.loops = number("loops", sq.loops);
+  sq.pair_min_overlap = number("pair-overlap", sq.pair_min_overlap);
+  o.json = args.has("json");
+  o.quiet = args.has("quiet");
+
   if (o.out.empty())
     throw UsageError("--out DIR is required");
   if (o.objects) {
-    if (!room_options.empty())
-      throw UsageError(room_options.front() + " does not apply to --objects");
-    auto has = [&](const char* name) { return std::find(given.begin(), given.end(), name) != given.end(); };
-    synth::ObjectScanParams& q = o.object_params;
-    if (has("--scenes"))
-      q.num_objects = o.params.num_scenes;
-    if (has("--pairs"))
-      q.num_pairs = o.params.num_pairs;
-    if (has("--min-overlap"))
-      q.min_overlap = o.params.min_overlap;
-    if (has("--max-overlap"))
-      q.max_overlap = o.params.max_overlap;
-    if (has("--bin-width"))
-      q.bin_width = o.params.bin_width;
+    if (!room_option.empty())
+      throw UsageError(room_option + " does not apply to --objects");
+    if (args.has("scenes"))
+      q.num_objects = d.num_scenes;
+    if (args.has("pairs"))
+      q.num_pairs = d.num_pairs;
+    if (args.has("min-overlap"))
+      q.min_overlap = d.min_overlap;
+    if (args.has("max-overlap"))
+      q.max_overlap = d.max_overlap;
+    if (args.has("bin-width"))
+      q.bin_width = d.bin_width;
     if (size_given)
       q.camera = synth::CameraIntrinsics::kinect(width, height);
-    q.threads = o.params.threads;
-    q.noise = o.params.sensor.enable_noise;
+    q.threads = d.threads;
+    q.noise = d.sensor.enable_noise;
     const std::string problem = synth::validate(q);
     if (!problem.empty())
       throw UsageError(problem);
     return o;
   }
-  if (!object_options.empty())
-    throw UsageError(object_options.front() + " needs --objects");
+  if (!object_option.empty())
+    throw UsageError(object_option + " needs --objects");
   if (size_given)
-    o.params.camera = synth::CameraIntrinsics::kinect(width, height);
+    d.camera = synth::CameraIntrinsics::kinect(width, height);
   if (o.sequence) {
-    if (!pair_options.empty())
-      throw UsageError(pair_options.front() + " does not apply to --sequence");
-    o.sequence_params.frames_per_fragment = o.params.frames_per_fragment;
-    o.sequence_params.base = o.params;
-    const std::string problem = synth::validate(o.sequence_params);
+    if (!pair_option.empty())
+      throw UsageError(pair_option + " does not apply to --sequence");
+    sq.frames_per_fragment = d.frames_per_fragment;
+    sq.base = d;
+    const std::string problem = synth::validate(sq);
     if (!problem.empty())
       throw UsageError(problem);
     return o;
   }
-  if (!sequence_options.empty())
-    throw UsageError(sequence_options.front() + " needs --sequence");
-  const std::string problem = synth::validate(o.params);
+  if (!sequence_option.empty())
+    throw UsageError(sequence_option + " needs --sequence");
+  const std::string problem = synth::validate(d);
   if (!problem.empty())
     throw UsageError(problem);
   return o;
 }
 
-/// Progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise.
+/// The generators report (stage, done, total); each stage gets its own progress bar.
 class Progress {
 public:
-  explicit Progress(bool enabled)
-      : enabled_(enabled), tty_(isatty(STDERR_FILENO) != 0), t0_(std::chrono::steady_clock::now())
-  {}
+  explicit Progress(bool enabled) : enabled_(enabled) {}
   void operator()(const std::string& stage, std::size_t done, std::size_t total)
   {
     if (!enabled_ || total == 0)
       return;
-    const int pct = static_cast<int>(100.0 * done / total);
-    if (!tty_ && stage == stage_ && pct / 10 == last_pct_ / 10 && done != total)
-      return;
-    if (stage != stage_ && !stage_.empty() && tty_)
-      std::fputc('\n', stderr);
-    stage_ = stage;
-    last_pct_ = pct;
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-    const int width = 30, filled = static_cast<int>(width * done / total);
-    std::string bar(filled, '#');
-    bar.append(width - filled, '.');
-    std::fprintf(stderr, "%s%-9s [%s] %3d%% %zu/%zu  %.1fs%s", tty_ ? "\r" : "", stage.c_str(), bar.c_str(), pct, done,
-                 total, s, tty_ ? "" : "\n");
-    std::fflush(stderr);
+    if (!bar_ || stage != stage_ || total != total_) {
+      finish();
+      bar_ = std::make_unique<pcl_dgr_cli::ProgressBar>(total, stage);
+      stage_ = stage;
+      total_ = total;
+    }
+    bar_->update(done);
   }
   void finish()
   {
-    if (enabled_ && tty_ && !stage_.empty())
-      std::fputc('\n', stderr);
+    if (bar_)
+      bar_->finish();
   }
 
 private:
-  bool enabled_, tty_;
-  std::chrono::steady_clock::time_point t0_;
+  bool enabled_;
   std::string stage_;
-  int last_pct_ = -1;
+  std::size_t total_ = 0;
+  std::unique_ptr<pcl_dgr_cli::ProgressBar> bar_;
 };
 
 bool littleEndian()
@@ -963,32 +921,49 @@ void runSequences(const Options& o, const std::string& command)
 
 int main(int argc, char** argv)
 {
-  if (pcl_dgr_cli::printVersionIfAsked("pcl_dgr_synth", argc, argv))
-    return 0;
-  Options o;
-  try {
-    bool help = false;
-    o = parse(argc, argv, help);
-    if (help) {
+  return pcl_dgr_cli::runMain("pcl_dgr_synth", argc, argv, [&]() {
+    const pcl_dgr_cli::Args args(argc, argv, {"help", "no-noise", "sequence", "objects", "json", "quiet"},
+                                 {"out",
+                                  "seed",
+                                  "scenes",
+                                  "pairs",
+                                  "unrelated",
+                                  "min-overlap",
+                                  "max-overlap",
+                                  "bin-width",
+                                  "overlap-threshold",
+                                  "frames-per-fragment",
+                                  "fragments-per-scene",
+                                  "voxel",
+                                  "fusion",
+                                  "width",
+                                  "height",
+                                  "max-points",
+                                  "threads",
+                                  "views",
+                                  "min-size",
+                                  "max-size",
+                                  "frames-per-view",
+                                  "clutter",
+                                  "fragments-per-sequence",
+                                  "loops",
+                                  "pair-overlap"});
+    if (args.has("help")) {
       std::cout << kUsage;
-      return 0;
+      return int{pcl_dgr_cli::kOk};
     }
-  } catch (const UsageError& e) {
-    std::cerr << "pcl_dgr_synth: " << e.what() << "\n(see pcl_dgr_synth --help)\n";
-    return 2;
-  }
-  std::string command = "pcl_dgr_synth";
-  for (int i = 1; i < argc; ++i)
-    command += std::string(" ") + argv[i];
-  try {
+    const Options o = parse(args);
+    std::string command = "pcl_dgr_synth";
+    for (int i = 1; i < argc; ++i)
+      command += std::string(" ") + argv[i];
     fs::create_directories(o.out);
     if (o.sequence) {
       runSequences(o, command);
-      return 0;
+      return int{pcl_dgr_cli::kOk};
     }
     if (o.objects) {
       runObjects(o, command);
-      return 0;
+      return int{pcl_dgr_cli::kOk};
     }
     const auto t0 = std::chrono::steady_clock::now();
     Progress progress(!o.quiet);
@@ -1003,9 +978,6 @@ int main(int argc, char** argv)
     else
       std::cerr << "pcl_dgr_synth: " << d.fragments.size() << " fragments, " << d.pairs.size() << " pairs in "
                 << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_synth: error: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+    return int{pcl_dgr_cli::kOk};
+  });
 }

@@ -29,10 +29,6 @@ struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// @brief Runs a tool's body under the one policy of every tool: `--version` prints "TOOL VERSION"
-/// and exits with kOk before anything else; a UsageError prints "TOOL: message" and a hint to
-/// --help and exits with kUsageError, any other exception prints "TOOL: message" and exits with
-/// kRuntimeError. `body` returns the tool's exit code.
 /// @brief Prints "TOOL VERSION" when `--version` is among the options; true if it was.
 inline bool printVersionIfAsked(const char* tool, int argc, char** argv)
 {
@@ -44,6 +40,10 @@ inline bool printVersionIfAsked(const char* tool, int argc, char** argv)
   return false;
 }
 
+/// @brief Runs a tool's body under the one policy of every tool: `--version` prints "TOOL VERSION"
+/// and exits with kOk before anything else; a UsageError prints "TOOL: message" and a hint to
+/// --help and exits with kUsageError, any other exception prints "TOOL: message" and exits with
+/// kRuntimeError. `body` returns the tool's exit code.
 template <typename Body>
 int runMain(const char* tool, int argc, char** argv, Body&& body)
 {

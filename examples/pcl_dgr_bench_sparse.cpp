@@ -50,7 +50,6 @@ namespace {
 
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
-constexpr int kExitUsage = 2;
 
 struct Options {
   std::string data_dir = PCL_DGR_DATA_DIR;
@@ -135,59 +134,40 @@ std::vector<std::string> parseNames(const std::string& s)
   return out;
 }
 
-Options parseArgs(int argc, char** argv)
+Options parseArgs(const pcl_dgr_cli::Args& args)
 {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc)
-        throw std::invalid_argument("option " + a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      usage(std::cout);
-      std::exit(kExitOk);
-    } else if (a == "--data-dir") {
-      o.data_dir = next();
-    } else if (a == "--scan") {
-      o.scan = next();
-    } else if (a == "--voxel") {
-      o.voxel = parseList<double>(next(), "--voxel").at(0);
-    } else if (a == "--sizes") {
-      o.sizes = parseList<int>(next(), "--sizes");
-    } else if (a == "--outlier-rates") {
-      o.outlier_rates = parseList<double>(next(), "--outlier-rates");
-    } else if (a == "--threads") {
-      o.threads = parseList<int>(next(), "--threads");
-    } else if (a == "--presets") {
-      o.presets = parseNames(next());
-    } else if (a == "--exact-max-size") {
-      o.exact_max_size = parseList<int>(next(), a.c_str()).at(0);
-    } else if (a == "--train-max-size") {
-      o.train_max_size_compact = parseList<int>(next(), a.c_str()).at(0);
-    } else if (a == "--exact-train-max") {
-      o.train_max_size_exact = parseList<int>(next(), a.c_str()).at(0);
-    } else if (a == "--min-seconds") {
-      o.min_seconds = parseList<double>(next(), a.c_str()).at(0);
-    } else if (a == "--tmp-dir") {
-      o.tmp_dir = next();
-    } else if (a == "--seed") {
-      o.seed = parseList<uint64_t>(next(), a.c_str()).at(0);
-    } else if (a == "--isa") {
-      o.isa = next();
-      if (o.isa != "generic" && o.isa != "avx2" && o.isa != "avx512")
-        throw std::invalid_argument("--isa takes generic, avx2 or avx512");
-    } else if (a == "--no-retain-memory") {
-      o.retain_memory = false;
-    } else if (a == "--stats") {
-      o.stats = true;
-    } else if (a == "--json") {
-      o.json = true;
-    } else {
-      throw std::invalid_argument("unknown option '" + a + "' (see --help)");
-    }
-  }
+  if (!args.positional().empty())
+    throw pcl_dgr_cli::UsageError("unexpected argument '" + args.positional().front() + "'");
+  o.data_dir = args.get("data-dir", o.data_dir);
+  o.scan = args.get("scan", o.scan);
+  if (args.has("voxel"))
+    o.voxel = parseList<double>(args.get("voxel"), "--voxel").at(0);
+  if (args.has("sizes"))
+    o.sizes = parseList<int>(args.get("sizes"), "--sizes");
+  if (args.has("outlier-rates"))
+    o.outlier_rates = parseList<double>(args.get("outlier-rates"), "--outlier-rates");
+  if (args.has("threads"))
+    o.threads = parseList<int>(args.get("threads"), "--threads");
+  if (args.has("presets"))
+    o.presets = parseNames(args.get("presets"));
+  if (args.has("exact-max-size"))
+    o.exact_max_size = parseList<int>(args.get("exact-max-size"), "--exact-max-size").at(0);
+  if (args.has("train-max-size"))
+    o.train_max_size_compact = parseList<int>(args.get("train-max-size"), "--train-max-size").at(0);
+  if (args.has("exact-train-max"))
+    o.train_max_size_exact = parseList<int>(args.get("exact-train-max"), "--exact-train-max").at(0);
+  if (args.has("min-seconds"))
+    o.min_seconds = parseList<double>(args.get("min-seconds"), "--min-seconds").at(0);
+  o.tmp_dir = args.get("tmp-dir", o.tmp_dir);
+  if (args.has("seed"))
+    o.seed = parseList<uint64_t>(args.get("seed"), "--seed").at(0);
+  o.isa = args.get("isa", o.isa);
+  if (args.has("isa") && o.isa != "generic" && o.isa != "avx2" && o.isa != "avx512")
+    throw pcl_dgr_cli::UsageError("--isa takes generic, avx2 or avx512");
+  o.retain_memory = !args.has("no-retain-memory");
+  o.stats = args.has("stats");
+  o.json = args.has("json");
   for (int n : o.sizes)
     if (n < 10 || n > 2000000)
       throw std::invalid_argument("sizes must be in 10..2000000");
@@ -536,174 +516,182 @@ sp::ResUNetConfig presetConfig(const std::string& preset)
 
 int main(int argc, char** argv)
 {
-  if (pcl_dgr_cli::printVersionIfAsked("pcl_dgr_bench_sparse", argc, argv))
-    return 0;
-  Options o;
-  try {
-    o = parseArgs(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_bench_sparse: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  if (!std::getenv("OMP_WAIT_POLICY")) {
-    // On a machine shared with other work, threads spinning at OpenMP barriers while their partner
-    // is descheduled made 2-thread forwards up to 70x slower than 1 thread. libgomp reads the policy
-    // once at start-up, so restart with it set (OMP_WAIT_POLICY=active in the environment keeps
-    // spinning).
-    setenv("OMP_WAIT_POLICY", "passive", 1);
-    execv("/proc/self/exe", argv);
-    std::cerr << "pcl_dgr_bench_sparse: cannot re-execute with OMP_WAIT_POLICY=passive\n";
-    return kExitFailure;
-  }
-  if (o.isa == "generic")
-    sp::setKernelIsa(sp::KernelIsa::Generic);
-  else if (o.isa == "avx2")
-    sp::setKernelIsa(sp::KernelIsa::Avx2Fma);
-  if (o.retain_memory)
-    sp::retainFreedMemory();
-  std::vector<std::string> written;
-  auto cleanup = [&]() {
-    for (const auto& p : written)
-      std::remove(p.c_str());
-  };
-  try {
-    const std::string scan_path = o.data_dir + "/" + o.scan;
-    pcl::PointCloud<pcl::PointXYZ> cloud;
-    if (access(scan_path.c_str(), R_OK) != 0 || pcl::io::loadPLYFile(scan_path, cloud) != 0 || cloud.empty()) {
-      std::cerr << "pcl_dgr_bench_sparse: cannot read scan '" << scan_path << "' (use --data-dir)\n";
+  return pcl_dgr_cli::runMain("pcl_dgr_bench_sparse", argc, argv, [&]() -> int {
+    const pcl_dgr_cli::Args args(argc, argv, {"help", "no-retain-memory", "stats", "json"},
+                                 {"data-dir", "scan", "voxel", "sizes", "outlier-rates", "threads", "presets",
+                                  "exact-max-size", "train-max-size", "exact-train-max", "min-seconds", "tmp-dir",
+                                  "seed", "isa"});
+    if (args.has("help")) {
+      usage(std::cout);
+      return kExitOk;
+    }
+    Options o;
+    try {
+      o = parseArgs(args);
+    } catch (const std::invalid_argument& e) {
+      throw pcl_dgr_cli::UsageError(e.what());
+    }
+    if (!std::getenv("OMP_WAIT_POLICY")) {
+      // On a machine shared with other work, threads spinning at OpenMP barriers while their partner
+      // is descheduled made 2-thread forwards up to 70x slower than 1 thread. libgomp reads the policy
+      // once at start-up, so restart with it set (OMP_WAIT_POLICY=active in the environment keeps
+      // spinning).
+      setenv("OMP_WAIT_POLICY", "passive", 1);
+      execv("/proc/self/exe", argv);
+      std::cerr << "pcl_dgr_bench_sparse: cannot re-execute with OMP_WAIT_POLICY=passive\n";
       return kExitFailure;
     }
-    std::vector<Eigen::Vector3d> scan;
-    scan.reserve(cloud.size());
-    for (const auto& p : cloud)
-      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
-        scan.emplace_back(p.x, p.y, p.z);
-    const std::vector<Eigen::Vector3d> scan_vox = voxelise(scan, o.voxel);
-    if (!o.json)
-      std::cerr << "scan: " << scan.size() << " points, " << scan_vox.size() << " voxels at " << o.voxel << " m\n";
-
-    std::vector<CorrespondenceSet> sets;
-    for (int n : o.sizes)
-      for (double rate : o.outlier_rates)
-        sets.push_back(makeSet(scan_vox, scan, n, rate, o.voxel, o.seed));
-
-    std::vector<Result> results;
-    for (const std::string& preset : o.presets) {
-      const std::string path = modelPath(o, preset);
-      Result made = inChild([&]() {
-        sp::ResUNet net(presetConfig(preset));
-        net.initialize(o.seed);
-        sp::ModelMetadata meta;
-        meta.architecture = net.config();
-        meta.training = {{"note", "random initialisation (benchmark)"}};
-        sp::ModelFile::save(path, net, meta);
-        Result r;
-        r.params = net.parameterCount();
-        return r;
-      });
-      written.push_back(path);
-      if (made.error[0]) {
-        std::cerr << "pcl_dgr_bench_sparse: creating the " << preset << " model failed: " << made.error << "\n";
-        cleanup();
+    if (o.isa == "generic")
+      sp::setKernelIsa(sp::KernelIsa::Generic);
+    else if (o.isa == "avx2")
+      sp::setKernelIsa(sp::KernelIsa::Avx2Fma);
+    if (o.retain_memory)
+      sp::retainFreedMemory();
+    std::vector<std::string> written;
+    auto cleanup = [&]() {
+      for (const auto& p : written)
+        std::remove(p.c_str());
+    };
+    try {
+      const std::string scan_path = o.data_dir + "/" + o.scan;
+      pcl::PointCloud<pcl::PointXYZ> cloud;
+      if (access(scan_path.c_str(), R_OK) != 0 || pcl::io::loadPLYFile(scan_path, cloud) != 0 || cloud.empty()) {
+        std::cerr << "pcl_dgr_bench_sparse: cannot read scan '" << scan_path << "' (use --data-dir)\n";
         return kExitFailure;
       }
+      std::vector<Eigen::Vector3d> scan;
+      scan.reserve(cloud.size());
+      for (const auto& p : cloud)
+        if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
+          scan.emplace_back(p.x, p.y, p.z);
+      const std::vector<Eigen::Vector3d> scan_vox = voxelise(scan, o.voxel);
       if (!o.json)
-        std::cerr << preset << ": " << made.params << " parameters, model file " << path << "\n";
-      for (int threads : o.threads) {
-        for (const CorrespondenceSet& set : sets) {
-          if (preset == "exact" && set.n > o.exact_max_size)
-            continue;
-          const bool train = preset == "exact" ? set.n <= o.train_max_size_exact : set.n <= o.train_max_size_compact;
-          Result r = inChild([&]() { return measure(o, preset, path, set, threads, train); });
-          if (r.error[0]) {
-            std::cerr << "pcl_dgr_bench_sparse: " << preset << " N=" << set.n << " threads=" << threads
-                      << " failed: " << r.error << "\n";
-            cleanup();
-            return kExitFailure;
-          }
-          if (!o.json)
-            std::cerr << "  " << preset << " N=" << set.n << " outliers=" << set.outlier_rate << " threads=" << threads
-                      << ": forward " << r.forward_ms << " ms\n";
-          results.push_back(r);
-        }
-      }
-      std::remove(path.c_str());
-    }
-    written.clear();
+        std::cerr << "scan: " << scan.size() << " points, " << scan_vox.size() << " voxels at " << o.voxel << " m\n";
 
-    char cpu[256] = "unknown";
-    {
-      std::ifstream f("/proc/cpuinfo");
-      std::string line;
-      while (std::getline(f, line))
-        if (line.compare(0, 10, "model name") == 0) {
-          std::snprintf(cpu, sizeof(cpu), "%s", line.substr(line.find(':') + 2).c_str());
-          break;
+      std::vector<CorrespondenceSet> sets;
+      for (int n : o.sizes)
+        for (double rate : o.outlier_rates)
+          sets.push_back(makeSet(scan_vox, scan, n, rate, o.voxel, o.seed));
+
+      std::vector<Result> results;
+      for (const std::string& preset : o.presets) {
+        const std::string path = modelPath(o, preset);
+        Result made = inChild([&]() {
+          sp::ResUNet net(presetConfig(preset));
+          net.initialize(o.seed);
+          sp::ModelMetadata meta;
+          meta.architecture = net.config();
+          meta.training = {{"note", "random initialisation (benchmark)"}};
+          sp::ModelFile::save(path, net, meta);
+          Result r;
+          r.params = net.parameterCount();
+          return r;
+        });
+        written.push_back(path);
+        if (made.error[0]) {
+          std::cerr << "pcl_dgr_bench_sparse: creating the " << preset << " model failed: " << made.error << "\n";
+          cleanup();
+          return kExitFailure;
         }
-    }
-    if (o.json) {
-      const char* policy = std::getenv("OMP_WAIT_POLICY");
-      std::printf(
-          "{\n  \"cpu\": \"%s\",\n  \"cpus_online\": %ld,\n  \"omp_wait_policy\": \"%s\",\n  \"voxel_size\": %g,\n"
-          "  \"results\": [\n",
-          cpu, sysconf(_SC_NPROCESSORS_ONLN), policy ? policy : "default", o.voxel);
-      for (size_t i = 0; i < results.size(); ++i) {
-        const Result& r = results[i];
-        std::printf("    {\"preset\": \"%s\", \"parameters\": %lld, \"n\": %d, \"outlier_rate\": %g, \"threads\": %d, "
-                    "\"isa\": \"%s\", \"load_ms\": %.3f, \"first_forward_ms\": %.3f, \"forward_ms\": %.3f, "
-                    "\"forward_min_ms\": %.3f, \"forward_cpu_ms\": %.3f, \"kernel_map_ms\": %.3f, \"repeats\": %d, "
-                    "\"train_step_ms\": %.3f, "
-                    "\"sgd_step_ms\": %.3f, "
-                    "\"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, \"train_peak_rss_mb\": %.1f, \"points\": [",
-                    r.preset, static_cast<long long>(r.params), r.n, r.outlier_rate, r.threads, r.isa, r.load_ms,
-                    r.first_ms, r.forward_ms, r.forward_min_ms, r.forward_cpu_ms, r.map_ms, r.repeats, r.train_ms,
-                    r.optim_ms, r.rss_peak_kb / 1024.0, r.rss_start_kb / 1024.0, r.rss_train_peak_kb / 1024.0);
-        for (int l = 0; l < 8 && r.points[l]; ++l)
-          std::printf("%s%lld", l ? ", " : "", static_cast<long long>(r.points[l]));
-        std::printf("], \"block_pairs\": [");
-        for (int l = 0; l < 8 && r.points[l]; ++l)
-          std::printf("%s%lld", l ? ", " : "", static_cast<long long>(r.pairs_block[l]));
-        std::printf("]}%s\n", i + 1 < results.size() ? "," : "");
-      }
-      std::printf("  ]\n}\n");
-    } else {
-      const char* policy = std::getenv("OMP_WAIT_POLICY");
-      std::printf("CPU: %s (%ld online); kernels: %s; OMP_WAIT_POLICY=%s; voxel %.3g m; scan %s\n\n", cpu,
-                  sysconf(_SC_NPROCESSORS_ONLN), results.empty() ? "-" : results[0].isa, policy ? policy : "(default)",
-                  o.voxel, o.scan.c_str());
-      std::printf("| preset | params | N | outliers | threads | load ms | forward ms (median) | forward CPU ms "
-                  "| first forward ms | kernel maps ms | train step ms (fwd+bwd) | SGD step ms | peak RSS MB "
-                  "| train peak RSS MB |\n");
-      std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-      for (const Result& r : results) {
-        char train[32] = "-", trss[32] = "-", optim[32] = "-";
-        if (r.optim_ms >= 0)
-          std::snprintf(optim, sizeof(optim), "%.1f", r.optim_ms);
-        if (r.train_ms >= 0) {
-          std::snprintf(train, sizeof(train), "%.1f", r.train_ms);
-          std::snprintf(trss, sizeof(trss), "%.0f", r.rss_train_peak_kb / 1024.0);
+        if (!o.json)
+          std::cerr << preset << ": " << made.params << " parameters, model file " << path << "\n";
+        for (int threads : o.threads) {
+          for (const CorrespondenceSet& set : sets) {
+            if (preset == "exact" && set.n > o.exact_max_size)
+              continue;
+            const bool train = preset == "exact" ? set.n <= o.train_max_size_exact : set.n <= o.train_max_size_compact;
+            Result r = inChild([&]() { return measure(o, preset, path, set, threads, train); });
+            if (r.error[0]) {
+              std::cerr << "pcl_dgr_bench_sparse: " << preset << " N=" << set.n << " threads=" << threads
+                        << " failed: " << r.error << "\n";
+              cleanup();
+              return kExitFailure;
+            }
+            if (!o.json)
+              std::cerr << "  " << preset << " N=" << set.n << " outliers=" << set.outlier_rate
+                        << " threads=" << threads << ": forward " << r.forward_ms << " ms\n";
+            results.push_back(r);
+          }
         }
-        std::printf("| %s | %.2fM | %d | %.0f%% | %d | %.1f | %.2f | %.2f | %.2f | %.2f | %s | %s | %.0f | %s |\n",
-                    r.preset, r.params / 1e6, r.n, r.outlier_rate * 100, r.threads, r.load_ms, r.forward_ms,
-                    r.forward_cpu_ms, r.first_ms, r.map_ms, train, optim, r.rss_peak_kb / 1024.0, trss);
+        std::remove(path.c_str());
       }
-      if (o.stats) {
-        std::printf("\nPoints / block kernel-map pairs / strided-map pairs per level (stride 1, 2, 4, 8, ...):\n\n");
-        for (const Result& r : results) {
-          if (r.threads != o.threads[0])
-            continue;
-          std::printf("%s N=%d outliers=%.0f%%:", r.preset, r.n, r.outlier_rate * 100);
+      written.clear();
+
+      char cpu[256] = "unknown";
+      {
+        std::ifstream f("/proc/cpuinfo");
+        std::string line;
+        while (std::getline(f, line))
+          if (line.compare(0, 10, "model name") == 0) {
+            std::snprintf(cpu, sizeof(cpu), "%s", line.substr(line.find(':') + 2).c_str());
+            break;
+          }
+      }
+      if (o.json) {
+        const char* policy = std::getenv("OMP_WAIT_POLICY");
+        std::printf(
+            "{\n  \"cpu\": \"%s\",\n  \"cpus_online\": %ld,\n  \"omp_wait_policy\": \"%s\",\n  \"voxel_size\": %g,\n"
+            "  \"results\": [\n",
+            cpu, sysconf(_SC_NPROCESSORS_ONLN), policy ? policy : "default", o.voxel);
+        for (size_t i = 0; i < results.size(); ++i) {
+          const Result& r = results[i];
+          std::printf(
+              "    {\"preset\": \"%s\", \"parameters\": %lld, \"n\": %d, \"outlier_rate\": %g, \"threads\": %d, "
+              "\"isa\": \"%s\", \"load_ms\": %.3f, \"first_forward_ms\": %.3f, \"forward_ms\": %.3f, "
+              "\"forward_min_ms\": %.3f, \"forward_cpu_ms\": %.3f, \"kernel_map_ms\": %.3f, \"repeats\": %d, "
+              "\"train_step_ms\": %.3f, "
+              "\"sgd_step_ms\": %.3f, "
+              "\"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, \"train_peak_rss_mb\": %.1f, \"points\": [",
+              r.preset, static_cast<long long>(r.params), r.n, r.outlier_rate, r.threads, r.isa, r.load_ms, r.first_ms,
+              r.forward_ms, r.forward_min_ms, r.forward_cpu_ms, r.map_ms, r.repeats, r.train_ms, r.optim_ms,
+              r.rss_peak_kb / 1024.0, r.rss_start_kb / 1024.0, r.rss_train_peak_kb / 1024.0);
           for (int l = 0; l < 8 && r.points[l]; ++l)
-            std::printf("  s%d: %lld / %lld / %lld", 1 << l, static_cast<long long>(r.points[l]),
-                        static_cast<long long>(r.pairs_block[l]), static_cast<long long>(r.pairs_down[l]));
-          std::printf("\n");
+            std::printf("%s%lld", l ? ", " : "", static_cast<long long>(r.points[l]));
+          std::printf("], \"block_pairs\": [");
+          for (int l = 0; l < 8 && r.points[l]; ++l)
+            std::printf("%s%lld", l ? ", " : "", static_cast<long long>(r.pairs_block[l]));
+          std::printf("]}%s\n", i + 1 < results.size() ? "," : "");
+        }
+        std::printf("  ]\n}\n");
+      } else {
+        const char* policy = std::getenv("OMP_WAIT_POLICY");
+        std::printf("CPU: %s (%ld online); kernels: %s; OMP_WAIT_POLICY=%s; voxel %.3g m; scan %s\n\n", cpu,
+                    sysconf(_SC_NPROCESSORS_ONLN), results.empty() ? "-" : results[0].isa,
+                    policy ? policy : "(default)", o.voxel, o.scan.c_str());
+        std::printf("| preset | params | N | outliers | threads | load ms | forward ms (median) | forward CPU ms "
+                    "| first forward ms | kernel maps ms | train step ms (fwd+bwd) | SGD step ms | peak RSS MB "
+                    "| train peak RSS MB |\n");
+        std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        for (const Result& r : results) {
+          char train[32] = "-", trss[32] = "-", optim[32] = "-";
+          if (r.optim_ms >= 0)
+            std::snprintf(optim, sizeof(optim), "%.1f", r.optim_ms);
+          if (r.train_ms >= 0) {
+            std::snprintf(train, sizeof(train), "%.1f", r.train_ms);
+            std::snprintf(trss, sizeof(trss), "%.0f", r.rss_train_peak_kb / 1024.0);
+          }
+          std::printf("| %s | %.2fM | %d | %.0f%% | %d | %.1f | %.2f | %.2f | %.2f | %.2f | %s | %s | %.0f | %s |\n",
+                      r.preset, r.params / 1e6, r.n, r.outlier_rate * 100, r.threads, r.load_ms, r.forward_ms,
+                      r.forward_cpu_ms, r.first_ms, r.map_ms, train, optim, r.rss_peak_kb / 1024.0, trss);
+        }
+        if (o.stats) {
+          std::printf("\nPoints / block kernel-map pairs / strided-map pairs per level (stride 1, 2, 4, 8, ...):\n\n");
+          for (const Result& r : results) {
+            if (r.threads != o.threads[0])
+              continue;
+            std::printf("%s N=%d outliers=%.0f%%:", r.preset, r.n, r.outlier_rate * 100);
+            for (int l = 0; l < 8 && r.points[l]; ++l)
+              std::printf("  s%d: %lld / %lld / %lld", 1 << l, static_cast<long long>(r.points[l]),
+                          static_cast<long long>(r.pairs_block[l]), static_cast<long long>(r.pairs_down[l]));
+            std::printf("\n");
+          }
         }
       }
+    } catch (const std::exception& e) {
+      std::cerr << "pcl_dgr_bench_sparse: " << e.what() << "\n";
+      cleanup();
+      return kExitFailure;
     }
-  } catch (const std::exception& e) {
-    std::cerr << "pcl_dgr_bench_sparse: " << e.what() << "\n";
-    cleanup();
-    return kExitFailure;
-  }
-  return kExitOk;
+    return kExitOk;
+  });
 }

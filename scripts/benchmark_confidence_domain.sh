@@ -15,13 +15,7 @@ data="${3:-../shared/data}"
 bench="$build/examples/pcl_dgr_benchmark"
 synth="$build/examples/pcl_dgr_synth"
 [ -x "$bench" ] && [ -x "$synth" ] || { echo "build pcl_dgr_benchmark and pcl_dgr_synth_tool in $build first" >&2; exit 2; }
-scratch="$build/scale_table_data"
-[ -f "$scratch/objects_s777/pairs.txt" ] ||
-  "$synth" --objects --out "$scratch/objects_s777" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
-[ -f "$scratch/clutter_s777/pairs.txt" ] ||
-  "$synth" --objects --clutter 4 --out "$scratch/clutter_s777" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
-[ -f "$scratch/rooms_s777/pairs.txt" ] ||
-  "$synth" --out "$scratch/rooms_s777" --seed 777 --scenes 6 --pairs 60 --quiet
+scratch=$(scripts/scale_table_data.sh "$build")
 mkdir -p "$out"
 declare -A sets=(
   [redkitchen]="--pairs $data/3dmatch/pairs.txt --rotations 3 --te-threshold-voxels 6"

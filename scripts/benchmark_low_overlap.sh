@@ -17,10 +17,9 @@ data="${PCL_DGR_DATA_DIR:-../shared/data}"
 low="$build/low_overlap_data/rooms_s1357"
 [ -f "$low/pairs.txt" ] || "$synth" --out "$low" --seed 1357 --scenes 24 --fragments-per-scene 14 --pairs 160 \
   --min-overlap 0.1 --max-overlap 0.3 --quiet
-rooms="$build/scale_table_data/rooms_s777"
-[ -f "$rooms/pairs.txt" ] || "$synth" --out "$rooms" --seed 777 --scenes 6 --pairs 60 --quiet
-objects="$build/scale_table_data/objects_s777"
-[ -f "$objects/pairs.txt" ] || "$synth" --objects --out "$objects" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
+scratch=$(scripts/scale_table_data.sh "$build")
+rooms="$scratch/rooms_s777"
+objects="$scratch/objects_s777"
 mkdir -p "$out"
 common=(--jobs 1 --threads 1 --seed 0 --no-plots)
 run() { # NAME METHODS SETTINGS INPUT...

@@ -12,8 +12,7 @@ out="${2:-benchmarks/results/network_gate}"
 bench="$build/examples/pcl_dgr_benchmark"
 synth="$build/examples/pcl_dgr_synth"
 [ -x "$bench" ] && [ -x "$synth" ] || { echo "build pcl_dgr_benchmark and pcl_dgr_synth_tool in $build first" >&2; exit 2; }
-rooms="$build/scale_table_data/rooms_s777"
-[ -f "$rooms/pairs.txt" ] || "$synth" --out "$rooms" --seed 777 --scenes 6 --pairs 60 --quiet
+rooms="$(scripts/scale_table_data.sh "$build")/rooms_s777"
 mkdir -p "$out"
 common=(--pairs "$rooms/pairs.txt" --rotations 1 --no-unrotated --te-threshold-voxels 6 --methods dgr --jobs 2
         --threads 1 --seed 0 --no-plots)

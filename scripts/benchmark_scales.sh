@@ -19,14 +19,7 @@ synth="$build/examples/pcl_dgr_synth"
 [ -x "$bench" ] && [ -x "$synth" ] || { echo "build pcl_dgr_benchmark and pcl_dgr_synth_tool in $build first" >&2; exit 2; }
 [ -d "$data/stanford_bunny" ] || { echo "no data at $data" >&2; exit 2; }
 mkdir -p "$out"
-scratch="$build/scale_table_data"
-# Unseen seeds: training uses 1 (rooms) and 11 (objects), validation 1001, calibration 4242.
-[ -f "$scratch/objects_s777/pairs.txt" ] ||
-  "$synth" --objects --out "$scratch/objects_s777" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
-[ -f "$scratch/clutter_s777/pairs.txt" ] ||
-  "$synth" --objects --clutter 4 --out "$scratch/clutter_s777" --seed 777 --scenes 20 --pairs 60 --min-overlap 0.2 --quiet
-[ -f "$scratch/rooms_s777/pairs.txt" ] ||
-  "$synth" --out "$scratch/rooms_s777" --seed 777 --scenes 6 --pairs 60 --quiet
+scratch=$(scripts/scale_table_data.sh "$build")
 
 methods="dgr,pcl_prerejective,o3d_ransac_1m"
 common=(--voxel auto --methods "$methods" --jobs 2 --threads 1 --seed 0 --no-plots)

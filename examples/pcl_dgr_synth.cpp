@@ -37,6 +37,7 @@ using pcl_dgr_cli::UsageError;
 const char* kUsage = R"(Usage: pcl_dgr_synth --out DIR [options]
        pcl_dgr_synth --sequence --out DIR [sequence options]
        pcl_dgr_synth --objects --out DIR [object options]
+       pcl_dgr_synth --streets --out DIR [street options]
 
 Generates synthetic indoor scenes, scans them with a virtual Kinect-like RGB-D camera, fuses
 fragments (TSDF, 3DMatch style) and selects fragment pairs with exact ground truth whose overlap
@@ -122,6 +123,26 @@ Object options (with --out, --seed, --scenes [objects, default 6], --pairs [defa
                              object on a table among N other objects (1.3-2x as far along the
                              same ray), as in PCL's alignment tutorial; frag_YYY numbered after
                              the object's own views (default 0: off)
+
+Street mode (--streets): city blocks (facades with recessed windows, balconies, yards with hedges
+and fences, parked cars, poles, trees with scattered foliage returns, kerbed sidewalks, sloped
+ground) scanned by a spinning LiDAR on a car that drives around each block twice, the second
+lap in the opposite direction in the other lane, among moving cars; the sweep is distorted by
+the car's motion, as raw scans are. Pairs are 10-30 m apart (the KITTI protocol's rule), spread
+evenly over distance bins, a share of them revisits from the other lap. Same layout as above:
+  DIR/fragments/scene_XXX/frag_YYY.ply       scan YYY of block XXX (sensor frame: x forward, z up)
+  DIR/fragments/scene_XXX/frag_YYY.info.txt  'scene_XXX synth 0 0' + 4x4 sensor->world at mid-sweep
+  DIR/pairs.txt, DIR/overlaps.txt, DIR/distances.txt ('distance_m revisit' per pair), PROVENANCE.md
+
+Street options (with --out, --seed, --scenes [blocks, default 4], --pairs [default 100],
+--bin-width [metres, default 5], --threads, --no-noise, --json, --quiet):
+  --streets                  write street LiDAR scans instead of room fragments
+  --lidar hdl64|hdl32|128    beam pattern (default hdl64, as KITTI)
+  --min-distance M           closest pair, metres between the sensors (default 10)
+  --max-distance M           farthest pair (default 30)
+  --revisit-share F          share of pairs across the two laps (default 0.3)
+  --moving-cars N            cars driving around each block (default 5)
+  --scan-spacing M           metres driven between candidate scans (default 2)
 )";
 
 double parseDouble(const std::string& opt, const std::string& v)
@@ -178,6 +199,8 @@ struct Options {
   synth::DatasetParams params;
   synth::ObjectScanParams object_params; ///< with --objects
   synth::SequenceParams sequence_params; ///< with --sequence; its base is `params`
+  bool streets = false;
+  synth::StreetScanParams street_params; ///< with --streets
 };
 
 Options parse(const pcl_dgr_cli::Args& args)
@@ -198,6 +221,8 @@ Options parse(const pcl_dgr_cli::Args& args)
   const std::string pair_option =
       given({"pairs", "unrelated", "min-overlap", "max-overlap", "bin-width", "fragments-per-scene"});
   const std::string sequence_option = given({"fragments-per-sequence", "loops", "pair-overlap"});
+  const std::string street_option =
+      given({"lidar", "min-distance", "max-distance", "revisit-share", "moving-cars", "scan-spacing"});
   auto integer = [&](const char* name, long long lo, long long hi, long long fallback) {
     return args.has(name) ? parseInt(std::string("--") + name, args.get(name), lo, hi) : fallback;
   };
@@ -254,6 +279,44 @@ Options parse(const pcl_dgr_cli::Args& args)
 
   if (o.out.empty())
     throw UsageError("--out DIR is required");
+  o.streets = args.has("streets");
+  if (o.streets) {
+    if (o.objects || o.sequence)
+      throw UsageError("--streets does not combine with --objects or --sequence");
+    const std::string other = !room_option.empty() ? room_option
+                              : !object_option.empty()
+                                  ? object_option
+                                  : given({"unrelated", "min-overlap", "max-overlap", "width", "height"});
+    if (!other.empty())
+      throw UsageError(other + " does not apply to --streets");
+    synth::StreetScanParams& st = o.street_params;
+    if (args.has("scenes"))
+      st.num_streets = d.num_scenes;
+    if (args.has("pairs"))
+      st.num_pairs = d.num_pairs;
+    if (args.has("lidar")) {
+      try {
+        st.lidar = synth::LidarModel::byName(args.get("lidar"));
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--lidar: ") + e.what());
+      }
+    }
+    st.min_distance = number("min-distance", st.min_distance);
+    st.max_distance = number("max-distance", st.max_distance);
+    st.revisit_share = number("revisit-share", st.revisit_share);
+    if (args.has("bin-width"))
+      st.bin_width = d.bin_width;
+    st.moving_cars = static_cast<int>(integer("moving-cars", 0, 1000, st.moving_cars));
+    st.scan_spacing = number("scan-spacing", st.scan_spacing);
+    st.threads = d.threads;
+    st.noise = d.sensor.enable_noise;
+    const std::string problem = synth::validate(st);
+    if (!problem.empty())
+      throw UsageError(problem);
+    return o;
+  }
+  if (!street_option.empty())
+    throw UsageError(street_option + " needs --streets");
   if (o.objects) {
     if (!room_option.empty())
       throw UsageError(room_option + " does not apply to --objects");
@@ -878,6 +941,102 @@ void runObjects(const Options& o, const std::string& command)
               << " pairs in " << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
 }
 
+void writeStreetProvenance(const Options& o, const synth::StreetScanDataset& d, const std::string& command,
+                           double seconds)
+{
+  const synth::StreetScanParams& st = o.street_params;
+  const CountStats c = viewCounts(d.scans);
+  std::ofstream dist(fs::path(o.out) / "distances.txt");
+  dist << std::setprecision(6);
+  for (std::size_t i = 0; i < d.pairs.size(); ++i)
+    dist << d.distances[i] << " " << d.revisit[i] << "\n";
+  std::ofstream md(fs::path(o.out) / "PROVENANCE.md");
+  int revisits = 0;
+  for (int r : d.revisit)
+    revisits += r;
+  md << "# Synthetic street LiDAR scans (pcl_dgr_synth --streets)\n\n"
+     << "**What this is.** City blocks built from analytic primitives (buildings whose facades have recessed "
+        "windows, shop fronts, balconies and cornices; yards with hedges and fences; parked cars; street lights and "
+        "signs; trees whose canopies are clumps that a beam often passes; kerbed sidewalks; ground sloped up to 4 %), "
+        "scanned by a virtual spinning LiDAR ("
+     << st.lidar.name << ": " << st.lidar.elevations_deg.size() << " beams, " << st.lidar.columns << " columns, range "
+     << st.lidar.min_range << "-" << st.lidar.max_range
+     << " m) on a car driving around each block twice, the second lap in the opposite direction in the other "
+        "lane, among moving cars. Range noise, per-beam calibration errors, dropouts (random, far, grazing, dark "
+        "surfaces) and the motion of the car during the sweep are modelled; points are in the sensor frame at their "
+        "firing time (not de-skewed). Nothing here is real sensor data. See docs/synthetic_data.md, \"Streets\".\n\n"
+     << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << ", streets " << synth::kStreetScanVersion << "\n"
+     << "* command: `" << command << "`\n"
+     << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads)\n"
+     << "* blocks: " << d.streets.size() << ", scans: " << d.scans.size() << ", pairs: " << d.pairs.size() << " ("
+     << revisits << " revisits across laps), points per scan: median " << c.median << " [min " << c.min << ", max "
+     << c.max << "]\n"
+     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s (blocks " << d.seconds_streets << ", scans "
+     << d.seconds_scans << ", pairs " << d.seconds_pairs << ")\n\n"
+     << std::defaultfloat << std::setprecision(6) << "## Blocks\n\n"
+     << "| block | loop (m) | lane offset (m) | slope x, y | buildings | parked cars | trees | poles | moving cars |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  for (const synth::Street& s : d.streets) {
+    char line[256];
+    std::snprintf(line, sizeof(line), "| scene_%03d | %.1f x %.1f | %.2f | %.3f, %.3f | %d | %d | %d | %d | %zu |\n",
+                  s.scene.index, s.length, s.width, s.lane_offset, s.slope_x, s.slope_y, s.buildings, s.parked_cars,
+                  s.trees, s.poles, s.moving.size());
+    md << line;
+  }
+  md << "\n## Distance histogram\n\n| bin (m) | pairs | candidates |\n|---|---|---|\n";
+  for (std::size_t b = 0; b + 1 < d.bin_edges.size(); ++b)
+    md << "| [" << d.bin_edges[b] << ", " << d.bin_edges[b + 1] << ") | " << d.pairs_per_bin[b] << " | "
+       << d.candidates_per_bin[b] << " |\n";
+  md << "\n## Conventions\n\n"
+     << "* Units: metres. `scene_XXX` is a block, `frag_YYY` the YYY-th candidate scan of its drive (every "
+     << st.scan_spacing
+     << " m), in the sensor frame (x forward, y left, z up); the `.info.txt` pose is sensor -> "
+        "world at mid-sweep.\n"
+     << "* `pairs.txt`: `src tgt` then the row-major 4x4 `T` with `p_tgt = T * p_src`, from the exact mid-sweep "
+        "poses.\n"
+     << "* `overlaps.txt`: share of src points within " << st.overlap_threshold << " m of a tgt point after `T`.\n"
+     << "* `distances.txt`: per pair, metres between the two sensor positions and 1 when the scans come from "
+        "different laps (a revisit, mostly in the opposite direction).\n";
+  if (!d.warnings.empty()) {
+    md << "\n## Warnings\n\n";
+    for (const std::string& w : d.warnings)
+      md << "* " << w << "\n";
+  }
+  if (!md || !dist)
+    throw std::runtime_error("cannot write PROVENANCE.md or distances.txt in '" + o.out + "'");
+}
+
+/// The --streets mode.
+void runStreets(const Options& o, const std::string& command)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  Progress progress(!o.quiet);
+  const synth::StreetScanDataset d = synth::generateStreetScans(o.street_params, o.seed, std::ref(progress));
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writeFragmentsAndPairs(o, d.scans, d.pairs, d.streets.size());
+  writeStreetProvenance(o, d, command, seconds);
+  for (const std::string& w : d.warnings)
+    std::cerr << "pcl_dgr_synth: warning: " << w << "\n";
+  if (o.json) {
+    const CountStats c = viewCounts(d.scans);
+    std::ostringstream j;
+    j << std::setprecision(6) << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion
+      << "\",\"mode\":\"streets\",\"street_version\":\"" << synth::kStreetScanVersion << "\",\"out\":\""
+      << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"lidar\":\"" << o.street_params.lidar.name
+      << "\",\"blocks\":" << d.streets.size() << ",\"scans\":" << d.scans.size() << ",\"pairs\":" << d.pairs.size()
+      << ",\"points_per_scan\":{\"min\":" << c.min << ",\"median\":" << c.median << ",\"max\":" << c.max
+      << "},\"seconds\":{\"total\":" << seconds << ",\"blocks\":" << d.seconds_streets
+      << ",\"scans\":" << d.seconds_scans << ",\"pairs\":" << d.seconds_pairs << "},\"warnings\":[";
+    for (std::size_t w = 0; w < d.warnings.size(); ++w)
+      j << (w ? "," : "") << "\"" << jsonEscape(d.warnings[w]) << "\"";
+    j << "]}";
+    std::cout << j.str() << std::endl;
+  } else
+    std::cerr << "pcl_dgr_synth: " << d.streets.size() << " blocks, " << d.scans.size() << " scans, " << d.pairs.size()
+              << " pairs in " << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
+}
+
 /// The --sequence mode: one room after the other, each written as soon as it is made, so that
 /// only one room's fragments are in memory.
 void runSequences(const Options& o, const std::string& command)
@@ -922,7 +1081,7 @@ void runSequences(const Options& o, const std::string& command)
 int main(int argc, char** argv)
 {
   return pcl_dgr_cli::runMain("pcl_dgr_synth", argc, argv, [&]() {
-    const pcl_dgr_cli::Args args(argc, argv, {"help", "no-noise", "sequence", "objects", "json", "quiet"},
+    const pcl_dgr_cli::Args args(argc, argv, {"help", "no-noise", "sequence", "objects", "streets", "json", "quiet"},
                                  {"out",
                                   "seed",
                                   "scenes",
@@ -947,7 +1106,13 @@ int main(int argc, char** argv)
                                   "clutter",
                                   "fragments-per-sequence",
                                   "loops",
-                                  "pair-overlap"});
+                                  "pair-overlap",
+                                  "lidar",
+                                  "min-distance",
+                                  "max-distance",
+                                  "revisit-share",
+                                  "moving-cars",
+                                  "scan-spacing"});
     if (args.has("help")) {
       std::cout << kUsage;
       return int{pcl_dgr_cli::kOk};
@@ -959,6 +1124,10 @@ int main(int argc, char** argv)
     fs::create_directories(o.out);
     if (o.sequence) {
       runSequences(o, command);
+      return int{pcl_dgr_cli::kOk};
+    }
+    if (o.streets) {
+      runStreets(o, command);
       return int{pcl_dgr_cli::kOk};
     }
     if (o.objects) {

@@ -81,4 +81,21 @@ awk 'NF != 3 || $3 < 0.3 || $3 > 0.95 { exit 1 }' "$obj/overlaps.txt" || fail "o
 while read -r src tgt rest; do
   [ -f "$obj/$src" ] && [ -f "$obj/$tgt" ] || fail "missing file for object pair $src $tgt"
 done < "$obj/pairs.txt"
+# Street mode: usage errors, then a tiny street LiDAR dataset in the pair layout.
+"$tool" --streets --out "$out" --views 4 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--views with --streets should exit 2"
+"$tool" --out "$out" --lidar hdl64 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--lidar without --streets should exit 2"
+"$tool" --streets --out "$out" --lidar hdl65 > /dev/null 2>&1; [ $? -eq 2 ] || fail "unknown --lidar should exit 2"
+"$tool" --streets --out "$out" --min-distance 30 --max-distance 10 > /dev/null 2>&1; [ $? -eq 2 ] || fail "bad distance range should exit 2"
+st="$out/streets"
+rm -rf "$st"
+"$tool" --streets --out "$st" --seed 5 --scenes 1 --pairs 4 --lidar hdl32 --threads 2 --json > "$out.st.json" \
+  || fail "tiny street run failed"
+grep -q '"mode":"streets"' "$out.st.json" || fail "no street JSON summary"
+[ -f "$st/PROVENANCE.md" ] || fail "no street PROVENANCE.md"
+awk 'NF != 18 { exit 1 }' "$st/pairs.txt" || fail "street pairs.txt format"
+[ "$(wc -l < "$st/pairs.txt")" -eq 4 ] || fail "street pairs.txt should have 4 lines"
+awk 'NF != 2 || $1 < 10 || $1 > 30 || ($2 != 0 && $2 != 1) { exit 1 }' "$st/distances.txt" || fail "distances.txt format/range"
+while read -r src tgt rest; do
+  [ -f "$st/$src" ] && [ -f "$st/$tgt" ] || fail "missing file for street pair $src $tgt"
+done < "$st/pairs.txt"
 echo "cli smoke test passed"

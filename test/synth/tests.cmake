@@ -2,6 +2,7 @@
 pcl_dgr_add_test_executable(test_synth LABEL synth
   SOURCES synth/test_random.cpp synth/test_scene.cpp synth/test_sensor.cpp synth/test_fusion_overlap.cpp
           synth/test_dataset.cpp synth/test_golden.cpp synth/test_sequence.cpp synth/test_object_scan.cpp
+          synth/test_street_scan.cpp
   LINK pcl_dgr_synth)
 
 # The command-line tool: usage errors, a tiny run and its output layout.

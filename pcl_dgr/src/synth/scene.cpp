@@ -271,7 +271,8 @@ void Scene::build()
   const Eigen::AlignedBox3d room(Eigen::Vector3d::Constant(-0.02), room_size + Eigen::Vector3d::Constant(0.02));
   for (int i = 0; i < n; ++i) {
     const Primitive& p = primitives[i];
-    if (p.shape == Shape::Quad && p.half_size.head<2>().maxCoeff() > 1.0 && room.intersects(p.bounds()))
+    if (p.shape == Shape::Quad && p.half_size.head<2>().maxCoeff() > global_quad_half_size &&
+        room.intersects(p.bounds()))
       global_.push_back(i);
     else
       idx.push_back(i);

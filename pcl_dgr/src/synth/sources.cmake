@@ -17,4 +17,6 @@ set(PCL_DGR_SYNTH_SOURCES
   src/synth/dataset.cpp
   src/synth/sequence.cpp
   src/synth/object_scan.cpp
+  src/synth/lidar.cpp
+  src/synth/street_scan.cpp
 )

@@ -27,9 +27,10 @@ enum class Shape : std::uint8_t {
 
 /// @brief How the virtual depth sensor sees a surface.
 enum class Material : std::uint8_t {
-  Diffuse,  ///< normal returns
-  Dark,     ///< IR-absorbing (black plastic, dark fabric): patchy missing depth
-  Absorbing ///< no return at all (screens, glossy black surfaces)
+  Diffuse,   ///< normal returns
+  Dark,      ///< IR-absorbing (black plastic, dark fabric): patchy missing depth
+  Absorbing, ///< no return at all (screens, glossy black surfaces)
+  Foliage    ///< leaves and hedges: a LiDAR beam often passes on (lidar.h); the depth camera sees it as Diffuse
 };
 
 /// @brief Axis-aligned rectangle in a quad's local (x, y) coordinates: a hole (door, window).
@@ -79,6 +80,9 @@ public:
   RoomType room_type = RoomType::Living;
   int num_objects = 0; ///< furniture objects (object ids 0 .. num_objects-1)
   int index = 0;       ///< the scene's index in its generator
+  /// Quads with a half size above this that intersect [0, room_size] are tested by every ray
+  /// instead of entering the BVH (room shells); streets raise it so that only the ground is.
+  double global_quad_half_size = 1.0;
 
   /// @brief Builds the BVH over `primitives` (call again after changing them).
   void build();

@@ -81,8 +81,8 @@ LidarModel LidarModel::byName(const std::string& name)
   throw std::invalid_argument("unknown LiDAR model '" + name + "' (expected hdl64, hdl32 or 128)");
 }
 
-LidarScan scanLidar(const Scene& scene, const SensorPoseAt& pose_at, const LidarModel& model,
-                    const LidarParams& params, std::uint64_t frame_key)
+LidarScan scanLidar(const Scene& scene, const SensorPoseAt& pose_at, const LidarModel& model, const LidarParams& params,
+                    std::uint64_t frame_key)
 {
   if (model.elevations_deg.empty() || model.columns < 1 || !(model.max_range > model.min_range))
     throw std::invalid_argument("scanLidar: a LiDAR model needs beams, columns and min_range < max_range");

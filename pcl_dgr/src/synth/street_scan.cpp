@@ -29,7 +29,7 @@ using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 constexpr double kPi = 3.14159265358979323846;
 constexpr std::uint64_t kStreetDomain = 0x5712EE75ull; // keeps street streams apart from rooms and objects
-constexpr double kUTurnSeconds = 8;                   // between the two laps
+constexpr double kUTurnSeconds = 8;                    // between the two laps
 
 Mat3 rotZ(double a) { return Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatrix(); }
 
@@ -118,8 +118,8 @@ void car(Builder& b, Rng& rng, double x, double y, double heading, Material body
 void tree(Builder& b, Rng& rng, double x, double y)
 {
   const double trunk_h = rng.uniform(1.8, 3.5), trunk_r = rng.uniform(0.1, 0.28);
-  b.add(Shape::Cylinder, Material::Diffuse, x, y, 0, Vec3(0, 0, trunk_h / 2 - 0.2), Vec3(trunk_r, trunk_r, trunk_h / 2 + 0.2),
-        true);
+  b.add(Shape::Cylinder, Material::Diffuse, x, y, 0, Vec3(0, 0, trunk_h / 2 - 0.2),
+        Vec3(trunk_r, trunk_r, trunk_h / 2 + 0.2), true);
   const double cr = rng.uniform(1.4, 3.4), ch = cr * rng.uniform(0.8, 1.4);
   const Vec3 centre(0, 0, trunk_h + ch * 0.8);
   const int clumps = 10 + static_cast<int>(cr * 7);
@@ -129,7 +129,8 @@ void tree(Builder& b, Rng& rng, double x, double y)
       u = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
     while (u.squaredNorm() > 1);
     const double s = rng.uniform(0.35, 0.9) * std::min(1.0, cr / 2.0);
-    b.add(Shape::Ellipsoid, Material::Foliage, x, y, rng.uniform(0, kPi), centre + Vec3(u.x() * cr, u.y() * cr, u.z() * ch),
+    b.add(Shape::Ellipsoid, Material::Foliage, x, y, rng.uniform(0, kPi),
+          centre + Vec3(u.x() * cr, u.y() * cr, u.z() * ch),
           Vec3(s * rng.uniform(0.8, 1.4), s * rng.uniform(0.8, 1.4), s * rng.uniform(0.6, 1.0)), true);
   }
   b.nextObject();
@@ -141,7 +142,8 @@ void pole(Builder& b, Rng& rng, double x, double y, double road_heading)
     const double h = rng.uniform(6, 9), r = rng.uniform(0.07, 0.13);
     b.add(Shape::Cylinder, Material::Diffuse, x, y, 0, Vec3(0, 0, h / 2 - 0.2), Vec3(r, r, h / 2 + 0.2), true);
     const double arm = rng.uniform(1.0, 2.2);
-    b.add(Shape::Box, Material::Diffuse, x, y, road_heading, Vec3(0, -arm / 2, h - 0.1), Vec3(0.05, arm / 2, 0.05), true);
+    b.add(Shape::Box, Material::Diffuse, x, y, road_heading, Vec3(0, -arm / 2, h - 0.1), Vec3(0.05, arm / 2, 0.05),
+          true);
     b.add(Shape::Box, Material::Diffuse, x, y, road_heading, Vec3(0, -arm, h - 0.2), Vec3(0.25, 0.12, 0.08), true);
   } else { // sign
     const double h = rng.uniform(2.2, 3.0);
@@ -200,8 +202,8 @@ void building(Builder& b, Rng& rng, double x, double y, double heading, double w
           continue;
         const double cx = first + k * pitch, z = f * floor_h;
         const double deep = rng.uniform(0.8, 1.4);
-        b.add(Shape::Box, Material::Diffuse, x, y, heading, Vec3(cx, -deep / 2, z), Vec3(win_w / 2 + 0.4, deep / 2, 0.08),
-              true);
+        b.add(Shape::Box, Material::Diffuse, x, y, heading, Vec3(cx, -deep / 2, z),
+              Vec3(win_w / 2 + 0.4, deep / 2, 0.08), true);
         b.add(Shape::Box, Material::Diffuse, x, y, heading, Vec3(cx, -deep + 0.02, z + 0.5),
               Vec3(win_w / 2 + 0.4, 0.02, 0.45), true);
       }
@@ -260,8 +262,7 @@ Eigen::Vector3d loopPoint(const Street& s, double arc, int lane, double* heading
   // Four straights (counter-clockwise, starting at (rc, 0) heading +x), each followed by a corner.
   const double straight[4] = {a, w, a, w};
   const Eigen::Vector2d start[4] = {{rc, 0}, {s.length, rc}, {s.length - rc, s.width}, {0, s.width - rc}};
-  const Eigen::Vector2d centre[4] = {
-      {s.length - rc, rc}, {s.length - rc, s.width - rc}, {rc, s.width - rc}, {rc, rc}};
+  const Eigen::Vector2d centre[4] = {{s.length - rc, rc}, {s.length - rc, s.width - rc}, {rc, s.width - rc}, {rc, rc}};
   Eigen::Vector2d c;
   double h = 0;
   for (int k = 0; k < 4; ++k) {
@@ -325,8 +326,8 @@ Street makeStreet(const StreetScanParams& p, std::uint64_t seed, int index)
     for (int side = -1; side <= 1; side += 2) {
       const double lateral = side * (half_road + sidewalk / 2);
       const double x = c.x() + lateral * std::sin(h0), y = c.y() - lateral * std::cos(h0);
-      b.add(Shape::Box, Material::Diffuse, x, y, h0, Vec3(0, 0, kerb / 2 - 0.1), Vec3(len / 2 + 0.15, sidewalk / 2, kerb / 2 + 0.1),
-            false);
+      b.add(Shape::Box, Material::Diffuse, x, y, h0, Vec3(0, 0, kerb / 2 - 0.1),
+            Vec3(len / 2 + 0.15, sidewalk / 2, kerb / 2 + 0.1), false);
     }
   }
   b.nextObject();
@@ -384,8 +385,8 @@ Street makeStreet(const StreetScanParams& p, std::uint64_t seed, int index)
           ++s.buildings;
           if (setback > 2.5 && rng.bernoulli(0.5)) { // front garden hedge
             const Eigen::Vector2d g = at(u + width / 2, side * (front + 0.5));
-            b.add(Shape::Box, Material::Foliage, g.x(), g.y(), h, Vec3(0, 0, 0.5), Vec3(width / 2 - 0.5, 0.4, rng.uniform(0.4, 0.9)),
-                  true);
+            b.add(Shape::Box, Material::Foliage, g.x(), g.y(), h, Vec3(0, 0, 0.5),
+                  Vec3(width / 2 - 0.5, 0.4, rng.uniform(0.4, 0.9)), true);
             b.nextObject();
           }
         }
@@ -394,11 +395,11 @@ Street makeStreet(const StreetScanParams& p, std::uint64_t seed, int index)
           const double gap = rng.uniform(4, 14);
           const Eigen::Vector2d g = at(u + gap / 2, side * (front + 0.5));
           if (rng.bernoulli(0.5))
-            b.add(Shape::Box, Material::Foliage, g.x(), g.y(), h, Vec3(0, 0, 0.6), Vec3(gap / 2, 0.45, rng.uniform(0.5, 0.9)),
-                  true);
+            b.add(Shape::Box, Material::Foliage, g.x(), g.y(), h, Vec3(0, 0, 0.6),
+                  Vec3(gap / 2, 0.45, rng.uniform(0.5, 0.9)), true);
           else
-            b.add(Shape::Box, Material::Diffuse, g.x(), g.y(), h, Vec3(0, 0, 0.7), Vec3(gap / 2, 0.03, rng.uniform(0.5, 0.9)),
-                  true);
+            b.add(Shape::Box, Material::Diffuse, g.x(), g.y(), h, Vec3(0, 0, 0.7),
+                  Vec3(gap / 2, 0.03, rng.uniform(0.5, 0.9)), true);
           b.nextObject();
           if (rng.bernoulli(0.5)) {
             const Eigen::Vector2d t = at(u + gap / 2, side * (front + rng.uniform(3, 7)));
@@ -532,7 +533,8 @@ StreetScanDataset generateStreetScans(const StreetScanParams& p, std::uint64_t s
     int want_revisit = static_cast<int>(std::lround(p.revisit_share * want));
     for (auto& pool : {&cand[0][bin], &cand[1][bin]}) // partial Fisher-Yates: a deterministic sample
       for (std::size_t i = 0; i < pool->size(); ++i)
-        std::swap((*pool)[i], (*pool)[i + static_cast<std::size_t>(pick.uniformInt(0, static_cast<int>(pool->size() - 1 - i)))]);
+        std::swap((*pool)[i],
+                  (*pool)[i + static_cast<std::size_t>(pick.uniformInt(0, static_cast<int>(pool->size() - 1 - i)))]);
     want_revisit = std::min<int>(want_revisit, static_cast<int>(cand[1][bin].size()));
     const int want_seq = std::min<int>(want - want_revisit, static_cast<int>(cand[0][bin].size()));
     want_revisit = std::min<int>(want - want_seq, static_cast<int>(cand[1][bin].size()));

@@ -32,8 +32,8 @@ struct LidarModel {
   double period = 0.1;                ///< seconds per revolution (10 Hz)
   double min_range = 0.9;
   double max_range = 120;
-  double range_sigma = 0.02;         ///< white range noise (m)
-  double beam_bias_sigma = 0.01;     ///< per-beam range offset, fixed per sensor (m)
+  double range_sigma = 0.02;          ///< white range noise (m)
+  double beam_bias_sigma = 0.01;      ///< per-beam range offset, fixed per sensor (m)
   double beam_angle_sigma_deg = 0.03; ///< per-beam elevation calibration error, fixed per sensor
 
   /// @brief Velodyne HDL-64E (KITTI): 64 beams, +2.0 to -24.33 deg, 0.17 deg azimuth steps, 120 m.
@@ -48,14 +48,14 @@ struct LidarModel {
 
 /// @brief Missing returns and the mounting of the sensor.
 struct LidarParams {
-  bool noise = true;                 ///< range noise and beam calibration errors
-  bool dropout = true;               ///< the missing-return effects below (range limits always apply)
-  double random_dropout = 0.01;      ///< isolated lost returns
-  double far_dropout = 0.35;         ///< extra loss probability at max_range, growing with (range / max)^2
-  double grazing_dropout_cos = 0.12; ///< returns at |cos(incidence)| below this fade out linearly
-  double dark_dropout = 0.5;         ///< loss on Material::Dark surfaces (Absorbing never returns)
-  double foliage_pass = 0.45;        ///< chance that a beam passes a foliage primitive and goes on
-  double foliage_sigma = 0.06;       ///< extra range scatter of foliage returns (m)
+  bool noise = true;                      ///< range noise and beam calibration errors
+  bool dropout = true;                    ///< the missing-return effects below (range limits always apply)
+  double random_dropout = 0.01;           ///< isolated lost returns
+  double far_dropout = 0.35;              ///< extra loss probability at max_range, growing with (range / max)^2
+  double grazing_dropout_cos = 0.12;      ///< returns at |cos(incidence)| below this fade out linearly
+  double dark_dropout = 0.5;              ///< loss on Material::Dark surfaces (Absorbing never returns)
+  double foliage_pass = 0.45;             ///< chance that a beam passes a foliage primitive and goes on
+  double foliage_sigma = 0.06;            ///< extra range scatter of foliage returns (m)
   std::uint64_t sensor_seed = 0x11DA5ull; ///< seed of the per-beam calibration errors
 };
 
@@ -72,8 +72,8 @@ struct LidarScan {
 
 /// @brief Casts one sweep through `scene`. Deterministic per (frame_key, ray) whatever the number
 /// of OpenMP threads.
-LidarScan scanLidar(const Scene& scene, const SensorPoseAt& pose_at, const LidarModel& model,
-                    const LidarParams& params, std::uint64_t frame_key);
+LidarScan scanLidar(const Scene& scene, const SensorPoseAt& pose_at, const LidarModel& model, const LidarParams& params,
+                    std::uint64_t frame_key);
 
 } // namespace synth
 } // namespace pcl_dgr

@@ -39,19 +39,19 @@ inline constexpr const char* kStreetScanVersion = "1.0.0";
 
 /// @brief Everything that defines a street dataset (together with the seed).
 struct StreetScanParams {
-  int num_streets = 4;         ///< city blocks, each driven around twice
-  double min_block = 60;       ///< side lengths of the block's road loop (m), drawn per block
+  int num_streets = 4;   ///< city blocks, each driven around twice
+  double min_block = 60; ///< side lengths of the block's road loop (m), drawn per block
   double max_block = 140;
-  double scan_spacing = 2.0;   ///< metres driven between candidate scans
-  double min_speed = 4;        ///< m/s, drawn per lap (the sweep's motion distortion grows with it)
+  double scan_spacing = 2.0; ///< metres driven between candidate scans
+  double min_speed = 4;      ///< m/s, drawn per lap (the sweep's motion distortion grows with it)
   double max_speed = 12;
   double sensor_height = 1.73; ///< above the road (KITTI's Velodyne)
   int moving_cars = 5;         ///< cars driving on the block's road
   int num_pairs = 100;
-  double min_distance = 10;    ///< metres between the two sensor positions of a pair
+  double min_distance = 10; ///< metres between the two sensor positions of a pair
   double max_distance = 30;
-  double bin_width = 5;        ///< pairs are spread evenly over distance bins of this width
-  double revisit_share = 0.3;  ///< share of pairs whose scans come from different laps
+  double bin_width = 5;           ///< pairs are spread evenly over distance bins of this width
+  double revisit_share = 0.3;     ///< share of pairs whose scans come from different laps
   double overlap_threshold = 0.3; ///< distance for the reported overlap ratio (m)
   LidarModel lidar = LidarModel::hdl64();
   LidarParams lidar_params;
@@ -64,9 +64,9 @@ std::string validate(const StreetScanParams& params);
 
 /// @brief One car on the road: where it starts on the loop and how fast it drives.
 struct MovingCar {
-  int lane = 0;        ///< 0: the first lap's lane, 1: the other
-  double start = 0;    ///< arc length along the loop at time 0 (m)
-  double speed = 0;    ///< m/s, signed: > 0 along the loop's direction
+  int lane = 0;     ///< 0: the first lap's lane, 1: the other
+  double start = 0; ///< arc length along the loop at time 0 (m)
+  double speed = 0; ///< m/s, signed: > 0 along the loop's direction
   Eigen::Vector3d size = Eigen::Vector3d(4.5, 1.8, 1.5);
 };
 
@@ -75,7 +75,7 @@ struct Street {
   Scene scene;                  ///< static geometry (world frame, z up)
   double length = 0, width = 0; ///< road loop's centreline rectangle [0, length] x [0, width]
   double corner_radius = 0;
-  double lane_offset = 0;       ///< distance of a lane's centre from the centreline
+  double lane_offset = 0;          ///< distance of a lane's centre from the centreline
   double slope_x = 0, slope_y = 0; ///< ground z = slope_x x + slope_y y
   int buildings = 0, parked_cars = 0, trees = 0, poles = 0;
   std::vector<MovingCar> moving;
@@ -92,10 +92,10 @@ double loopLength(const Street& street);
 
 /// @brief One candidate scan of a drive: where and when it starts.
 struct DriveScan {
-  int lap = 0;          ///< 0: first lap, 1: second lap in the opposite direction
-  double arc = 0;       ///< arc length at mid-sweep along the lap's own direction
-  double speed = 0;     ///< m/s during this lap
-  double time = 0;      ///< seconds since the drive began, at the start of the sweep
+  int lap = 0;                                        ///< 0: first lap, 1: second lap in the opposite direction
+  double arc = 0;                                     ///< arc length at mid-sweep along the lap's own direction
+  double speed = 0;                                   ///< m/s during this lap
+  double time = 0;                                    ///< seconds since the drive began, at the start of the sweep
   Eigen::Matrix4d pose = Eigen::Matrix4d::Identity(); ///< sensor -> world at mid-sweep
 };
 
@@ -111,10 +111,10 @@ Eigen::Matrix4d drivePose(const Street& street, const StreetScanParams& params, 
 struct StreetScanDataset {
   std::vector<Street> streets;
   std::vector<Fragment> scans;
-  std::vector<FragmentPair> pairs;   ///< overlap at params.overlap_threshold
-  std::vector<double> distances;     ///< per pair: metres between the sensor positions
-  std::vector<int> revisit;          ///< per pair: 1 when the scans come from different laps
-  std::vector<double> bin_edges;     ///< distance bins
+  std::vector<FragmentPair> pairs; ///< overlap at params.overlap_threshold
+  std::vector<double> distances;   ///< per pair: metres between the sensor positions
+  std::vector<int> revisit;        ///< per pair: 1 when the scans come from different laps
+  std::vector<double> bin_edges;   ///< distance bins
   std::vector<int> pairs_per_bin;
   std::vector<int> candidates_per_bin;
   double seconds_streets = 0, seconds_scans = 0, seconds_pairs = 0;

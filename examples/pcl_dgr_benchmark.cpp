@@ -284,6 +284,7 @@ int main(int argc, char** argv)
       fo.threads = static_cast<int>(args.getInt("threads", std::max(1u, std::thread::hardware_concurrency())));
       fo.voxel_size = voxels.front(); // 0: each problem's own, and pcl_dgr_register is given none
       fo.seed = seed;
+      fo.preset = preset;
       fo.criteria = criteria;
       fs::create_directories(out_dir);
       pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
@@ -321,7 +322,7 @@ int main(int argc, char** argv)
     std::vector<std::string> settings;
     for (const auto& n : method_names) {
       try {
-        methods.push_back(makeMethod(n, args.get("model"), overrides));
+        methods.push_back(makeMethod(n, args.get("model"), overrides, preset));
       } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
       }

@@ -55,7 +55,7 @@ set_target_properties(pcl_dgr PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${
 target_compile_definitions(pcl_dgr PRIVATE PCL_DGR_VERSION="${PROJECT_VERSION}")
 target_include_directories(pcl_dgr SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(pcl_dgr PUBLIC
-  pcl_common pcl_kdtree pcl_search)
+  pcl_common pcl_kdtree pcl_search pcl_sample_consensus)
 
 # The trained default model is embedded in the library (and installed beside it), so that
 # DGRRegistration works the moment it is built.

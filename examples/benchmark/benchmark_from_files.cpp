@@ -114,9 +114,9 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
       if (method == "dgr_cli") {
         const std::string cmd =
             shellQuoted(options.register_tool) + " " + shellQuoted(source_path) + " " + shellQuoted(pr.target_path) +
-            " --json" + (options.voxel_size > 0.0 ? " --voxel " + std::to_string(options.voxel_size) : std::string()) +
-            " --seed " + std::to_string(options.seed) + " --threads " + std::to_string(options.threads) +
-            " 2>/dev/null";
+            " --json" + (options.preset == "outdoor" ? " --preset outdoor" : "") +
+            (options.voxel_size > 0.0 ? " --voxel " + std::to_string(options.voxel_size) : std::string()) + " --seed " +
+            std::to_string(options.seed) + " --threads " + std::to_string(options.threads) + " 2>/dev/null";
         std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
         if (!pipe)
           throw std::runtime_error("cannot run " + options.register_tool);
@@ -135,6 +135,11 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
         pcl_dgr::DGRParameters params = options.voxel_size > 0.0
                                             ? pcl_dgr::DGRParameters::forVoxelSize(options.voxel_size)
                                             : pcl_dgr::DGRParameters::automatic();
+        if (options.preset == "outdoor") {
+          params = pcl_dgr::DGRParameters::outdoor();
+          if (options.voxel_size > 0.0)
+            params.voxel_size = options.voxel_size;
+        }
         params.seed = options.seed;
         params.threads = options.threads;
         pcl::DGRRegistration<pcl::PointXYZ> dgr(params);

@@ -23,6 +23,9 @@ struct FromFilesOptions {
   std::string scratch_dir;   ///< where moved sources are written (not timed)
   int threads = 1;
   double voxel_size = 0.05;
+  /// "outdoor": pcl_dgr_register gets --preset outdoor and the library DGRParameters::outdoor()
+  /// (at voxel_size); otherwise the indoor settings (automatic() when voxel_size is 0).
+  std::string preset = "indoor";
   std::uint64_t seed = 0;
   SuccessCriteria criteria;
 };

@@ -24,8 +24,10 @@ enum class DgrVariant { Full, NoSafeguard, Uniform, WithIcp, NoIcp, Oracle, Prer
 
 class DgrMethod : public Method {
 public:
-  DgrMethod(std::string name, DgrVariant variant, std::string model_path, ParameterOverrides overrides)
-      : name_(std::move(name)), variant_(variant), model_path_(std::move(model_path)), overrides_(std::move(overrides))
+  DgrMethod(std::string name, DgrVariant variant, std::string model_path, ParameterOverrides overrides,
+            std::string preset)
+      : name_(std::move(name)), variant_(variant), model_path_(std::move(model_path)), overrides_(std::move(overrides)),
+        preset_(std::move(preset))
   {
     if (!model_path_.empty())
       network_ = pcl_dgr::core::InlierNetwork::load(model_path_);
@@ -121,7 +123,7 @@ private:
   }
   pcl_dgr::DGRParameters parameters(double voxel) const
   {
-    pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::forVoxelSize(voxel);
+    pcl_dgr::DGRParameters p = pcl_dgr::DGRParameters::preset(preset_);
     for (const auto& kv : overrides_)
       pcl_dgr_cli::setParameter(p, kv.first, kv.second);
     p.voxel_size = voxel;
@@ -150,6 +152,7 @@ private:
   std::string model_path_;
   pcl_dgr::core::InlierNetwork::Ptr network_;
   ParameterOverrides overrides_;
+  std::string preset_;
 };
 
 // PCL's tutorial settings ("Robust pose estimation of rigid objects", leaf 5 mm) scaled to the voxel.
@@ -270,24 +273,25 @@ std::vector<std::string> defaultMethodNames()
   return names;
 }
 
-std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path, const ParameterOverrides& o)
+std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path, const ParameterOverrides& o,
+                                   const std::string& preset)
 {
   if (name == "dgr")
-    return std::make_unique<DgrMethod>(name, DgrVariant::Full, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::Full, model_path, o, preset);
   if (name == "dgr_no_safeguard")
-    return std::make_unique<DgrMethod>(name, DgrVariant::NoSafeguard, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::NoSafeguard, model_path, o, preset);
   if (name == "dgr_uniform")
-    return std::make_unique<DgrMethod>(name, DgrVariant::Uniform, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::Uniform, model_path, o, preset);
   if (name == "dgr_icp")
-    return std::make_unique<DgrMethod>(name, DgrVariant::WithIcp, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::WithIcp, model_path, o, preset);
   if (name == "dgr_no_icp")
-    return std::make_unique<DgrMethod>(name, DgrVariant::NoIcp, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::NoIcp, model_path, o, preset);
   if (name == "dgr_oracle")
-    return std::make_unique<DgrMethod>(name, DgrVariant::Oracle, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::Oracle, model_path, o, preset);
   if (name == "dgr_sg_uniform")
-    return std::make_unique<DgrMethod>(name, DgrVariant::UniformSafeguard, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::UniformSafeguard, model_path, o, preset);
   if (name == "dgr_sg_prerejective")
-    return std::make_unique<DgrMethod>(name, DgrVariant::PrerejectiveSafeguard, model_path, o);
+    return std::make_unique<DgrMethod>(name, DgrVariant::PrerejectiveSafeguard, model_path, o, preset);
   if (name == "pcl_prerejective")
     return std::make_unique<PrerejectiveMethod>();
   if (name == "pcl_ransac")

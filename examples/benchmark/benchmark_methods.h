@@ -62,10 +62,11 @@ std::vector<std::string> methodNames();
 /// The methods the benchmark runs when --methods is not given.
 std::vector<std::string> defaultMethodNames();
 /// Creates a method by name. @throws std::invalid_argument for unknown or unavailable names.
-/// @brief name=value pairs for pcl_dgr_cli::setParameter() that every DGR variant starts from.
+/// @brief name=value pairs for pcl_dgr_cli::setParameter() that every DGR variant applies to its preset.
 using ParameterOverrides = std::vector<std::pair<std::string, std::string>>;
+/// `preset`: the DGRParameters::preset() every DGR variant starts from (its voxel is the run's).
 std::unique_ptr<Method> makeMethod(const std::string& name, const std::string& model_path,
-                                   const ParameterOverrides& overrides = {});
+                                   const ParameterOverrides& overrides = {}, const std::string& preset = "indoor");
 
 // Implemented in benchmark_open3d.cpp when Open3D is found, else stubs report it unavailable.
 bool open3dAvailable();

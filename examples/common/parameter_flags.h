@@ -69,6 +69,8 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
     else throw std::invalid_argument("front_end.match_search must be 'auto', 'brute_force', 'kdtree' or 'approximate_kdtree'");
   }
   else if (name == "front_end.match_approximate_eps") P.front_end.match_approximate_eps = num();
+  else if (name == "front_end.exclude_dominant_plane") P.front_end.exclude_dominant_plane = flag();
+  else if (name == "front_end.dominant_plane_distance_factor") P.front_end.dominant_plane_distance_factor = num();
   else if (name == "front_end.max_voxel_ratio") P.front_end.max_voxel_ratio = num();
   else if (name == "weighting.network_min_voxels_across") P.weighting.network_min_voxels_across = num();
   else if (name == "weighting.network_max_voxels_across") P.weighting.network_max_voxels_across = num();

@@ -1,6 +1,7 @@
 # Sources of the frontend room (voxels, FPFH, feature matching; PCL), relative to pcl_dgr/.
 set(PCL_DGR_FRONTEND_SOURCES
   src/frontend/cloud_scale.cpp
+  src/frontend/dominant_plane.cpp
   src/frontend/fpfh_features.cpp
   src/frontend/feature_matching.cpp
   src/frontend/nearest_descriptor.cpp

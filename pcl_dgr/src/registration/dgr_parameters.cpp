@@ -47,6 +47,7 @@ DGRParameters DGRParameters::outdoor()
 {
   DGRParameters p;
   p.voxel_size = 0.30;
+  p.front_end.exclude_dominant_plane = true;
   return p;
 }
 
@@ -80,6 +81,8 @@ frontend::FrontEndOptions DGRParameters::frontEndOptions() const
   o.mutual = front_end.mutual_filter;
   o.match_search = front_end.match_search;
   o.match_approximate_eps = static_cast<float>(front_end.match_approximate_eps);
+  o.exclude_dominant_plane = front_end.exclude_dominant_plane;
+  o.dominant_plane_distance_factor = front_end.dominant_plane_distance_factor;
   o.threads = threads > 0 ? static_cast<unsigned>(threads) : 0u;
   return o;
 }
@@ -152,6 +155,8 @@ std::string DGRParameters::validate() const
     return "front_end.coarse_min_points must be at least 3";
   if (!positive(front_end.normal_radius_factor) || !positive(front_end.feature_radius_factor))
     return "normal and feature radius factors must be positive";
+  if (front_end.exclude_dominant_plane && !positive(front_end.dominant_plane_distance_factor))
+    return "front_end.dominant_plane_distance_factor must be a positive number";
   if (!(std::isfinite(front_end.match_approximate_eps) && front_end.match_approximate_eps >= 0.0))
     return "front_end.match_approximate_eps must be a number >= 0";
   if (!positive(inlier_threshold_factor) || !positive(refinement.quantization_factor) || !positive(icp.distance_factor))

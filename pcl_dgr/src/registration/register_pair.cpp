@@ -5,6 +5,7 @@
 #include <pcl_dgr/core/radius_grid.h>
 #include <pcl_dgr/core/stage_timer.h>
 #include <pcl_dgr/frontend/cloud_scale.h>
+#include <pcl_dgr/frontend/dominant_plane.h>
 #include <pcl_dgr/frontend/fpfh_features.h>
 #include <pcl_dgr/frontend/voxel_downsample.h>
 #include <pcl_dgr/frontend/voxel_key.h>
@@ -310,6 +311,16 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
 
   // 3. Putative correspondences.
   fe::FeatureMatches matches;
+  if (P.front_end.exclude_dominant_plane) {
+    ScopedStageTimer t(result.timings, "dominant_plane");
+    try {
+      const double thickness = P.front_end.dominant_plane_distance_factor * voxel;
+      fe::excludeDominantPlane(src_voxels, thickness, src_valid);
+      fe::excludeDominantPlane(tgt_voxels, thickness, tgt_valid);
+    } catch (const std::exception& e) {
+      return fail(result, std::string("dominant plane fit failed: ") + e.what());
+    }
+  }
   {
     ScopedStageTimer t(result.timings, "matching");
     try {

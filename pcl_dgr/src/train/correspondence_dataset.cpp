@@ -1,6 +1,7 @@
 #include <pcl_dgr/train/correspondence_dataset.h>
 
 #include <pcl_dgr/frontend/cloud_scale.h>
+#include <pcl_dgr/frontend/dominant_plane.h>
 
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/io/point_cloud_io.h>
@@ -23,10 +24,25 @@ namespace {
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using Prepared = frontend::FrontEndCloud<pcl::PointXYZ>;
 
+std::vector<Eigen::Vector3f> positionsOf(const pcl::PointCloud<pcl::PointXYZ>& cloud)
+{
+  std::vector<Eigen::Vector3f> p;
+  p.reserve(cloud.size());
+  for (const auto& q : cloud)
+    p.push_back(q.getVector3fMap());
+  return p;
+}
+
 CorrespondenceSet matchPrepared(const Prepared& src, const Prepared& tgt, const frontend::FrontEndOptions& options)
 {
+  std::vector<char> src_valid = src.valid, tgt_valid = tgt.valid;
+  if (options.exclude_dominant_plane) { // as pcl::DGRRegistration matches (register_pair.cpp)
+    const double thickness = options.dominant_plane_distance_factor * options.voxel_size;
+    frontend::excludeDominantPlane(positionsOf(*src.voxels), thickness, src_valid);
+    frontend::excludeDominantPlane(positionsOf(*tgt.voxels), thickness, tgt_valid);
+  }
   const frontend::FeatureMatches m =
-      frontend::matchFeatures(src.descriptors, tgt.descriptors, &src.valid, &tgt.valid, options.matching());
+      frontend::matchFeatures(src.descriptors, tgt.descriptors, &src_valid, &tgt_valid, options.matching());
   CorrespondenceSet set;
   set.source.resize(3, static_cast<Eigen::Index>(m.size()));
   set.target.resize(3, static_cast<Eigen::Index>(m.size()));

@@ -29,6 +29,8 @@ struct FrontEndOptions {
   bool mutual = false;
   MatchSearch match_search = MatchSearch::Auto;
   float match_approximate_eps = 2.0f;
+  bool exclude_dominant_plane = false;
+  double dominant_plane_distance_factor = 1.0;
   unsigned int threads = 0;
 
   FpfhOptions fpfh() const
@@ -52,6 +54,8 @@ struct FrontEndOptions {
     // Only when changed, so that caches stamped before these settings existed stay valid.
     if (match_search != MatchSearch::Auto || match_approximate_eps != 2.0f)
       s << " match_search=" << static_cast<int>(match_search) << " match_eps=" << match_approximate_eps;
+    if (exclude_dominant_plane)
+      s << " exclude_dominant_plane=" << dominant_plane_distance_factor;
     return s.str();
   }
   MatchOptions matching() const

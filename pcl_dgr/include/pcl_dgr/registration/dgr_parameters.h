@@ -63,6 +63,12 @@ struct FrontEndParameters {
   frontend::MatchSearch match_search = frontend::MatchSearch::Auto;
   /// The approximate search's bound: squared distance within (1 + eps) of the nearest.
   double match_approximate_eps = 2.0;
+  /// Match no voxel of each cloud's dominant plane (frontend/dominant_plane.h): on LiDAR scans the
+  /// ground's descriptors describe the sensor's ring pattern, and their matches agree on the pose
+  /// that puts one sensor onto the other. The plane's voxels still count everywhere else. On in
+  /// the outdoor preset; off elsewhere (a room's floor and walls carry no ring pattern).
+  bool exclude_dominant_plane = false;
+  double dominant_plane_distance_factor = 1.0; ///< x voxel: the plane's thickness either side
 };
 
 /// @brief The learned weighting: where the network is used, and what its weights decide.

@@ -63,6 +63,8 @@ Training:
   --max-correspondences N random subset per pair and step (default 6000; 0: all)
   --bn-recalibration N    average BN statistics over N training pairs after each epoch (default 200; 0: off)
   --voxel METRES          voxel size (default 0.05)
+  --front-end NAME        the preset whose front end builds the correspondences: indoor (default) or
+                          outdoor (DGRParameters::outdoor(): the dominant plane kept out of matching)
   --seed S                seed of initialisation, order and augmentation (default 0)
   --threads N             OpenMP threads (default: all)
   --resume                continue from DIR/checkpoint.*
@@ -120,6 +122,7 @@ int main(int argc, char** argv)
                      "max-correspondences",
                      "bn-recalibration",
                      "voxel",
+                     "front-end",
                      "seed",
                      "threads"});
     const bool quiet = args.has("quiet");
@@ -171,7 +174,11 @@ int main(int argc, char** argv)
     if (opt.epochs < 1 || opt.batch_size < 1)
       throw UsageError("--epochs and --batch must be positive");
 
-    pcl_dgr::DGRParameters front = pcl_dgr::DGRParameters::forVoxelSize(opt.voxel_size);
+    const std::string front_end = args.get("front-end", "indoor");
+    if (front_end != "indoor" && front_end != "outdoor")
+      throw UsageError("--front-end must be 'indoor' or 'outdoor'");
+    pcl_dgr::DGRParameters front = pcl_dgr::DGRParameters::preset(front_end);
+    front.voxel_size = opt.voxel_size;
     const pcl_dgr::frontend::FrontEndOptions fe = front.frontEndOptions();
 
     // Training data.

@@ -107,6 +107,8 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   else if (name == "safeguard.guided.weight_score") P.safeguard.guided.weight_score = num();
   else if (name == "safeguard.guided.min_hypotheses") P.safeguard.guided.min_hypotheses = integer();
   else if (name == "safeguard.compatibility.enabled") P.safeguard.compatibility.enabled = flag();
+  else if (name == "safeguard.disjoint_consensus.alternatives") P.safeguard.disjoint_consensus.alternatives = integer();
+  else if (name == "safeguard.disjoint_consensus.icp_iterations") P.safeguard.disjoint_consensus.icp_iterations = integer();
   else if (name == "safeguard.compatibility.candidates") P.safeguard.compatibility.candidates = integer();
   else if (name == "safeguard.compatibility.seeds") P.safeguard.compatibility.seeds = integer();
   else if (name == "safeguard.compatibility.group_size") P.safeguard.compatibility.group_size = integer();

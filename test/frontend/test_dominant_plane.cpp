@@ -18,9 +18,9 @@ std::vector<Eigen::Vector3f> groundAndBox(std::vector<char>* is_ground, std::uin
 {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(-10.0f, 10.0f), noise(-0.02f, 0.02f), side(0.0f, 2.0f);
-  const Eigen::Matrix3f R =
-      (Eigen::AngleAxisf(0.7f, Eigen::Vector3f(1, 2, 3).normalized()) * Eigen::AngleAxisf(0.05f, Eigen::Vector3f::UnitX()))
-          .toRotationMatrix();
+  const Eigen::Matrix3f R = (Eigen::AngleAxisf(0.7f, Eigen::Vector3f(1, 2, 3).normalized()) *
+                             Eigen::AngleAxisf(0.05f, Eigen::Vector3f::UnitX()))
+                                .toRotationMatrix();
   const Eigen::Vector3f t(4.0f, -2.0f, 7.0f);
   std::vector<Eigen::Vector3f> points;
   for (int i = 0; i < 3000; ++i) {

@@ -86,6 +86,18 @@ ConfidenceModel ConfidenceModel::outOfDomainModel()
   return m;
 }
 
+ConfidenceModel ConfidenceModel::outdoorModel()
+{
+  // pcl_dgr_benchmark --preset outdoor --methods dgr --rotations 1 --no-unrotated --fit-confidence
+  // on synthetic streets never used elsewhere (seed 4242: 6 blocks, 200 HDL-64E pairs; seed 4243:
+  // 3 blocks, 60 HDL-32E pairs; 10-30 m apart, each source moved before its features): 260 poses,
+  // 185 right at 5 deg / 0.6 m, log-loss 0.11 (scripts/benchmark_outdoor.sh).
+  ConfidenceModel m;
+  m.coefficients = {86.9729, 3.6214, 10.2509, -4.18354, -0.105201, -1.14356, 27.7265, 0, 0, 0};
+  m.intercept = -37.682;
+  return m;
+}
+
 ConfidenceFeatures measureConfidenceFeatures(const Eigen::Matrix3Xd& source_voxels,
                                              const Eigen::Matrix3Xd& target_voxels,
                                              const std::vector<Eigen::Vector3f>& target_normals,

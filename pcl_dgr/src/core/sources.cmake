@@ -8,6 +8,7 @@ set(PCL_DGR_CORE_SOURCES
   src/core/compatibility_consensus.cpp
   src/core/dgr_solver.cpp
   src/core/candidate_pool_safeguard.cpp
+  src/core/disjoint_consensus_safeguard.cpp
   src/core/radius_grid.cpp
   src/core/point_to_point_icp.cpp
   src/core/inlier_network.cpp

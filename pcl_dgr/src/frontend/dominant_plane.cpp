@@ -52,8 +52,8 @@ PlaneFit fitDominantPlane(const std::vector<Eigen::Vector3f>& points, double dis
   return fit;
 }
 
-std::size_t excludeDominantPlane(const std::vector<Eigen::Vector3f>& points, double distance,
-                                 std::vector<char>& valid, double min_kept_fraction)
+std::size_t excludeDominantPlane(const std::vector<Eigen::Vector3f>& points, double distance, std::vector<char>& valid,
+                                 double min_kept_fraction)
 {
   if (valid.size() != points.size())
     throw std::invalid_argument("excludeDominantPlane: one validity flag per point is needed");

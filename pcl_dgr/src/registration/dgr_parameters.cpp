@@ -48,6 +48,17 @@ DGRParameters DGRParameters::outdoor()
   DGRParameters p;
   p.voxel_size = 0.30;
   p.front_end.exclude_dominant_plane = true;
+  // Streets repeat themselves (benchmarks/results/outdoor): the largest group of matches is often
+  // the street turned end for end or moved along itself, so three more groups are searched and
+  // ranked by the voxels they land; the first search draws at least 10 000 hypotheses, as each
+  // further one draws as many as the first.
+  p.safeguard.disjoint_consensus.alternatives = 3;
+  p.safeguard.disjoint_consensus.icp_iterations = 3;
+  p.safeguard.guided.min_hypotheses = 10000;
+  // Calibrated on streets (core::ConfidenceModel::outdoorModel()); 0.90: on held-out streets the
+  // converged poses were 95 % right, the others all within 0.65 m (benchmarks/results/outdoor).
+  p.confidence.model = core::ConfidenceModel::outdoorModel();
+  p.confidence.min_confidence = 0.90;
   return p;
 }
 
@@ -138,6 +149,11 @@ std::string DGRParameters::validate() const
     return "safeguard.correspondence_randomness must be at least 1";
   if (safeguard.restarts < 1)
     return "safeguard.restarts must be at least 1";
+  if (safeguard.disjoint_consensus.alternatives < 0 || safeguard.disjoint_consensus.icp_iterations < 0)
+    return "safeguard.disjoint_consensus.alternatives and icp_iterations must be >= 0";
+  if (safeguard.disjoint_consensus.alternatives > 0 && safeguard.correspondence_randomness > 1)
+    return "safeguard.disjoint_consensus and safeguard.correspondence_randomness > 1 are two ways of ranking poses by "
+           "landing: choose one";
   if (!(confidence.inlier_fraction >= 0.0 && confidence.inlier_fraction <= 1.0))
     return "confidence.inlier_fraction must lie in [0, 1]";
   if (confidence.min_support_inliers < 0 || confidence.min_support_voxels < 0)

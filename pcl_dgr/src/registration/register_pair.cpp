@@ -1,6 +1,7 @@
 #include <pcl_dgr/registration/register_pair.h>
 
 #include <pcl_dgr/core/candidate_pool_safeguard.h>
+#include <pcl_dgr/core/disjoint_consensus_safeguard.h>
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
 #include <pcl_dgr/core/stage_timer.h>
@@ -428,6 +429,22 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     safeguard = [&, pool_options](const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&) {
       return core::candidatePoolSafeguard(pool_src, pool_tgt, pool_weights.empty() ? nullptr : &pool_weights, src_all,
                                           tgt_all, pool_options);
+    };
+  } else if (P.safeguard.disjoint_consensus.alternatives > 0) {
+    core::DisjointConsensusOptions disjoint;
+    disjoint.ransac = solver_options.ransac;
+    disjoint.alternatives = P.safeguard.disjoint_consensus.alternatives;
+    disjoint.min_inliers = P.safeguard.min_inliers;
+    disjoint.landing_threshold = P.inlierThreshold(voxel);
+    disjoint.icp.max_correspondence_distance = P.icp.distance_factor * voxel;
+    disjoint.icp.max_iterations = P.icp.enabled ? P.safeguard.disjoint_consensus.icp_iterations : 0;
+    // The guide as the default safeguard gets it (weights below the policy's threshold do not guide).
+    if (!weights.empty() && solver_options.guided_safeguard)
+      for (const float w : weights)
+        pool_weights.push_back(w >= solver_options.policy.weight_threshold ? w : 0.0f);
+    safeguard = [&, disjoint](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) {
+      return core::disjointConsensusSafeguard(s, t, pool_weights.empty() ? nullptr : &pool_weights, src_all, tgt_all,
+                                              disjoint);
     };
   }
   const core::DgrSolution solution = core::solveDgr(src_pts, tgt_pts, weights, solver_options, safeguard);

@@ -65,6 +65,11 @@ struct ConfidenceModel {
   /// @brief The calibration for every other pose: without the network's weights (outside its
   /// gate, or with no weighting stage), or on coarser clouds.
   static ConfidenceModel outOfDomainModel();
+  /// @brief The calibration on LiDAR scans of streets at 30 cm voxels (DGRParameters::outdoor()):
+  /// there the same measurements mean something else (a scan's own ground and far rings make a
+  /// right pose's inlier ratio a third of a room's), and the indoor model left two thirds of the
+  /// right poses unconverged.
+  static ConfidenceModel outdoorModel();
   /// @brief C++ initialiser text of this model (what --fit-confidence prints).
   std::string toCode() const;
 };

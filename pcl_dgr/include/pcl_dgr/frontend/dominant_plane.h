@@ -34,8 +34,8 @@ PlaneFit fitDominantPlane(const std::vector<Eigen::Vector3f>& points, double dis
 /// @brief Clears `valid` for the points of the dominant plane, unless fewer than
 /// `min_kept_fraction` of the valid points (or fewer than 3) would remain, which leaves `valid`
 /// as it was: a cloud that is mostly one plane has nothing else to match. Returns the points cleared.
-std::size_t excludeDominantPlane(const std::vector<Eigen::Vector3f>& points, double distance,
-                                 std::vector<char>& valid, double min_kept_fraction = 0.1);
+std::size_t excludeDominantPlane(const std::vector<Eigen::Vector3f>& points, double distance, std::vector<char>& valid,
+                                 double min_kept_fraction = 0.1);
 
 } // namespace frontend
 } // namespace pcl_dgr

@@ -131,6 +131,15 @@ struct SafeguardParameters {
     /// x voxel (0: the inlier threshold); looser lets chance pairs drown the inliers
     double tolerance_factor = 1.0;
   } compatibility;
+  /// With `alternatives` > 0 (and correspondence_randomness 1): that many further RANSAC searches,
+  /// each on the correspondences no earlier pose explains, and the pose that lands the most source
+  /// voxels on the target wins (core::disjointConsensusSafeguard). For scenes that repeat
+  /// themselves, where the largest consistent group of matches is often a flipped or shifted copy
+  /// of the scene: on in the outdoor preset (streets), off elsewhere.
+  struct DisjointConsensus {
+    int alternatives = 0;
+    int icp_iterations = 3; ///< ICP on each pose before it is ranked (0: ranked as RANSAC left it)
+  } disjoint_consensus;
 };
 
 /// @brief The DGR path after the weighted Procrustes fit: consensus and robust refinement.
@@ -217,7 +226,9 @@ struct DGRParameters {
   /// @brief The indoor settings with the voxel size read off the clouds at align() (voxel_size 0)
   /// and a final ICP of up to 100 iterations: pcl::DGRRegistration's default.
   static DGRParameters automatic();
-  /// @brief Outdoor LiDAR scans (KITTI-like): 30 cm voxels.
+  /// @brief Outdoor LiDAR scans (KITTI-like): 30 cm voxels, the dominant plane (the ground) kept out
+  /// of matching, the disjoint-consensus safeguard for streets that repeat themselves, and the
+  /// confidence calibrated on streets (min_confidence 0.90).
   static DGRParameters outdoor();
   /// @brief The indoor settings at another voxel size (every distance follows it).
   static DGRParameters forVoxelSize(double voxel_size);

@@ -77,15 +77,15 @@ TEST_CASE("disjoint consensus ranks the groups of matches by the points they lan
   REQUIRE(ransac.ok);
   CHECK(near(ransac.transform, g.flipped));
 
-  const SafeguardOutcome one = disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target,
-                                                          options(0));
+  const SafeguardOutcome one =
+      disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, options(0));
   REQUIRE(one.ok);
   // No alternatives: the largest group alone (ICP's three iterations move it a little: few of its
   // points have a target near them).
   CHECK(near(one.transform, g.flipped, 0.1));
 
-  const SafeguardOutcome out = disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target,
-                                                          options(3));
+  const SafeguardOutcome out =
+      disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, options(3));
   REQUIRE(out.ok);
   CHECK(out.method == "disjoint_consensus_ransac");
   CHECK(near(out.transform, g.truth));
@@ -101,8 +101,7 @@ TEST_CASE("disjoint consensus is seeded, independent of the thread count, and fa
   const TwoGroups g = makeTwoGroups(8);
   const auto run = [&](int threads, std::uint64_t seed) {
     return pcl_dgr_test::withThreads(threads, [&] {
-      return disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target,
-                                        options(3, seed));
+      return disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, options(3, seed));
     });
   };
   const SafeguardOutcome a = run(1, 5), b = run(2, 5);

@@ -16,6 +16,13 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
   SafeguardOutcome best;
   best.method = "disjoint_consensus_ransac";
   const RadiusGrid grid(target_points, options.landing_threshold);
+  Eigen::Matrix3Xd ranking = source_points;
+  if (options.max_ranking_points > 0 && source_points.cols() > options.max_ranking_points) {
+    const Eigen::Index m = options.max_ranking_points;
+    ranking.resize(3, m);
+    for (Eigen::Index j = 0; j < m; ++j)
+      ranking.col(j) = source_points.col(j * source_points.cols() / m);
+  }
   const double thr2 = options.ransac.inlier_threshold * options.ransac.inlier_threshold;
   std::vector<int> remaining(static_cast<std::size_t>(source.cols()));
   std::iota(remaining.begin(), remaining.end(), 0);
@@ -35,7 +42,8 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
     if (weights)
       for (const int i : remaining)
         ws.push_back((*weights)[static_cast<std::size_t>(i)]);
-    ro.seed = search == 0 ? options.ransac.seed : CounterRng(options.ransac.seed, static_cast<std::uint64_t>(search)).next();
+    ro.seed =
+        search == 0 ? options.ransac.seed : CounterRng(options.ransac.seed, static_cast<std::uint64_t>(search)).next();
     const RansacResult r = correspondenceRansac(xs, ys, ro, weights ? &ws : nullptr);
     best.hypotheses += r.hypotheses_generated;
     if (!r.ok || r.num_inliers < options.min_inliers)
@@ -46,13 +54,14 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
       ro.max_hypotheses = std::max(1, std::min(ro.max_hypotheses, std::max(ro.min_hypotheses, r.hypotheses_generated)));
     RigidTransform pose = r.transform;
     if (options.icp.max_iterations > 0) {
-      const IcpResult icp = pointToPointIcp(source_points, target_points, pose, options.icp);
+      const IcpResult icp = pointToPointIcp(ranking, target_points, pose, options.icp);
       if (icp.ok)
         pose = icp.transform;
     }
     long long landed = 0;
-    for (Eigen::Index k = 0; k < source_points.cols(); ++k)
-      landed += grid.nearest(pose.apply(source_points.col(k))) >= 0;
+    RadiusGrid::Cursor cursor;
+    for (Eigen::Index k = 0; k < ranking.cols(); ++k)
+      landed += grid.nearest(pose.apply(ranking.col(k)), cursor) >= 0;
     if (landed > best_landed) {
       best_landed = landed;
       best.ok = true;

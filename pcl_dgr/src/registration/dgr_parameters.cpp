@@ -50,11 +50,11 @@ DGRParameters DGRParameters::outdoor()
   p.front_end.exclude_dominant_plane = true;
   // Streets repeat themselves (benchmarks/results/outdoor): the largest group of matches is often
   // the street turned end for end or moved along itself, so three more groups are searched and
-  // ranked by the voxels they land; the first search draws at least 10 000 hypotheses, as each
-  // further one draws as many as the first.
+  // ranked by the voxels they land; the first search draws at least 5 000 hypotheses, as each
+  // further one draws as many as the first (1 000: recall 70 % instead of 74 %).
   p.safeguard.disjoint_consensus.alternatives = 3;
   p.safeguard.disjoint_consensus.icp_iterations = 3;
-  p.safeguard.guided.min_hypotheses = 10000;
+  p.safeguard.guided.min_hypotheses = 5000;
   // Calibrated on streets (core::ConfidenceModel::outdoorModel()); 0.90: on held-out streets the
   // converged poses were 95 % right, the others all within 0.65 m (benchmarks/results/outdoor).
   p.confidence.model = core::ConfidenceModel::outdoorModel();

@@ -314,13 +314,20 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   fe::FeatureMatches matches;
   if (P.front_end.exclude_dominant_plane) {
     ScopedStageTimer t(result.timings, "dominant_plane");
-    try {
-      const double thickness = P.front_end.dominant_plane_distance_factor * voxel;
-      fe::excludeDominantPlane(src_voxels, thickness, src_valid);
-      fe::excludeDominantPlane(tgt_voxels, thickness, tgt_valid);
-    } catch (const std::exception& e) {
-      return fail(result, std::string("dominant plane fit failed: ") + e.what());
+    // The two fits are serial RANSACs of their own: one thread each.
+    const double thickness = P.front_end.dominant_plane_distance_factor * voxel;
+    std::string errors[2];
+#pragma omp parallel for schedule(static, 1) num_threads(2)
+    for (int side = 0; side < 2; ++side) {
+      try {
+        fe::excludeDominantPlane(side == 0 ? src_voxels : tgt_voxels, thickness, side == 0 ? src_valid : tgt_valid);
+      } catch (const std::exception& e) {
+        errors[side] = e.what();
+      }
     }
+    for (const std::string& e : errors)
+      if (!e.empty())
+        return fail(result, "dominant plane fit failed: " + e);
   }
   {
     ScopedStageTimer t(result.timings, "matching");

@@ -35,6 +35,10 @@ struct DisjointConsensusOptions {
   /// ICP on the clouds before a pose is ranked (max_iterations 0: ranked as RANSAC left it), so
   /// that a rough pose near the right one is not beaten by a tight one near a wrong one.
   IcpOptions icp;
+  /// The landing (and that ICP) is measured on at most this many source points, evenly strided:
+  /// a share needs a sample, not every point, and the cost of ranking stops growing with the
+  /// cloud (0: all points).
+  int max_ranking_points = 4000;
 };
 
 /// @brief The first search is the default safeguard (correspondenceRansac, guided by `weights`

@@ -89,6 +89,36 @@ Options:
 Exit status: 0 done, 1 runtime error, 2 usage error.
 )";
 
+// The --json summary: one object per method.
+std::string summaryJson(const std::vector<MethodSummary>& summaries)
+{
+  std::ostringstream arr;
+  arr << '[';
+  for (std::size_t i = 0; i < summaries.size(); ++i) {
+    const auto& s = summaries[i];
+    JsonObject o;
+    o.str("method", s.method).num("problems", s.problems).num("recall", s.recall).num("mean_te_m", s.mean_te_m);
+    o.num("mean_re_deg", s.mean_re_deg).num("median_seconds", s.median_seconds).num("mean_seconds", s.mean_seconds);
+    o.num("median_total_seconds", s.median_total_seconds);
+    JsonObject stages;
+    for (const auto& st : s.median_stage_seconds.stages)
+      stages.num(st.first, st.second);
+    o.raw("median_stage_seconds", stages.dump());
+    if (s.classifier.problems > 0) {
+      JsonObject c;
+      c.num("problems", s.classifier.problems).num("inlier_ratio", s.classifier.inlier_ratio);
+      c.num("threshold", s.classifier.threshold).num("precision", s.classifier.precision);
+      c.num("recall", s.classifier.recall)
+          .num("pooled_auc", s.classifier.pooled_auc)
+          .num("mean_auc", s.classifier.mean_auc);
+      o.raw("classifier", c.dump());
+    }
+    arr << (i ? ", " : "") << o.dump();
+  }
+  arr << ']';
+  return arr.str();
+}
+
 std::vector<std::string> split(const std::string& s, char sep)
 {
   std::vector<std::string> out;
@@ -307,7 +337,8 @@ int main(int argc, char** argv)
       std::vector<std::string> from_files_settings;
       for (const auto& m : method_names)
         from_files_settings.push_back(fromFilesMethodSettings(m));
-      writeMarkdown(md, summarise(rows, method_names, from_files_settings), criteria, header.str());
+      const std::vector<MethodSummary> summaries = summarise(rows, method_names, from_files_settings);
+      writeMarkdown(md, summaries, criteria, header.str());
       std::ofstream(fs::path(out_dir) / "results.md") << md.str();
       {
         std::ofstream csv(fs::path(out_dir) / "results.csv");
@@ -315,7 +346,10 @@ int main(int argc, char** argv)
       }
       if (!args.has("no-plots"))
         plotResults(out_dir, criteria);
-      std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
+      if (args.has("json"))
+        std::cout << summaryJson(summaries) << "\n";
+      else
+        std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
       return kOk;
     }
     std::vector<std::unique_ptr<Method>> methods;
@@ -501,32 +535,7 @@ int main(int argc, char** argv)
       plotResults(out_dir, criteria);
 
     if (args.has("json")) {
-      std::ostringstream arr;
-      arr << '[';
-      const auto summaries = summarise(rows, method_names, settings);
-      for (std::size_t i = 0; i < summaries.size(); ++i) {
-        const auto& s = summaries[i];
-        JsonObject o;
-        o.str("method", s.method).num("problems", s.problems).num("recall", s.recall).num("mean_te_m", s.mean_te_m);
-        o.num("mean_re_deg", s.mean_re_deg).num("median_seconds", s.median_seconds).num("mean_seconds", s.mean_seconds);
-        o.num("median_total_seconds", s.median_total_seconds);
-        JsonObject stages;
-        for (const auto& st : s.median_stage_seconds.stages)
-          stages.num(st.first, st.second);
-        o.raw("median_stage_seconds", stages.dump());
-        if (s.classifier.problems > 0) {
-          JsonObject c;
-          c.num("problems", s.classifier.problems).num("inlier_ratio", s.classifier.inlier_ratio);
-          c.num("threshold", s.classifier.threshold).num("precision", s.classifier.precision);
-          c.num("recall", s.classifier.recall)
-              .num("pooled_auc", s.classifier.pooled_auc)
-              .num("mean_auc", s.classifier.mean_auc);
-          o.raw("classifier", c.dump());
-        }
-        arr << (i ? ", " : "") << o.dump();
-      }
-      arr << ']';
-      std::cout << arr.str() << "\n";
+      std::cout << summaryJson(summarise(rows, method_names, settings)) << "\n";
     } else {
       std::cout << md.str() << "Wrote " << (fs::path(out_dir) / "results.md").string() << " and results.csv\n";
     }

@@ -24,4 +24,12 @@ grep -q '"recall"' "$out.json" || fail "no recall"
 [ -s "$out/results.md" ] || fail "no results.md"
 grep -q "ROC AUC" "$out/results.md" || fail "no classifier table in results.md"
 [ "$(wc -l < "$out/results.csv")" -eq 3 ] || fail "results.csv should have a header and 2 rows"
+
+# From files (the outdoor preset on the real Velodyne pair): --json is JSON there too.
+rm -rf "$out.files"
+"$tool" --pairs "$data/small_gicp_hdl32/pairs.txt" --preset outdoor --from-files --methods dgr --no-plots --threads 2 \
+  --json --out "$out.files" > "$out.files.json" || fail "from-files run failed"
+head -c 1 "$out.files.json" | grep -q '\[' || fail "--from-files --json should print a JSON array"
+grep -q '"method": *"dgr"' "$out.files.json" || fail "no dgr summary in the from-files JSON"
+grep -q '"recall": *1' "$out.files.json" || fail "the real HDL-32E pair should be right from files"
 echo "benchmark smoke test passed"

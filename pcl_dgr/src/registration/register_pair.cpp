@@ -314,10 +314,10 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   fe::FeatureMatches matches;
   if (P.front_end.exclude_dominant_plane) {
     ScopedStageTimer t(result.timings, "dominant_plane");
-    // The two fits are serial RANSACs of their own: one thread each.
+    // The two fits are serial RANSACs of their own: one thread each, within the caller's thread count.
     const double thickness = P.front_end.dominant_plane_distance_factor * voxel;
     std::string errors[2];
-#pragma omp parallel for schedule(static, 1) num_threads(2)
+#pragma omp parallel for schedule(static, 1)
     for (int side = 0; side < 2; ++side) {
       try {
         fe::excludeDominantPlane(side == 0 ? src_voxels : tgt_voxels, thickness, side == 0 ? src_valid : tgt_valid);

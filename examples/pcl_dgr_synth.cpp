@@ -7,6 +7,7 @@
 #include "common/cli.h"
 
 #include <pcl_dgr/core/random.h>
+#include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/synth/synth.h>
 
 #include <algorithm>
@@ -142,7 +143,23 @@ Street options (with --out, --seed, --scenes [blocks, default 4], --pairs [defau
   --max-distance M           farthest pair (default 30)
   --revisit-share F          share of pairs across the two laps (default 0.3)
   --moving-cars N            cars driving around each block (default 5)
-  --scan-spacing M           metres driven between candidate scans (default 2)
+  --scan-spacing M           metres driven between candidate scans (default 2; with --sequence
+                             between keyframes, default 5)
+
+Street sequences (--streets --sequence): per block ONE drive, both laps, as a keyframe sequence
+for multi-way registration and loop closure (the second lap revisits the first in the opposite
+direction), with the drifting odometry a mapping back end gets between consecutive keyframes:
+  DIR/scene_XXX/cloud_bin_K.ply     keyframe K in drive order (sensor frame at mid-sweep)
+  DIR/scene_XXX/fragments.txt, gt.log (every pair within --pair-distance), gt_overlap.log,
+  trajectory.log                    as in --sequence
+  DIR/scene_XXX/odometry.log        'k k+1 M' + 4x4 O_k with p_k = O_k p_{k+1}: the true motion
+                                    times a random error per step
+  DIR/scene_XXX/revisits.txt        'i j revisit' per gt.log pair (1: keyframes of different laps)
+Options (with --scenes [blocks, default 1], --lidar, --moving-cars, --scan-spacing, --seed,
+--threads, --no-noise, --json, --quiet):
+  --pair-distance M          gt.log pairs: keyframes at most this far apart (default 15)
+  --odometry-noise F         per-step translation error, per axis, as a share of the step (default 0.02)
+  --odometry-rotation-noise D  per-step heading error, degrees per metre driven (default 0.05)
 )";
 
 double parseDouble(const std::string& opt, const std::string& v)
@@ -201,6 +218,7 @@ struct Options {
   synth::SequenceParams sequence_params; ///< with --sequence; its base is `params`
   bool streets = false;
   synth::StreetScanParams street_params; ///< with --streets
+  synth::StreetDriveParams drive_params; ///< with --streets --sequence; its base is street_params
 };
 
 Options parse(const pcl_dgr_cli::Args& args)
@@ -214,15 +232,15 @@ Options parse(const pcl_dgr_cli::Args& args)
         return std::string("--") + n;
     return std::string();
   };
-  const std::string room_option =
-      given({"overlap-threshold", "frames-per-fragment", "fragments-per-scene", "voxel", "fusion", "max-points",
-             "sequence", "fragments-per-sequence", "loops", "pair-overlap"});
+  const std::string room_option = given({"overlap-threshold", "frames-per-fragment", "fragments-per-scene", "voxel",
+                                         "fusion", "max-points", "fragments-per-sequence", "loops", "pair-overlap"});
   const std::string object_option = given({"views", "min-size", "max-size", "frames-per-view", "clutter"});
   const std::string pair_option =
       given({"pairs", "unrelated", "min-overlap", "max-overlap", "bin-width", "fragments-per-scene"});
   const std::string sequence_option = given({"fragments-per-sequence", "loops", "pair-overlap"});
   const std::string street_option =
       given({"lidar", "min-distance", "max-distance", "revisit-share", "moving-cars", "scan-spacing"});
+  const std::string drive_option = given({"pair-distance", "odometry-noise", "odometry-rotation-noise"});
   auto integer = [&](const char* name, long long lo, long long hi, long long fallback) {
     return args.has(name) ? parseInt(std::string("--") + name, args.get(name), lo, hi) : fallback;
   };
@@ -281,8 +299,8 @@ Options parse(const pcl_dgr_cli::Args& args)
     throw UsageError("--out DIR is required");
   o.streets = args.has("streets");
   if (o.streets) {
-    if (o.objects || o.sequence)
-      throw UsageError("--streets does not combine with --objects or --sequence");
+    if (o.objects)
+      throw UsageError("--streets does not combine with --objects");
     const std::string other = !room_option.empty() ? room_option
                               : !object_option.empty()
                                   ? object_option
@@ -310,6 +328,26 @@ Options parse(const pcl_dgr_cli::Args& args)
     st.scan_spacing = number("scan-spacing", st.scan_spacing);
     st.threads = d.threads;
     st.noise = d.sensor.enable_noise;
+    if (o.sequence) {
+      const std::string pair_only = given({"pairs", "min-distance", "max-distance", "revisit-share", "bin-width"});
+      if (!pair_only.empty())
+        throw UsageError(pair_only + " does not apply to --streets --sequence");
+      if (!args.has("scenes"))
+        st.num_streets = 1;
+      if (!args.has("scan-spacing"))
+        st.scan_spacing = 5;
+      synth::StreetDriveParams& dr = o.drive_params;
+      dr.base = st;
+      dr.pair_max_distance = number("pair-distance", dr.pair_max_distance);
+      dr.odometry_translation_noise = number("odometry-noise", dr.odometry_translation_noise);
+      dr.odometry_rotation_noise_deg = number("odometry-rotation-noise", dr.odometry_rotation_noise_deg);
+      const std::string problem = synth::validate(dr);
+      if (!problem.empty())
+        throw UsageError(problem);
+      return o;
+    }
+    if (!drive_option.empty())
+      throw UsageError(drive_option + " needs --streets --sequence");
     const std::string problem = synth::validate(st);
     if (!problem.empty())
       throw UsageError(problem);
@@ -317,7 +355,11 @@ Options parse(const pcl_dgr_cli::Args& args)
   }
   if (!street_option.empty())
     throw UsageError(street_option + " needs --streets");
+  if (!drive_option.empty())
+    throw UsageError(drive_option + " needs --streets --sequence");
   if (o.objects) {
+    if (o.sequence)
+      throw UsageError("--sequence does not apply to --objects");
     if (!room_option.empty())
       throw UsageError(room_option + " does not apply to --objects");
     if (args.has("scenes"))
@@ -1037,6 +1079,123 @@ void runStreets(const Options& o, const std::string& command)
               << " pairs in " << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out << "\n";
 }
 
+/// The --streets --sequence mode: one drive per block, each written as soon as it is made.
+void runStreetSequences(const Options& o, const std::string& command)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  Progress progress(!o.quiet);
+  const synth::StreetDriveParams& dr = o.drive_params;
+  struct DriveSummary {
+    int block = 0, keyframes = 0, pairs = 0, revisits = 0;
+    double length = 0, loop_length = 0, seconds = 0;
+    CountStats points;
+  };
+  std::vector<DriveSummary> drives;
+  for (int b = 0; b < dr.base.num_streets; ++b) {
+    const auto t_block = std::chrono::steady_clock::now();
+    const std::string label = "block " + std::to_string(b + 1) + "/" + std::to_string(dr.base.num_streets) + " ";
+    const synth::StreetDrive drive =
+        synth::generateStreetDrive(dr, o.seed, b, [&](const std::string& stage, std::size_t done, std::size_t total) {
+          progress(label + stage, done, total);
+        });
+    char name[32];
+    std::snprintf(name, sizeof(name), "scene_%03d", b);
+    const fs::path dir = fs::path(o.out) / name;
+    fs::create_directories(dir);
+    const int n = static_cast<int>(drive.scans.size());
+    std::string list;
+    std::vector<pcl_dgr::io::GtLogEntry> trajectory, pairs, odometry;
+    std::ostringstream overlaps, revisits;
+    overlaps << std::setprecision(6);
+    for (const synth::Fragment& f : drive.scans) {
+      const std::string ply = "cloud_bin_" + std::to_string(f.index) + ".ply";
+      writePly(dir / ply, f.points);
+      list += ply + "\n";
+      trajectory.push_back({f.index, f.index, n, synth::relativeTransform(f, drive.scans.front())});
+    }
+    DriveSummary s;
+    for (std::size_t e = 0; e < drive.pairs.size(); ++e) {
+      const synth::FragmentPair& p = drive.pairs[e];
+      pairs.push_back({p.target, p.source, n, p.transform});
+      overlaps << p.target << "," << p.source << "," << p.overlap << "\n";
+      revisits << p.target << " " << p.source << " " << drive.revisit[e] << "\n";
+      s.revisits += drive.revisit[e];
+    }
+    for (int k = 0; k + 1 < n; ++k)
+      odometry.push_back({k, k + 1, n, drive.odometry[static_cast<std::size_t>(k)]});
+    writeText(dir / "fragments.txt", list);
+    writeText(dir / "gt_overlap.log", overlaps.str());
+    writeText(dir / "revisits.txt", revisits.str());
+    pcl_dgr::io::writeGtLog((dir / "trajectory.log").string(), trajectory);
+    pcl_dgr::io::writeGtLog((dir / "gt.log").string(), pairs);
+    pcl_dgr::io::writeGtLog((dir / "odometry.log").string(), odometry);
+    s.block = b;
+    s.keyframes = n;
+    s.pairs = static_cast<int>(drive.pairs.size());
+    s.length = drive.length;
+    s.loop_length = synth::loopLength(drive.street);
+    s.points = viewCounts(drive.scans);
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_block).count();
+    drives.push_back(s);
+  }
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::ofstream md(fs::path(o.out) / "PROVENANCE.md");
+  const synth::StreetScanParams& st = dr.base;
+  md << "# Synthetic street drives (pcl_dgr_synth --streets --sequence)\n\n"
+     << "**What this is.** The city blocks of `pcl_dgr_synth --streets` (same seed, same blocks), each driven around "
+        "twice, the second lap in the opposite direction in the other lane, scanned by a virtual "
+     << st.lidar.name << " every " << st.scan_spacing
+     << " m: a keyframe sequence whose second half revisits the first (loop closures), with exact poses and an "
+        "odometry that drifts (each step's true motion times an independent error: translation "
+     << dr.odometry_translation_noise << " x the step per axis, heading " << dr.odometry_rotation_noise_deg
+     << " deg per metre, roll and pitch a fifth of that). Nothing here is real sensor data. See "
+        "docs/synthetic_data.md, \"Streets\".\n\n"
+     << "* generator: pcl_dgr::synth " << synth::kGeneratorVersion << ", streets " << synth::kStreetScanVersion << "\n"
+     << "* command: `" << command << "`\n"
+     << "* seed: " << o.seed << " (the same seed and parameters reproduce every file bit for bit, whatever --threads)\n"
+     << "* time: " << std::fixed << std::setprecision(1) << seconds << " s\n\n"
+     << std::defaultfloat << std::setprecision(6)
+     << "| block | keyframes | driven (m) | loop (m) | gt.log pairs (within " << dr.pair_max_distance
+     << " m) | of them across laps | points per keyframe (median) |\n|---|---|---|---|---|---|---|\n";
+  for (const DriveSummary& s : drives)
+    md << "| scene_" << std::setw(3) << std::setfill('0') << s.block << std::setfill(' ') << " | " << s.keyframes
+       << " | " << std::fixed << std::setprecision(1) << s.length << " | " << s.loop_length << std::defaultfloat
+       << std::setprecision(6) << " | " << s.pairs << " | " << s.revisits << " | " << s.points.median << " |\n";
+  md << "\n## Conventions\n\n"
+     << "* `trajectory.log`: pose of keyframe k in the frame of keyframe 0 (`p_0 = P_k p_k`).\n"
+     << "* `gt.log`: `i j n` then `T_ij` with `p_i = T_ij p_j` (3DMatch). `odometry.log`: the same for (k, k + 1), "
+        "with the drift.\n"
+     << "* `gt_overlap.log`: `i,j,overlap`, the share of the points of j within " << st.overlap_threshold
+     << " m of fragment i after `T_ij`.\n";
+  if (!md)
+    throw std::runtime_error("cannot write PROVENANCE.md in '" + o.out + "'");
+  if (o.json) {
+    std::ostringstream j;
+    j << std::setprecision(6) << "{\"generator\":\"pcl_dgr::synth\",\"version\":\"" << synth::kGeneratorVersion
+      << "\",\"mode\":\"street_sequence\",\"street_version\":\"" << synth::kStreetScanVersion << "\",\"out\":\""
+      << jsonEscape(o.out) << "\",\"seed\":" << o.seed << ",\"lidar\":\"" << st.lidar.name << "\",\"drives\":[";
+    for (std::size_t k = 0; k < drives.size(); ++k) {
+      const DriveSummary& s = drives[k];
+      j << (k ? "," : "") << "{\"block\":" << s.block << ",\"keyframes\":" << s.keyframes
+        << ",\"length_m\":" << s.length << ",\"pairs\":" << s.pairs << ",\"revisits\":" << s.revisits
+        << ",\"points_median\":" << s.points.median << ",\"seconds\":" << s.seconds << "}";
+    }
+    j << "],\"seconds\":" << seconds << "}";
+    std::cout << j.str() << std::endl;
+  } else {
+    int keyframes = 0, revisits = 0;
+    for (const DriveSummary& s : drives) {
+      keyframes += s.keyframes;
+      revisits += s.revisits;
+    }
+    std::cerr << "pcl_dgr_synth: " << drives.size() << " drives, " << keyframes << " keyframes, " << revisits
+              << " gt.log pairs across laps, in " << std::fixed << std::setprecision(1) << seconds << " s -> " << o.out
+              << "\n";
+  }
+}
+
 /// The --sequence mode: one room after the other, each written as soon as it is made, so that
 /// only one room's fragments are in memory.
 void runSequences(const Options& o, const std::string& command)
@@ -1112,7 +1271,10 @@ int main(int argc, char** argv)
                                   "max-distance",
                                   "revisit-share",
                                   "moving-cars",
-                                  "scan-spacing"});
+                                  "scan-spacing",
+                                  "pair-distance",
+                                  "odometry-noise",
+                                  "odometry-rotation-noise"});
     if (args.has("help")) {
       std::cout << kUsage;
       return int{pcl_dgr_cli::kOk};
@@ -1122,6 +1284,10 @@ int main(int argc, char** argv)
     for (int i = 1; i < argc; ++i)
       command += std::string(" ") + argv[i];
     fs::create_directories(o.out);
+    if (o.streets && o.sequence) {
+      runStreetSequences(o, command);
+      return int{pcl_dgr_cli::kOk};
+    }
     if (o.sequence) {
       runSequences(o, command);
       return int{pcl_dgr_cli::kOk};

@@ -184,3 +184,58 @@ TEST_CASE("streets: same seed gives identical data, whatever the thread count", 
   const StreetScanDataset c = generateStreetScans(p, 6);
   CHECK(!samePoints(c.scans.front().points, a.scans.front().points));
 }
+
+TEST_CASE("street drives: keyframes in drive order, pairs in the gt.log convention, odometry that drifts",
+          "[synth][streets]")
+{
+  StreetDriveParams p;
+  p.base = tinyParams(true);
+  p.base.scan_spacing = 10;
+  p.odometry_translation_noise = 0;
+  p.odometry_rotation_noise_deg = 0;
+  const StreetDrive exact = generateStreetDrive(p, 5, 0);
+  const int n = static_cast<int>(exact.scans.size());
+  REQUIRE(n > 20);
+  REQUIRE(exact.odometry.size() == static_cast<std::size_t>(n - 1));
+  // The block is generateStreetScans' block 0 of the same seed.
+  CHECK(exact.street.length == makeStreet(p.base, 5, 0).length);
+  for (int k = 0; k + 1 < n; ++k) {
+    CHECK(exact.scans[static_cast<std::size_t>(k)].index == k);
+    const Eigen::Matrix4d truth =
+        relativeTransform(exact.scans[static_cast<std::size_t>(k + 1)], exact.scans[static_cast<std::size_t>(k)]);
+    CHECK((exact.odometry[static_cast<std::size_t>(k)] - truth).cwiseAbs().maxCoeff() < 1e-12);
+  }
+  int revisits = 0;
+  for (std::size_t e = 0; e < exact.pairs.size(); ++e) {
+    const FragmentPair& fp = exact.pairs[e];
+    REQUIRE(fp.target < fp.source); // i < j, p_i = T_ij p_j
+    const Fragment& i = exact.scans[static_cast<std::size_t>(fp.target)];
+    const Fragment& j = exact.scans[static_cast<std::size_t>(fp.source)];
+    CHECK((i.pose.topRightCorner<3, 1>() - j.pose.topRightCorner<3, 1>()).norm() <= p.pair_max_distance);
+    CHECK((i.pose * fp.transform - j.pose).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK(exact.revisit[e] == (i.start_kind != j.start_kind ? 1 : 0));
+    revisits += exact.revisit[e];
+  }
+  CHECK(revisits >= 10); // the second lap passes the first one's keyframes
+
+  p.odometry_translation_noise = 0.02;
+  p.odometry_rotation_noise_deg = 0.05;
+  p.base.threads = 1;
+  const StreetDrive a = generateStreetDrive(p, 5, 0);
+  p.base.threads = 2;
+  const StreetDrive b = generateStreetDrive(p, 5, 0);
+  REQUIRE(a.scans.size() == exact.scans.size());
+  for (std::size_t k = 0; k < a.scans.size(); ++k)
+    REQUIRE(samePoints(a.scans[k].points, b.scans[k].points));
+  Eigen::Matrix4d chained = Eigen::Matrix4d::Identity(), truth = Eigen::Matrix4d::Identity();
+  for (std::size_t k = 0; k < a.odometry.size(); ++k) {
+    REQUIRE(a.odometry[k] == b.odometry[k]);
+    chained = chained * a.odometry[k];
+    truth = truth * exact.odometry[k];
+  }
+  CHECK((chained.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>()).norm() > 0.5); // it drifts
+
+  p.pair_max_distance = 0;
+  CHECK(!validate(p).empty());
+  CHECK_THROWS_AS(generateStreetDrive(p, 5, 0), std::invalid_argument);
+}

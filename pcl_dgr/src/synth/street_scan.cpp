@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -478,6 +479,57 @@ Eigen::Matrix4d drivePose(const Street& s, const StreetScanParams& p, const Driv
   return P;
 }
 
+namespace {
+
+/// Renders scan `idx` of block `k`'s drive: the static street plus the moving cars where they are
+/// at mid-sweep, swept by the LiDAR along the drive (motion distortion included).
+Fragment renderDriveScan(const Street& street, const StreetScanParams& p, const LidarParams& lidar, const DriveScan& ds,
+                         std::uint64_t seed, int k, int idx)
+{
+  Scene scene = street.scene;
+  const Vec3 ego = ds.pose.topRightCorner<3, 1>();
+  const double t_mid = ds.time + p.lidar.period / 2;
+  const Mat3 tilt = groundTilt(street.slope_x, street.slope_y);
+  for (const MovingCar& m : street.moving) {
+    double h;
+    const Vec3 q = loopPoint(street, m.start + m.speed * t_mid, m.lane, &h);
+    if ((q - ego).head<2>().norm() < 8)
+      continue; // it would share the road with the ego car here
+    Primitive body;
+    body.shape = Shape::Box;
+    body.center = q + tilt * Vec3(0, 0, 0.3 + m.size.z() / 2);
+    body.rotation = tilt * rotZ(h + (m.speed < 0 ? kPi : 0));
+    body.half_size = Vec3(m.size.x() / 2, m.size.y() / 2, m.size.z() / 2);
+    body.object_id = -2;
+    scene.primitives.push_back(body);
+  }
+  scene.build();
+  const LidarScan scan = scanLidar(
+      scene, [&](double t) { return drivePose(street, p, ds, ds.time + t); }, p.lidar, lidar,
+      hashKey(seed, kStreetDomain, static_cast<std::uint64_t>(k), static_cast<std::uint64_t>(idx)));
+  Fragment f;
+  f.scene = k;
+  f.index = idx;
+  f.pose = ds.pose;
+  f.frame_poses = {ds.pose};
+  f.points = scan.points;
+  f.valid_fraction = scan.rays ? static_cast<double>(scan.points.size()) / scan.rays : 0.0;
+  f.start_kind = ds.lap == 0 ? "lap0" : "lap1";
+  return f;
+}
+
+/// One physical sensor per dataset: its calibration errors are drawn from the dataset's seed.
+LidarParams datasetLidar(const StreetScanParams& p, std::uint64_t seed)
+{
+  LidarParams lidar = p.lidar_params;
+  lidar.noise = lidar.noise && p.noise;
+  lidar.dropout = lidar.dropout && p.noise;
+  lidar.sensor_seed = hashKey(p.lidar_params.sensor_seed, seed, kStreetDomain);
+  return lidar;
+}
+
+} // namespace
+
 StreetScanDataset generateStreetScans(const StreetScanParams& p, std::uint64_t seed, const ProgressCallback& progress)
 {
   const std::string problem = validate(p);
@@ -559,46 +611,13 @@ StreetScanDataset generateStreetScans(const StreetScanParams& p, std::uint64_t s
       if (scan_of.emplace(std::make_pair(c.c.street, idx), static_cast<int>(jobs.size())).second)
         jobs.push_back({c.c.street, idx});
   d.scans.resize(jobs.size());
-  LidarParams lidar = p.lidar_params;
-  lidar.noise = lidar.noise && p.noise;
-  lidar.dropout = lidar.dropout && p.noise;
-  lidar.sensor_seed = hashKey(p.lidar_params.sensor_seed, seed, kStreetDomain); // one physical sensor per dataset
+  const LidarParams lidar = datasetLidar(p, seed);
   auto t1 = std::chrono::steady_clock::now();
   runTasks(
       jobs.size(),
       [&](std::size_t j) {
         const int k = jobs[j].first, idx = jobs[j].second;
-        const Street& street = d.streets[k];
-        const DriveScan& ds = drives[k][idx];
-        Scene scene = street.scene;
-        const Vec3 ego = ds.pose.topRightCorner<3, 1>();
-        const double t_mid = ds.time + p.lidar.period / 2;
-        const Mat3 tilt = groundTilt(street.slope_x, street.slope_y);
-        for (const MovingCar& m : street.moving) {
-          double h;
-          const Vec3 q = loopPoint(street, m.start + m.speed * t_mid, m.lane, &h);
-          if ((q - ego).head<2>().norm() < 8)
-            continue; // it would share the road with the ego car here
-          Primitive body;
-          body.shape = Shape::Box;
-          body.center = q + tilt * Vec3(0, 0, 0.3 + m.size.z() / 2);
-          body.rotation = tilt * rotZ(h + (m.speed < 0 ? kPi : 0));
-          body.half_size = Vec3(m.size.x() / 2, m.size.y() / 2, m.size.z() / 2);
-          body.object_id = -2;
-          scene.primitives.push_back(body);
-        }
-        scene.build();
-        const LidarScan scan = scanLidar(
-            scene, [&](double t) { return drivePose(street, p, ds, ds.time + t); }, p.lidar, lidar,
-            hashKey(seed, kStreetDomain, static_cast<std::uint64_t>(k), static_cast<std::uint64_t>(idx)));
-        Fragment& f = d.scans[j];
-        f.scene = k;
-        f.index = idx;
-        f.pose = ds.pose;
-        f.frame_poses = {ds.pose};
-        f.points = scan.points;
-        f.valid_fraction = scan.rays ? static_cast<double>(scan.points.size()) / scan.rays : 0.0;
-        f.start_kind = ds.lap == 0 ? "lap0" : "lap1";
+        d.scans[j] = renderDriveScan(d.streets[k], p, lidar, drives[k][idx], seed, k, idx);
       },
       progress, "scans");
   d.seconds_scans = secondsSince(t1);
@@ -626,6 +645,94 @@ StreetScanDataset generateStreetScans(const StreetScanParams& p, std::uint64_t s
     d.revisit[i] = c.revisit ? 1 : 0;
   });
   d.seconds_pairs = secondsSince(t0) - d.seconds_scans;
+  return d;
+}
+
+std::string validate(const StreetDriveParams& p)
+{
+  StreetScanParams base = p.base;
+  base.num_streets = 1;
+  std::string e = validate(base);
+  auto add = [&](const char* problem) { e += (e.empty() ? "" : "; ") + std::string(problem); };
+  if (!(p.pair_max_distance > 0))
+    add("pair_max_distance must be > 0");
+  if (!(p.odometry_translation_noise >= 0 && p.odometry_translation_noise < 1))
+    add("odometry_translation_noise must be in [0, 1)");
+  if (!(p.odometry_rotation_noise_deg >= 0 && p.odometry_rotation_noise_deg < 10))
+    add("odometry_rotation_noise_deg must be in [0, 10)");
+  return e;
+}
+
+StreetDrive generateStreetDrive(const StreetDriveParams& params, std::uint64_t seed, int block,
+                                const ProgressCallback& progress)
+{
+  const std::string problem = validate(params);
+  if (!problem.empty())
+    throw std::invalid_argument("StreetDriveParams: " + problem);
+  if (block < 0)
+    throw std::invalid_argument("generateStreetDrive: block must be >= 0");
+  const StreetScanParams& p = params.base;
+  ScopedOmpThreads scoped(p.threads);
+  StreetDrive d;
+  d.street = makeStreet(p, seed, block);
+  const std::vector<DriveScan> drive = planDrive(d.street, p, seed, block);
+  const LidarParams lidar = datasetLidar(p, seed);
+
+  auto t0 = std::chrono::steady_clock::now();
+  d.scans.resize(drive.size());
+  runTasks(
+      drive.size(),
+      [&](std::size_t k) {
+        d.scans[k] = renderDriveScan(d.street, p, lidar, drive[k], seed, block, static_cast<int>(k));
+      },
+      progress, "scans");
+  d.seconds_scans = secondsSince(t0);
+
+  // Odometry: each step's true motion times an error drawn for that step alone.
+  Rng rng(hashKey(seed, kStreetDomain, 0x0D0, static_cast<std::uint64_t>(block)));
+  constexpr double kDeg = kPi / 180;
+  for (std::size_t k = 0; k + 1 < d.scans.size(); ++k) {
+    const Eigen::Matrix4d truth = relativeTransform(d.scans[k + 1], d.scans[k]);
+    const double step = truth.topRightCorner<3, 1>().norm();
+    d.length += step;
+    const double sigma_t = params.odometry_translation_noise * step;
+    const double sigma_yaw = params.odometry_rotation_noise_deg * kDeg * step;
+    Eigen::Matrix4d error = Eigen::Matrix4d::Identity();
+    const double yaw = rng.normal(0, sigma_yaw), roll = rng.normal(0, sigma_yaw / 5),
+                 pitch = rng.normal(0, sigma_yaw / 5);
+    error.topLeftCorner<3, 3>() = (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
+                                   Eigen::AngleAxisd(roll, Vec3::UnitX()))
+                                      .toRotationMatrix();
+    for (int a = 0; a < 3; ++a)
+      error(a, 3) = rng.normal(0, sigma_t);
+    d.odometry.push_back(truth * error);
+  }
+
+  // Ground-truth pairs: every two keyframes within pair_max_distance.
+  t0 = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < drive.size(); ++i)
+    for (std::size_t j = i + 1; j < drive.size(); ++j)
+      if ((drive[i].pose.topRightCorner<3, 1>() - drive[j].pose.topRightCorner<3, 1>()).norm() <=
+          params.pair_max_distance) {
+        FragmentPair fp;
+        fp.target = static_cast<int>(i);
+        fp.source = static_cast<int>(j);
+        fp.transform = relativeTransform(d.scans[j], d.scans[i]);
+        d.pairs.push_back(fp);
+        d.revisit.push_back(drive[i].lap != drive[j].lap ? 1 : 0);
+      }
+  std::vector<std::unique_ptr<PointGrid>> grids(d.scans.size());
+  runTasks(d.scans.size(),
+           [&](std::size_t k) { grids[k] = std::make_unique<PointGrid>(d.scans[k].points, p.overlap_threshold); });
+  runTasks(
+      d.pairs.size(),
+      [&](std::size_t e) {
+        FragmentPair& fp = d.pairs[e];
+        fp.overlap = computeOverlap(d.scans[static_cast<std::size_t>(fp.source)].points,
+                                    *grids[static_cast<std::size_t>(fp.target)], fp.transform, p.overlap_threshold, 4);
+      },
+      progress, "pairs");
+  d.seconds_pairs = secondsSince(t0);
   return d;
 }
 

@@ -126,6 +126,48 @@ struct StreetScanDataset {
 StreetScanDataset generateStreetScans(const StreetScanParams& params, std::uint64_t seed,
                                       const ProgressCallback& progress = {});
 
+/// @brief A drive as a scan sequence, for multi-way registration and loop closure: the
+/// keyframes of both laps around one block, in drive order, with exact poses and a drifting
+/// odometry between consecutive keyframes (what a LiDAR or wheel odometry hands a mapping back end).
+struct StreetDriveParams {
+  /// Block, sensor, speeds and moving cars; scan_spacing is the distance between keyframes. The
+  /// pair-selection fields (num_streets, num_pairs, min/max_distance, bin_width, revisit_share)
+  /// are not used.
+  StreetScanParams base;
+  double pair_max_distance = 15; ///< StreetDrive::pairs holds every pair of keyframes this close (m)
+  /// Odometry error of one step, drawn independently per step (a random walk, so the drift grows
+  /// with the distance driven): translation, per axis, as a share of the step's length ...
+  double odometry_translation_noise = 0.02;
+  /// ... and heading in degrees per metre driven (roll and pitch a fifth of it).
+  double odometry_rotation_noise_deg = 0.05;
+};
+
+/// @brief Checks parameters; returns an empty string when they are valid, else the problems.
+std::string validate(const StreetDriveParams& params);
+
+/// @brief The keyframes of one block's drive (see StreetDriveParams).
+struct StreetDrive {
+  Street street;
+  /// In drive order: scans[k].index == k, pose = sensor -> world at mid-sweep, points in the
+  /// sensor frame; start_kind is "lap0" or "lap1".
+  std::vector<Fragment> scans;
+  /// Every pair i < j within pair_max_distance: target = i, source = j, transform = T_ij with
+  /// p_i = T_ij p_j (the gt.log convention), overlap at base.overlap_threshold.
+  std::vector<FragmentPair> pairs;
+  std::vector<int> revisit; ///< per pair: 1 when its keyframes come from different laps (loop closures)
+  /// odometry[k] maps keyframe k + 1 into keyframe k (p_k = odometry[k] p_{k+1}): the true motion
+  /// with the step's error on top.
+  std::vector<Eigen::Matrix4d> odometry;
+  double length = 0; ///< metres driven from the first keyframe to the last
+  double seconds_scans = 0, seconds_pairs = 0;
+};
+
+/// @brief Drives around block `block` of the seed (the block generateStreetScans makes for that
+/// index) and renders every keyframe. Deterministic per (params, seed, block), whatever the
+/// thread count. Progress stages: "scans", "pairs".
+StreetDrive generateStreetDrive(const StreetDriveParams& params, std::uint64_t seed, int block,
+                                const ProgressCallback& progress = {});
+
 } // namespace synth
 } // namespace pcl_dgr
 

@@ -33,6 +33,14 @@ Options:
   --all-pairs-up-to N     register every pair up to N fragments (default 40) ...
   --window N              ... else neighbours within N in input order (default 3) ...
   --loop-candidates N     ... plus N loop candidates per fragment by descriptor similarity (default 6)
+  --odometry FILE         relative poses the caller trusts, gt.log format ('i j n' + 4x4 T with
+                          p_i = T p_j; indices in input order), e.g. a LiDAR odometry between
+                          consecutive scans: certain edges in the graph, those pairs not registered
+  --refine-odometry       the --odometry pairs are registered too and enter the graph beside the
+                          odometry, which keeps a tenth of its weight (a drifting odometry)
+  --odometry-candidates N ... plus N candidates per fragment nearest by the odometry's positions,
+                          within 30 m (default 0; a LiDAR drive: --preset outdoor --window 1
+                          --loop-candidates 0 --odometry-candidates 3)
   --seed N                seed of the random choices (default 0)
   --threads N             OpenMP threads (default: all)
   --trajectory FILE       write the poses as a trajectory log (`k k n` + 4x4 per fragment)
@@ -55,9 +63,10 @@ Exit status: 0 every fragment placed, 3 some fragments could not be placed (thei
 int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_multiway", argc, argv, [&]() -> int {
-    const Args args(argc, argv, {"help", "json", "quiet", "version"},
+    const Args args(argc, argv, {"help", "json", "quiet", "version", "refine-odometry"},
                     {"list", "preset", "voxel", "optimizer", "all-pairs-up-to", "window", "loop-candidates", "seed",
-                     "threads", "trajectory", "save-fused", "gt-log", "gt-trajectory"});
+                     "threads", "trajectory", "save-fused", "gt-log", "gt-trajectory", "odometry",
+                     "odometry-candidates"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -87,8 +96,11 @@ int main(int argc, char** argv)
     params.pairs.all_pairs_up_to = static_cast<int>(args.getInt("all-pairs-up-to", params.pairs.all_pairs_up_to));
     params.pairs.sequence_window = static_cast<int>(args.getInt("window", params.pairs.sequence_window));
     params.pairs.loop_candidates = static_cast<int>(args.getInt("loop-candidates", params.pairs.loop_candidates));
-    if (params.pairs.all_pairs_up_to < 0 || params.pairs.sequence_window < 1 || params.pairs.loop_candidates < 0)
-      throw UsageError("--all-pairs-up-to and --loop-candidates must be >= 0, --window >= 1");
+    params.pairs.odometry_candidates =
+        static_cast<int>(args.getInt("odometry-candidates", params.pairs.odometry_candidates));
+    if (params.pairs.all_pairs_up_to < 0 || params.pairs.sequence_window < 1 || params.pairs.loop_candidates < 0 ||
+        params.pairs.odometry_candidates < 0)
+      throw UsageError("--all-pairs-up-to, --loop-candidates and --odometry-candidates must be >= 0, --window >= 1");
     params.pairwise.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
     params.pairwise.threads = static_cast<int>(args.getInt("threads", 0));
     if (params.pairwise.threads < 0)
@@ -97,7 +109,20 @@ int main(int argc, char** argv)
       throw UsageError(problem);
 
     // Ground truth is read before the work, so that a bad file fails fast.
-    std::vector<pcl_dgr::io::GtLogEntry> gt_log, gt_trajectory;
+    std::vector<pcl_dgr::io::GtLogEntry> gt_log, gt_trajectory, odometry;
+    if (args.has("odometry")) {
+      odometry = pcl_dgr::io::readGtLog(args.get("odometry"));
+      for (const auto& e : odometry)
+        if (e.i < 0 || e.j < 0 || e.i >= static_cast<int>(files.size()) || e.j >= static_cast<int>(files.size()) ||
+            e.i == e.j)
+          throw UsageError("--odometry: entry (" + std::to_string(e.i) + ", " + std::to_string(e.j) +
+                           ") does not join two of the " + std::to_string(files.size()) + " fragments");
+    }
+    if (params.pairs.odometry_candidates > 0 && odometry.empty())
+      throw UsageError("--odometry-candidates needs --odometry");
+    params.odometry_refinement.enabled = args.has("refine-odometry");
+    if (params.odometry_refinement.enabled && odometry.empty())
+      throw UsageError("--refine-odometry needs --odometry");
     if (args.has("gt-log"))
       gt_log = pcl_dgr::io::readGtLog(args.get("gt-log"));
     if (args.has("gt-trajectory")) {
@@ -120,6 +145,8 @@ int main(int argc, char** argv)
         reading.update(k + 1);
       }
     }
+    for (const auto& e : odometry)
+      multiway.addOdometryEdge(e.i, e.j, e.transform);
     const double seconds_reading = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::unique_ptr<ProgressBar> pairs_bar;
     multiway.setProgressCallback([&](std::size_t done, std::size_t total) {

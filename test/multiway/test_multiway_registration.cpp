@@ -2,6 +2,8 @@
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/multiway/dgr_multiway_registration.h>
 #include <pcl_dgr/evaluation/trajectory_error.h>
+#include <pcl_dgr/evaluation/pose_error.h>
+#include <pcl_dgr/synth/street_scan.h>
 
 #include "test_support.h"
 
@@ -159,6 +161,105 @@ TEST_CASE("multi-way registration: the candidate pairs follow the policy", "[mul
   CHECK(multiway.candidatePairs().size() == 9 + 8);
   multiway.addOdometryEdge(0, 1, Eigen::Matrix4d::Identity());
   CHECK(multiway.candidatePairs().size() == 16); // a pair with odometry is not registered
+}
+
+TEST_CASE("multi-way registration: odometry candidates are the nearest fragments under the odometry", "[multiway]")
+{
+  // Twelve fragments on a circle of radius 10 m, 30 deg apart: the odometry chain comes back to
+  // fragment 0 after twelve steps, so fragment 11 is next to fragment 0 although far in order.
+  Multiway multiway;
+  for (int k = 0; k < 12; ++k)
+    multiway.addPointCloud(randomScatter(10, static_cast<unsigned>(k)));
+  const double step = 3.14159265358979 / 6;
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity(); // maps k + 1 into k: turn by step, move along the chord
+  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(step, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(10 * std::sin(step), 10 * (1 - std::cos(step)), 0);
+  for (int k = 0; k + 1 < 12; ++k)
+    multiway.addOdometryEdge(k, k + 1, T);
+  auto p = multiway.getParameters();
+  p.pairs.all_pairs_up_to = 0;
+  p.pairs.sequence_window = 1;
+  p.pairs.loop_candidates = 0;
+  multiway.setParameters(p);
+  CHECK(multiway.candidatePairs().empty()); // the window's pairs are all odometry
+  p.pairs.odometry_candidates = 1;
+  p.pairs.odometry_radius = 6.0; // neighbours on the circle are 5.2 m apart, the next ones 10 m
+  multiway.setParameters(p);
+  const auto pairs = multiway.candidatePairs();
+  REQUIRE(pairs.size() == 1);
+  CHECK(pairs[0] == std::make_pair(0, 11));
+  p.pairs.odometry_radius = 11.0;
+  multiway.setParameters(p);
+  for (const auto& [i, j] : multiway.candidatePairs())
+    CHECK(j - i > 1);
+  CHECK(multiway.candidatePairs().size() >= 6);
+}
+
+TEST_CASE("multi-way registration: a LiDAR drive's loop closures take out the odometry's drift",
+          "[multiway][synthetic]")
+{
+  // One small block driven around twice (the second lap reversed, in the other lane) by an
+  // HDL-32E, a keyframe every 12 m, with a drifting odometry between keyframes.
+  pcl_dgr::synth::StreetDriveParams drive_params;
+  drive_params.base.min_block = 40;
+  drive_params.base.max_block = 60;
+  drive_params.base.scan_spacing = 12;
+  drive_params.base.lidar = pcl_dgr::synth::LidarModel::hdl32();
+  drive_params.odometry_translation_noise = 0.03;
+  drive_params.odometry_rotation_noise_deg = 0.1;
+  const pcl_dgr::synth::StreetDrive drive = pcl_dgr::synth::generateStreetDrive(drive_params, 31, 0);
+  const int n = static_cast<int>(drive.scans.size());
+  REQUIRE(n >= 20);
+
+  Multiway multiway;
+  std::vector<Eigen::Matrix4d> truth, odometry(1, Eigen::Matrix4d::Identity());
+  for (int k = 0; k < n; ++k) {
+    auto cloud = pcl::make_shared<Cloud>();
+    for (const Eigen::Vector3f& q : drive.scans[static_cast<std::size_t>(k)].points)
+      cloud->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+    multiway.addPointCloud(cloud);
+    truth.push_back(pcl_dgr::synth::relativeTransform(drive.scans[static_cast<std::size_t>(k)], drive.scans[0]));
+    if (k + 1 < n) {
+      multiway.addOdometryEdge(k, k + 1, drive.odometry[static_cast<std::size_t>(k)]);
+      odometry.push_back(odometry.back() * drive.odometry[static_cast<std::size_t>(k)]);
+    }
+  }
+  auto p = multiway.getParameters();
+  p.pairwise = pcl_dgr::DGRParameters::outdoor();
+  p.pairwise.seed = 3;
+  p.pairs.all_pairs_up_to = 0;
+  p.pairs.sequence_window = 1;
+  p.pairs.loop_candidates = 0;
+  p.pairs.odometry_candidates = 3;
+  p.odometry_refinement.enabled = true;
+  multiway.setParameters(p);
+  REQUIRE(multiway.compute());
+  int registered_steps = 0, kept_steps = 0; // the odometry's pairs, registered beside it
+  for (const auto& e : multiway.getEdges())
+    if (e.registered && std::abs(e.i - e.j) == 1) {
+      ++registered_steps;
+      kept_steps += e.kept ? 1 : 0;
+    }
+  CHECK(registered_steps == n - 1);
+  CHECK(kept_steps >= (n - 1) / 4); // 12 m apart on an HDL-32E: not every step converges
+
+  const std::vector<char> all(static_cast<std::size_t>(n), 1);
+  const double drifted = pcl_dgr::evaluation::absoluteTrajectoryError(odometry, truth, all).rmse;
+  const double closed = pcl_dgr::evaluation::absoluteTrajectoryError(multiway.getPoses(), truth, all).rmse;
+  INFO("ATE: odometry " << drifted << " m, with loop closures " << closed << " m");
+  CHECK(drifted > 1.0);
+  CHECK(closed < drifted / 3);
+  int loops_kept = 0;
+  for (const auto& e : multiway.getEdges()) {
+    if (!e.registered || !e.kept)
+      continue;
+    const Eigen::Matrix4d T = truth[static_cast<std::size_t>(e.i)].inverse() * truth[static_cast<std::size_t>(e.j)];
+    CHECK(pcl_dgr::evaluation::SuccessRule::kitti().accepts(pcl_dgr::evaluation::poseError(e.transformation, T)));
+    const bool across_laps =
+        drive.scans[static_cast<std::size_t>(e.i)].start_kind != drive.scans[static_cast<std::size_t>(e.j)].start_kind;
+    loops_kept += across_laps ? 1 : 0;
+  }
+  CHECK(loops_kept >= 5);
 }
 
 TEST_CASE("multi-way registration: the thread count does not change the poses", "[multiway][real]")

@@ -32,6 +32,19 @@ grep -q '"edges": \[' "$out/run.json" || fail "no edges in the JSON"
 [ "$(wc -l < "$out/trajectory.log")" -eq 25 ] || fail "trajectory.log should hold 5 entries of 5 lines"
 [ -s "$out/fused.ply" ] || fail "no fused cloud"
 
+# Odometry from the caller: a bad index is a usage error, candidates need it, a good edge is used.
+printf '0 7 5\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n' > "$out/bad_odometry.log"
+"$tool" "$full/cloud_bin_0.ply" "$full/cloud_bin_1.ply" --odometry "$out/bad_odometry.log" > /dev/null 2>&1
+[ $? -eq 2 ] || fail "an odometry entry outside the fragments should exit 2"
+"$tool" "$full/cloud_bin_0.ply" "$full/cloud_bin_1.ply" --odometry-candidates 2 > /dev/null 2>&1
+[ $? -eq 2 ] || fail "--odometry-candidates without --odometry should exit 2"
+head -5 "$d/benchmarks/3DMatch/7-scenes-redkitchen/gt.log" > "$out/odometry.log" # the true (0, 1) pose
+"$tool" "$full/cloud_bin_0.ply" "$full/cloud_bin_1.ply" "$full/cloud_bin_4.ply" --odometry "$out/odometry.log" \
+  --gt-log "$d/benchmarks/3DMatch/7-scenes-redkitchen/gt.log" --json --threads 2 > "$out/odometry.json" ||
+  fail "the run with odometry failed"
+grep -q '"odometry": true' "$out/odometry.json" || fail "the odometry edge is not in the JSON"
+grep -q '"gt_pairs_success": 3' "$out/odometry.json" || fail "not all 3 gt.log pairs right with odometry"
+
 # A cloud of random points matches nothing: reported, not placed at the identity.
 awk 'BEGIN { srand(7); print "ply\nformat ascii 1.0\nelement vertex 20000\nproperty float x\nproperty float y\nproperty float z\nend_header";
              for (i = 0; i < 20000; ++i) printf "%f %f %f\n", 3 * rand(), 3 * rand(), 3 * rand() }' > "$out/scatter.ply"

@@ -14,4 +14,6 @@ static pcl::PointCloud<pcl::PointXYZ>::Ptr target(new pcl::PointCloud<pcl::Point
 static pcl::CorrespondencesPtr putative(new pcl::Correspondences);
 static Eigen::Matrix4f T = Eigen::Matrix4f::Identity();
 static std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> fragments;
-static Eigen::Matrix3Xf src(3, 0), tgt(3, 0); // points outside a pcl::PointCloud
+static std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> scans; // a LiDAR sequence, in order
+static std::vector<Eigen::Matrix4d> odometry;                  // odometry[k]: p_k = odometry[k] p_{k+1}
+static Eigen::Matrix3Xf src(3, 0), tgt(3, 0);                  // points outside a pcl::PointCloud

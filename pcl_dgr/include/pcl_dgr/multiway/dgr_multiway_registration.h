@@ -31,8 +31,15 @@ struct MultiwayPairPolicy {
   /// ... otherwise the fragments within this distance in input order (a sequence) ...
   int sequence_window = 3;
   /// ... plus, per fragment, this many others whose mean FPFH (a global descriptor that does not
-  /// depend on the frame) is closest: the loop-closure candidates.
+  /// depend on the frame) is closest: the loop-closure candidates ...
   int loop_candidates = 6;
+  /// ... plus, where the caller's odometry (addOdometryEdge) or initial poses place the
+  /// fragments, this many others nearest to each by that estimate and within odometry_radius,
+  /// outside the sequence window: how LiDAR mapping finds revisits while the drift is small.
+  /// On synthetic drives (benchmarks/results/loop_closure) 3 of these registered 77 % of the
+  /// revisits, 6 mean-FPFH candidates 31 % with 2.5 times the registrations.
+  int odometry_candidates = 0;
+  double odometry_radius = 30.0; ///< metres between the estimated positions
 };
 
 /// @brief Settings of DGRMultiwayRegistration.
@@ -53,6 +60,18 @@ struct DGRMultiwayParameters {
   /// certain edges (never pruned), as odometry in Open3D's reconstruction system. Off by default:
   /// then every registration may be pruned.
   bool certain_sequence_neighbours = false;
+  /// The caller's odometry, refined by registration: each odometry pair is registered as well and
+  /// enters the graph as an ordinary (uncertain) edge beside the certain odometry edge, whose
+  /// information is scaled by information_scale, so that where the registrations are right they
+  /// set the pose and where one is wrong the line process prunes it while the odometry keeps the
+  /// chain. A drifting odometry at full weight pulls the graph away from its loop closures. Off by
+  /// default: the odometry is taken as given. (Replacing the odometry by a registration within
+  /// 1 m / 5 deg of it was tried: a registration 0.4-0.5 m off then became certain, and the ATE of
+  /// one drive doubled.)
+  struct OdometryRefinement {
+    bool enabled = false;
+    double information_scale = 0.1; ///< 0.01 measured worse on two drives of three, 1 no better
+  } odometry_refinement;
 };
 
 /// @brief One pair: what its registration found and what the optimiser did with it.
@@ -150,6 +169,9 @@ private:
     Eigen::Matrix4d transform;
   };
   bool fail(const std::string& message);
+  /// Where the initial poses, else the odometry chained from fragment 0, put each fragment
+  /// (NaN where neither reaches).
+  std::vector<Eigen::Vector3d> estimatedPositions() const;
   bool optimizeGraph(const pcl_dgr::multiway::PoseGraphOptions& options);
 
   std::vector<PointCloudConstPtr> clouds_;

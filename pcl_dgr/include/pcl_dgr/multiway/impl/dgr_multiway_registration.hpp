@@ -8,6 +8,8 @@
 
 #include <pcl/common/point_tests.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -126,9 +128,63 @@ std::vector<std::pair<int, int>> DGRMultiwayRegistration<PointT>::candidatePairs
       }
     }
   }
-  for (const Odometry& o : odometry_)
-    pairs.erase({std::min(o.i, o.j), std::max(o.i, o.j)});
+  if (n > policy.all_pairs_up_to && policy.odometry_candidates > 0) {
+    const std::vector<Eigen::Vector3d> where = estimatedPositions();
+    for (int i = 0; i < n; ++i) {
+      if (!where[static_cast<std::size_t>(i)].allFinite())
+        continue;
+      std::vector<std::pair<double, int>> nearest;
+      for (int j = 0; j < n; ++j) {
+        const double d = (where[static_cast<std::size_t>(i)] - where[static_cast<std::size_t>(j)]).norm();
+        if (std::abs(i - j) > policy.sequence_window && d <= policy.odometry_radius) // NaN fails the test
+          nearest.push_back({d, j});
+      }
+      const std::size_t k = std::min<std::size_t>(nearest.size(), static_cast<std::size_t>(policy.odometry_candidates));
+      std::partial_sort(nearest.begin(), nearest.begin() + static_cast<long>(k), nearest.end());
+      for (std::size_t m = 0; m < k; ++m)
+        pairs.insert({std::min(i, nearest[m].second), std::max(i, nearest[m].second)});
+    }
+  }
+  if (!parameters_.odometry_refinement.enabled)
+    for (const Odometry& o : odometry_)
+      pairs.erase({std::min(o.i, o.j), std::max(o.i, o.j)});
   return {pairs.begin(), pairs.end()};
+}
+
+template <typename PointT>
+std::vector<Eigen::Vector3d> DGRMultiwayRegistration<PointT>::estimatedPositions() const
+{
+  const std::size_t n = clouds_.size();
+  if (initial_poses_.size() == n) {
+    std::vector<Eigen::Vector3d> where;
+    for (const Eigen::Matrix4d& T : initial_poses_)
+      where.push_back(T.topRightCorner<3, 1>());
+    return where;
+  }
+  // The odometry edges chained outwards from fragment 0 (p_0 = P_j p_j with P_j = P_i T_ij).
+  std::vector<Eigen::Matrix4d> pose(n, Eigen::Matrix4d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  if (n == 0)
+    return {};
+  pose[0] = Eigen::Matrix4d::Identity();
+  for (bool grown = true; grown;) {
+    grown = false;
+    for (const Odometry& o : odometry_) {
+      const auto i = static_cast<std::size_t>(o.i), j = static_cast<std::size_t>(o.j);
+      if (i >= n || j >= n)
+        continue;
+      if (pose[i].allFinite() && !pose[j].allFinite()) {
+        pose[j] = pose[i] * o.transform;
+        grown = true;
+      } else if (pose[j].allFinite() && !pose[i].allFinite()) {
+        pose[i] = pose[j] * o.transform.inverse();
+        grown = true;
+      }
+    }
+  }
+  std::vector<Eigen::Vector3d> where;
+  for (const Eigen::Matrix4d& T : pose)
+    where.push_back(T.topRightCorner<3, 1>());
+  return where;
 }
 
 template <typename PointT>
@@ -162,9 +218,10 @@ bool DGRMultiwayRegistration<PointT>::compute()
     return fail("invalid pairwise parameters: " + problem);
   if (!(parameters_.information_distance_factor > 0) || parameters_.min_edge_correspondences < 1 ||
       parameters_.pairs.all_pairs_up_to < 0 || parameters_.pairs.sequence_window < 1 ||
-      parameters_.pairs.loop_candidates < 0)
-    return fail("invalid multi-way parameters: the information distance, the minimum edge correspondences and the "
-                "sequence window must be positive, the other counts non-negative");
+      parameters_.pairs.loop_candidates < 0 || parameters_.pairs.odometry_candidates < 0 ||
+      !(parameters_.pairs.odometry_radius > 0))
+    return fail("invalid multi-way parameters: the information distance, the minimum edge correspondences, the "
+                "sequence window and the odometry radius must be positive, the other counts non-negative");
   if (parameters_.graph.max_correspondence_distance !=
       pcl_dgr::multiway::PoseGraphOptions{}.max_correspondence_distance)
     return fail("invalid multi-way parameters: graph.max_correspondence_distance follows the voxel; set "
@@ -316,6 +373,9 @@ bool DGRMultiwayRegistration<PointT>::compute()
     g.j = edge.j;
     g.transform = edge.transformation;
     g.information = mw::informationFromPoints(points);
+    if (edge.odometry)
+      g.information *=
+          parameters_.odometry_refinement.enabled ? parameters_.odometry_refinement.information_scale : 1.0;
     g.uncertain = !edge.odometry;
     graph_edge_of[e] = static_cast<int>(graph.edges.size());
     graph.edges.push_back(g);

@@ -27,13 +27,15 @@ const char* kUsage = R"(Usage: pcl_dgr_multiway_benchmark (--scene DIR)... [--re
 
 Runs multi-way registration on scenes with ground truth and reports, per scene and method, the
 absolute trajectory error (ATE, RMSE of the fragment positions after a rigid alignment), the
-relative pose error of every ground-truth pair (success: RE < 15 deg and TE < 0.3 m), the edges
+relative pose error of every ground-truth pair (success: RE < 15 deg and TE < 0.3 m, or the KITTI
+rule), the registered edges against the truth (right, wrong, wrong ones kept by the optimiser),
 and the time (reading included).
 
 Scenes:
   --scene DIR         DIR/fragments.txt (fragment files in order), DIR/trajectory.log (true poses,
-                      p_0 = T_k p_k) and optionally DIR/gt.log (pairs, T maps j into i), as
-                      written by pcl_dgr_synth --sequence; repeatable
+                      p_0 = T_k p_k), optionally DIR/gt.log (pairs, T maps j into i) and
+                      DIR/odometry.log (k, k+1 entries), as written by pcl_dgr_synth --sequence
+                      and --streets --sequence; repeatable
   --redkitchen        the five real redkitchen fragments of the data folder, with the 3DMatch and
                       3DLoMatch gt.log pairs (the truth trajectory is their (0, k) entries)
   --7scenes           five real Kinect frames of 7-Scenes redkitchen (2-25 cm apart) with their
@@ -43,9 +45,19 @@ Scenes:
 Options:
   --methods LIST      comma-separated: dgr_multiway, dgr_multiway_gnc (graduated non-convexity),
                       dgr_multiway_sequence (neighbours in input order as certain edges),
-                      dgr_least_squares (no robust kernel), o3d_multiway (default: all but
-                      dgr_multiway_sequence; the dgr_* methods share one set of registrations)
-  --voxel METRES      voxel size (default 0.05)
+                      dgr_least_squares (no robust kernel), o3d_multiway, odometry (the
+                      odometry.log chained, no loop closure; needs --odometry) (default: all but
+                      dgr_multiway_sequence and odometry; the dgr_* methods share one set of
+                      registrations)
+  --preset NAME       pairwise parameters: indoor (default) or outdoor (LiDAR streets, 0.3 m)
+  --voxel METRES      voxel size (default: the preset's, 0.05 indoors)
+  --odometry          each scene's odometry.log enters the graph as certain edges
+                      (addOdometryEdge), as a LiDAR or wheel odometry does in a mapping back end;
+                      those pairs are not registered
+  --refine-odometry   with --odometry: the odometry pairs are registered too and enter the graph
+                      beside the odometry, which keeps a tenth of its weight
+  --success RULE      3dmatch (RE < 15 deg, TE < 0.3 m; default) or kitti (5 deg, 0.6 m): the rule
+                      of the gt pairs and of the registered edges
   --all-pairs-up-to N, --window N, --loop-candidates N
                       pcl_dgr's pair policy (defaults 40, 3, 6: all pairs up to 40 fragments);
                       the Open3D peer always registers every pair, as its recipe does
@@ -66,6 +78,7 @@ struct Scene {
   std::vector<std::string> files;
   std::vector<Eigen::Matrix4d> truth;
   std::vector<pcl_dgr::io::GtLogEntry> gt_pairs;
+  std::vector<pcl_dgr::io::GtLogEntry> odometry; ///< (k, k+1) entries of odometry.log, when given
 };
 
 Scene readScene(const std::string& dir)
@@ -82,6 +95,8 @@ Scene readScene(const std::string& dir)
                              std::to_string(s.files.size()) + " fragments");
   if (fs::exists(fs::path(dir) / "gt.log"))
     s.gt_pairs = pcl_dgr::io::readGtLog((fs::path(dir) / "gt.log").string());
+  if (fs::exists(fs::path(dir) / "odometry.log"))
+    s.odometry = pcl_dgr::io::readGtLog((fs::path(dir) / "odometry.log").string());
   return s;
 }
 
@@ -154,6 +169,8 @@ struct Row {
   int gt_pairs = 0, gt_success = 0;
   double median_re = NAN, median_te = NAN;
   int pairs_registered = 0, edges = 0, pruned = 0;
+  /// Registered pairs whose pose is right / wrong by the rule, and the wrong ones the optimiser kept.
+  int registered_right = 0, registered_wrong = 0, kept_wrong = 0;
   double seconds = 0;
 };
 
@@ -165,7 +182,8 @@ double median(std::vector<double> v)
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-void score(Row& row, const Scene& scene, const std::vector<Eigen::Matrix4d>& poses, const std::vector<char>& placed)
+void score(Row& row, const Scene& scene, const std::vector<Eigen::Matrix4d>& poses, const std::vector<char>& placed,
+           const pcl_dgr::evaluation::SuccessRule& rule)
 {
   row.fragments = static_cast<int>(scene.files.size());
   row.placed = static_cast<int>(std::count(placed.begin(), placed.end(), 1));
@@ -177,12 +195,66 @@ void score(Row& row, const Scene& scene, const std::vector<Eigen::Matrix4d>& pos
   std::vector<double> re, te;
   for (const PairError& p : relativeErrors(scene.files, poses, placed, scene.gt_pairs)) {
     ++row.gt_pairs;
-    row.gt_success += p.success() ? 1 : 0;
+    row.gt_success += p.success(rule) ? 1 : 0;
     re.push_back(p.placed ? p.rotation_error_deg : 180.0);
     te.push_back(p.placed ? p.translation_error_m : 1e3);
   }
   row.median_re = median(re);
   row.median_te = median(te);
+}
+
+/// Each registered edge against the true relative pose of its pair.
+void scoreEdges(Row& row, const Scene& scene, const std::vector<pcl::registration::MultiwayEdge>& edges,
+                const pcl_dgr::evaluation::SuccessRule& rule)
+{
+  for (const auto& e : edges) {
+    if (!e.registered)
+      continue;
+    const Eigen::Matrix4d truth =
+        scene.truth[static_cast<std::size_t>(e.i)].inverse() * scene.truth[static_cast<std::size_t>(e.j)];
+    const auto [re, te] = pcl_dgr::evaluation::poseError(e.transformation, truth);
+    const bool right = e.transformation.allFinite() && rule.accepts({re, te});
+    (right ? row.registered_right : row.registered_wrong) += 1;
+    row.kept_wrong += !right && e.kept ? 1 : 0;
+  }
+}
+
+/// Per edge: what the registration and the optimiser did, its error against the truth, and
+/// whether the pair is a ground-truth pair (gt.log), to tell loop candidates that overlap.
+void writeEdges(const std::string& path, const Scene& scene, const std::vector<pcl::registration::MultiwayEdge>& edges)
+{
+  std::ofstream csv(path);
+  csv << "i,j,odometry,registered,converged,confidence,in_graph,kept,line_process,re_deg,te_m,gt_pair,seconds\n"
+      << std::setprecision(6);
+  for (const auto& e : edges) {
+    const Eigen::Matrix4d truth =
+        scene.truth[static_cast<std::size_t>(e.i)].inverse() * scene.truth[static_cast<std::size_t>(e.j)];
+    const auto [re, te] = pcl_dgr::evaluation::poseError(e.transformation, truth);
+    const bool gt_pair = std::any_of(scene.gt_pairs.begin(), scene.gt_pairs.end(), [&](const auto& g) {
+      return (g.i == e.i && g.j == e.j) || (g.i == e.j && g.j == e.i);
+    });
+    csv << e.i << "," << e.j << "," << e.odometry << "," << e.registered << "," << e.converged << "," << e.confidence
+        << "," << e.in_graph << "," << e.kept << "," << e.line_process << "," << re << "," << te << "," << gt_pair
+        << "," << e.seconds << "\n";
+  }
+  if (!csv)
+    throw std::runtime_error("cannot write '" + path + "'");
+}
+
+/// The odometry alone: p_0 = P_k p_k with P_{k+1} = P_k O_k.
+std::vector<Eigen::Matrix4d> chainOdometry(const Scene& scene)
+{
+  std::vector<Eigen::Matrix4d> poses(scene.files.size(), Eigen::Matrix4d::Identity());
+  for (std::size_t k = 0; k + 1 < poses.size(); ++k) {
+    const auto step = std::find_if(scene.odometry.begin(), scene.odometry.end(), [&](const auto& e) {
+      return e.i == static_cast<int>(k) && e.j == static_cast<int>(k + 1);
+    });
+    if (step == scene.odometry.end())
+      throw std::runtime_error(scene.name + ": odometry.log has no entry (" + std::to_string(k) + ", " +
+                               std::to_string(k + 1) + ")");
+    poses[k + 1] = poses[k] * step->transform;
+  }
+  return poses;
 }
 
 std::vector<std::string> split(const std::string& s)
@@ -201,9 +273,9 @@ std::vector<std::string> split(const std::string& s)
 int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_multiway_benchmark", argc, argv, [&]() -> int {
-    const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet"},
+    const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet", "odometry", "refine-odometry"},
                     {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out", "all-pairs-up-to",
-                     "window", "loop-candidates"});
+                     "window", "loop-candidates", "preset", "success", "odometry-candidates"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -217,12 +289,31 @@ int main(int argc, char** argv)
                                         (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
     const std::vector<std::string> methods = split(args.get("methods", default_methods));
     for (const std::string& m : methods) {
-      if (!std::count(kDgrMethods.begin(), kDgrMethods.end(), m) && m != "o3d_multiway")
+      if (!std::count(kDgrMethods.begin(), kDgrMethods.end(), m) && m != "o3d_multiway" && m != "odometry")
         throw UsageError("unknown method '" + m + "'");
+      if (m == "odometry" && !args.has("odometry"))
+        throw UsageError("the odometry method needs --odometry");
       if (m == "o3d_multiway" && !pcl_dgr_bench::open3dMultiwayAvailable())
         throw UsageError("o3d_multiway needs a build with Open3D (apt-get install libopen3d-dev)");
     }
-    const double voxel = args.getDouble("voxel", 0.05);
+    pcl_dgr::DGRParameters pairwise;
+    try {
+      pairwise = pcl_dgr::DGRParameters::preset(args.get("preset", "indoor"));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--preset: ") + e.what());
+    }
+    if (pairwise.voxel_size <= 0)
+      throw UsageError("--preset: multi-way needs a preset with a fixed voxel (indoor or outdoor)");
+    const double voxel = args.getDouble("voxel", pairwise.voxel_size);
+    pairwise.voxel_size = voxel;
+    const std::string success = args.get("success", "3dmatch");
+    if (success != "3dmatch" && success != "kitti")
+      throw UsageError("--success: expected 3dmatch or kitti, got '" + success + "'");
+    const pcl_dgr::evaluation::SuccessRule rule = success == "kitti" ? pcl_dgr::evaluation::SuccessRule::kitti()
+                                                                     : pcl_dgr::evaluation::SuccessRule::threeDMatch();
+    const bool use_odometry = args.has("odometry");
+    if (args.has("refine-odometry") && !use_odometry)
+      throw UsageError("--refine-odometry needs --odometry");
     const int o3d_iterations = static_cast<int>(args.getInt("o3d-iterations", 100000));
     const std::uint64_t seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
     const int threads = static_cast<int>(args.getInt("threads", 0));
@@ -242,8 +333,26 @@ int main(int argc, char** argv)
     if (!out_dir.empty())
       fs::create_directories(out_dir);
 
+    if (use_odometry)
+      for (const Scene& scene : scenes)
+        if (scene.odometry.empty())
+          throw UsageError("--odometry: scene '" + scene.name + "' has no odometry.log");
+
     std::vector<Row> rows;
     for (const Scene& scene : scenes) {
+      if (std::count(methods.begin(), methods.end(), "odometry")) {
+        const auto start = std::chrono::steady_clock::now();
+        Row row;
+        row.scene = scene.name;
+        row.method = "odometry";
+        const std::vector<Eigen::Matrix4d> poses = chainOdometry(scene);
+        const std::vector<char> placed(poses.size(), 1);
+        score(row, scene, poses, placed, rule);
+        row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        rows.push_back(row);
+        if (!out_dir.empty())
+          writeTrajectory((fs::path(out_dir) / (scene.name + "_odometry.log")).string(), poses, placed);
+      }
       bool want_dgr = false;
       for (const std::string& m : kDgrMethods)
         want_dgr = want_dgr || std::count(methods.begin(), methods.end(), m);
@@ -251,15 +360,21 @@ int main(int argc, char** argv)
         const auto start = std::chrono::steady_clock::now();
         pcl::registration::DGRMultiwayRegistration<pcl::PointXYZ> multiway;
         pcl::registration::DGRMultiwayParameters params;
-        params.pairwise = pcl_dgr::DGRParameters::forVoxelSize(voxel);
+        params.pairwise = pairwise;
         params.pairwise.seed = seed;
         params.pairwise.threads = threads;
         params.pairs.all_pairs_up_to = static_cast<int>(args.getInt("all-pairs-up-to", params.pairs.all_pairs_up_to));
         params.pairs.sequence_window = static_cast<int>(args.getInt("window", params.pairs.sequence_window));
         params.pairs.loop_candidates = static_cast<int>(args.getInt("loop-candidates", params.pairs.loop_candidates));
+        params.odometry_refinement.enabled = args.has("refine-odometry");
+        params.pairs.odometry_candidates =
+            static_cast<int>(args.getInt("odometry-candidates", params.pairs.odometry_candidates));
         multiway.setParameters(params);
         for (const std::string& f : scene.files)
           multiway.addPointCloud(pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(f));
+        if (use_odometry)
+          for (const auto& e : scene.odometry)
+            multiway.addOdometryEdge(e.i, e.j, e.transform);
         std::unique_ptr<ProgressBar> bar;
         multiway.setProgressCallback([&](std::size_t done, std::size_t total) {
           if (!bar)
@@ -291,7 +406,10 @@ int main(int argc, char** argv)
             seconds = seconds_robust - robust_optimisation + multiway.getResult().graph.seconds;
           }
           const auto& r = multiway.getResult();
-          score(row, scene, multiway.getPoses(), r.placed);
+          score(row, scene, multiway.getPoses(), r.placed, rule);
+          scoreEdges(row, scene, multiway.getEdges(), rule);
+          if (!out_dir.empty() && method == "dgr_multiway")
+            writeEdges((fs::path(out_dir) / (scene.name + "_edges.csv")).string(), scene, multiway.getEdges());
           row.pairs_registered = r.pairs_registered;
           row.edges = r.edges_in_graph;
           row.pruned = r.edges_pruned;
@@ -311,7 +429,7 @@ int main(int argc, char** argv)
         Row row;
         row.scene = scene.name;
         row.method = "o3d_multiway";
-        score(row, scene, o.poses, o.placed);
+        score(row, scene, o.poses, o.placed, rule);
         row.pairs_registered = static_cast<int>(scene.files.size() * (scene.files.size() - 1) / 2);
         row.edges = o.edges;
         row.pruned = o.pruned;
@@ -323,26 +441,29 @@ int main(int argc, char** argv)
     }
 
     std::ostringstream table;
-    table << "| scene | method | placed | ATE RMSE (m) | ATE max (m) | gt pairs within 15 deg / 0.3 m | median RE "
-             "(deg) | "
-             "median TE (m) | pairs registered | edges in graph | pruned | time (s) |\n"
-             "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::ostringstream rule_text;
+    rule_text << rule.max_rotation_deg << " deg / " << rule.max_translation << " m";
+    table << "| scene | method | placed | ATE RMSE (m) | ATE max (m) | gt pairs within " << rule_text.str()
+          << " | median RE (deg) | median TE (m) | pairs registered | registered right / wrong | wrong kept | edges in "
+             "graph | pruned | time (s) |\n"
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     table << std::fixed;
     for (const Row& r : rows)
       table << "| " << r.scene << " | " << r.method << " | " << r.placed << "/" << r.fragments << " | "
             << std::setprecision(3) << r.ate_rmse << " | " << r.ate_max << " | " << r.gt_success << "/" << r.gt_pairs
             << " | " << std::setprecision(2) << r.median_re << " | " << std::setprecision(3) << r.median_te << " | "
-            << r.pairs_registered << " | " << r.edges << " | " << r.pruned << " | " << std::setprecision(1) << r.seconds
-            << " |\n";
+            << r.pairs_registered << " | " << r.registered_right << " / " << r.registered_wrong << " | " << r.kept_wrong
+            << " | " << r.edges << " | " << r.pruned << " | " << std::setprecision(1) << r.seconds << " |\n";
     if (!out_dir.empty()) {
       std::ofstream csv(fs::path(out_dir) / "results.csv");
       csv << "scene,method,fragments,placed,ate_rmse_m,ate_max_m,gt_pairs,gt_success,median_re_deg,median_te_m,"
-             "pairs_registered,edges_in_graph,edges_pruned,seconds\n"
+             "pairs_registered,registered_right,registered_wrong,kept_wrong,edges_in_graph,edges_pruned,seconds\n"
           << std::setprecision(6);
       for (const Row& r : rows)
         csv << r.scene << "," << r.method << "," << r.fragments << "," << r.placed << "," << r.ate_rmse << ","
             << r.ate_max << "," << r.gt_pairs << "," << r.gt_success << "," << r.median_re << "," << r.median_te << ","
-            << r.pairs_registered << "," << r.edges << "," << r.pruned << "," << r.seconds << "\n";
+            << r.pairs_registered << "," << r.registered_right << "," << r.registered_wrong << "," << r.kept_wrong
+            << "," << r.edges << "," << r.pruned << "," << r.seconds << "\n";
       std::ofstream md(fs::path(out_dir) / "summary.md");
       std::string command = "pcl_dgr_multiway_benchmark";
       for (int i = 1; i < argc; ++i)
@@ -360,6 +481,8 @@ int main(int argc, char** argv)
         o.num("ate_rmse_m", r.ate_rmse).num("ate_max_m", r.ate_max).num("gt_pairs", r.gt_pairs);
         o.num("gt_success", r.gt_success).num("median_re_deg", r.median_re).num("median_te_m", r.median_te);
         o.num("pairs_registered", r.pairs_registered).num("edges_in_graph", r.edges).num("edges_pruned", r.pruned);
+        o.num("registered_right", r.registered_right).num("registered_wrong", r.registered_wrong);
+        o.num("kept_wrong", r.kept_wrong);
         o.num("seconds", r.seconds);
         list << (k ? ", " : "") << o.dump();
       }

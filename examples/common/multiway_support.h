@@ -97,9 +97,9 @@ struct PairError {
   int gt_i = 0, gt_j = 0;
   bool placed = false;
   double rotation_error_deg = 0, translation_error_m = 0;
-  bool success() const
+  bool success(const pcl_dgr::evaluation::SuccessRule& rule = pcl_dgr::evaluation::SuccessRule::threeDMatch()) const
   {
-    return placed && pcl_dgr::evaluation::SuccessRule::threeDMatch().accepts({rotation_error_deg, translation_error_m});
+    return placed && rule.accepts({rotation_error_deg, translation_error_m});
   }
 };
 

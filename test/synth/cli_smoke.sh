@@ -98,4 +98,19 @@ awk 'NF != 2 || $1 < 10 || $1 > 30 || ($2 != 0 && $2 != 1) { exit 1 }' "$st/dist
 while read -r src tgt rest; do
   [ -f "$st/$src" ] && [ -f "$st/$tgt" ] || fail "missing file for street pair $src $tgt"
 done < "$st/pairs.txt"
+# Street drives: usage errors, then one block's keyframes with gt.log, trajectory and odometry.
+"$tool" --streets --sequence --out "$out" --pairs 4 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--pairs with --streets --sequence should exit 2"
+"$tool" --streets --out "$out" --odometry-noise 0.1 > /dev/null 2>&1; [ $? -eq 2 ] || fail "--odometry-noise without --sequence should exit 2"
+"$tool" --objects --sequence --out "$out" > /dev/null 2>&1; [ $? -eq 2 ] || fail "--objects --sequence should exit 2"
+dr="$out/drive"
+rm -rf "$dr"
+"$tool" --streets --sequence --out "$dr" --seed 5 --scan-spacing 20 --lidar hdl32 --threads 2 --json > "$out.dr.json" \
+  || fail "tiny street drive failed"
+grep -q '"mode":"street_sequence"' "$out.dr.json" || fail "no street drive JSON summary"
+k=$(wc -l < "$dr/scene_000/fragments.txt")
+[ "$k" -ge 10 ] || fail "a drive should have at least 10 keyframes at 20 m"
+[ "$(wc -l < "$dr/scene_000/trajectory.log")" -eq $((5 * k)) ] || fail "trajectory.log should hold one entry per keyframe"
+[ "$(wc -l < "$dr/scene_000/odometry.log")" -eq $((5 * (k - 1))) ] || fail "odometry.log should hold one entry per step"
+[ -s "$dr/scene_000/gt.log" ] || fail "no gt.log pairs"
+[ -f "$dr/scene_000/cloud_bin_$((k - 1)).ply" ] || fail "missing the last keyframe"
 echo "cli smoke test passed"

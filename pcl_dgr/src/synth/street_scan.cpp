@@ -323,7 +323,8 @@ Street makeStreet(const StreetScanParams& p, std::uint64_t seed, int index)
   for (double a = 0; a < total; a += 4.0) {
     const double len = std::min(4.0, total - a);
     double h0;
-    const Vec3 c = loopPoint(s, a + len / 2, 0, &h0) - s.lane_offset * Vec3(std::sin(h0), -std::cos(h0), 0);
+    const Vec3 centre = loopPoint(s, a + len / 2, 0, &h0); // before h0 is read: operands of - are unsequenced
+    const Vec3 c = centre - s.lane_offset * Vec3(std::sin(h0), -std::cos(h0), 0);
     for (int side = -1; side <= 1; side += 2) {
       const double lateral = side * (half_road + sidewalk / 2);
       const double x = c.x() + lateral * std::sin(h0), y = c.y() - lateral * std::cos(h0);
@@ -339,7 +340,8 @@ Street makeStreet(const StreetScanParams& p, std::uint64_t seed, int index)
   for (int e = 0; e < 4; ++e) {
     const double L = edge_len[e];
     double h;
-    const Vec3 o = loopPoint(s, edge_start, 0, &h) - s.lane_offset * Vec3(std::sin(h), -std::cos(h), 0);
+    const Vec3 lane_point = loopPoint(s, edge_start, 0, &h);
+    const Vec3 o = lane_point - s.lane_offset * Vec3(std::sin(h), -std::cos(h), 0);
     const Eigen::Vector2d along(std::cos(h), std::sin(h)), out(std::sin(h), -std::cos(h));
     auto at = [&](double u, double lateral) -> Eigen::Vector2d {
       return Eigen::Vector2d(o.x(), o.y()) + u * along + lateral * out;

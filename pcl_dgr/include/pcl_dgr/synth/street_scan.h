@@ -35,7 +35,7 @@ namespace pcl_dgr {
 namespace synth {
 
 /// @brief Version of the street generator; bump when the output for a given seed changes.
-inline constexpr const char* kStreetScanVersion = "1.0.0";
+inline constexpr const char* kStreetScanVersion = "1.0.1";
 
 /// @brief Everything that defines a street dataset (together with the seed).
 struct StreetScanParams {

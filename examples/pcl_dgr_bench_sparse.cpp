@@ -124,16 +124,6 @@ std::vector<T> parseList(const std::string& s, const char* what)
   return out;
 }
 
-std::vector<std::string> parseNames(const std::string& s)
-{
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    out.push_back(item);
-  return out;
-}
-
 Options parseArgs(const pcl_dgr_cli::Args& args)
 {
   Options o;
@@ -149,8 +139,11 @@ Options parseArgs(const pcl_dgr_cli::Args& args)
     o.outlier_rates = parseList<double>(args.get("outlier-rates"), "--outlier-rates");
   if (args.has("threads"))
     o.threads = parseList<int>(args.get("threads"), "--threads");
-  if (args.has("presets"))
-    o.presets = parseNames(args.get("presets"));
+  if (args.has("presets")) {
+    o.presets = pcl_dgr_cli::splitList(args.get("presets"));
+    if (o.presets.empty())
+      throw std::invalid_argument("empty list for --presets");
+  }
   if (args.has("exact-max-size"))
     o.exact_max_size = parseList<int>(args.get("exact-max-size"), "--exact-max-size").at(0);
   if (args.has("train-max-size"))

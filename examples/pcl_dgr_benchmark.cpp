@@ -119,17 +119,6 @@ std::string summaryJson(const std::vector<MethodSummary>& summaries)
   return arr.str();
 }
 
-std::vector<std::string> split(const std::string& s, char sep)
-{
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, sep))
-    if (!item.empty())
-      out.push_back(item);
-  return out;
-}
-
 void saveAligned(const std::string& dir, const ResultRow& row, const Cloud& source, const Cloud& target,
                  const Eigen::Matrix4d& T)
 {
@@ -240,7 +229,7 @@ int main(int argc, char** argv)
     if (auto_voxel) {
       voxels.push_back(0.0);
     } else if (args.has("scale-voxels")) {
-      for (const auto& v : split(args.get("scale-voxels"), ','))
+      for (const auto& v : splitList(args.get("scale-voxels"), ','))
         voxels.push_back(std::stod(v));
     } else {
       voxels.push_back(args.getDouble("voxel", preset == "outdoor" ? 0.30 : 0.05));
@@ -268,7 +257,7 @@ int main(int argc, char** argv)
       problems.resize(static_cast<std::size_t>(limit));
 
     ParameterOverrides overrides;
-    for (const auto& kv : split(args.get("set"), ',')) {
+    for (const auto& kv : splitList(args.get("set"), ',')) {
       const auto eq = kv.find('=');
       if (eq == std::string::npos)
         throw UsageError("--set expects NAME=VALUE pairs, got '" + kv + "'");
@@ -302,7 +291,7 @@ int main(int argc, char** argv)
 
     const bool from_files = args.has("from-files");
     const std::vector<std::string> method_names = args.has("methods")
-                                                      ? split(args.get("methods"), ',')
+                                                      ? splitList(args.get("methods"), ',')
                                                       : (from_files ? fromFilesMethodNames() : defaultMethodNames());
     if (from_files) {
       if (voxels.size() != 1)

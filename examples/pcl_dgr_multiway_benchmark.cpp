@@ -257,17 +257,6 @@ std::vector<Eigen::Matrix4d> chainOdometry(const Scene& scene)
   return poses;
 }
 
-std::vector<std::string> split(const std::string& s)
-{
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ','))
-    if (!item.empty())
-      out.push_back(item);
-  return out;
-}
-
 } // namespace
 
 int main(int argc, char** argv)
@@ -287,7 +276,7 @@ int main(int argc, char** argv)
       throw UsageError("give at least one --scene DIR, --redkitchen or --7scenes");
     const std::string default_methods = std::string("dgr_multiway,dgr_multiway_gnc,dgr_least_squares") +
                                         (pcl_dgr_bench::open3dMultiwayAvailable() ? ",o3d_multiway" : "");
-    const std::vector<std::string> methods = split(args.get("methods", default_methods));
+    const std::vector<std::string> methods = splitList(args.get("methods", default_methods));
     for (const std::string& m : methods) {
       if (!std::count(kDgrMethods.begin(), kDgrMethods.end(), m) && m != "o3d_multiway" && m != "odometry")
         throw UsageError("unknown method '" + m + "'");

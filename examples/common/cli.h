@@ -260,6 +260,18 @@ private:
   std::chrono::steady_clock::time_point start_;
 };
 
+/// @brief The non-empty items of a separated list ("a,b,,c" -> a, b, c).
+inline std::vector<std::string> splitList(const std::string& s, char separator = ',')
+{
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, separator))
+    if (!item.empty())
+      out.push_back(item);
+  return out;
+}
+
 /// @brief Every value of a repeatable option (`--name V` or `--name=V`), in command-line order;
 /// Args keeps only the last occurrence.
 inline std::vector<std::string> allValues(int argc, char** argv, const std::string& name)

@@ -37,7 +37,7 @@ struct MultiwayPairPolicy {
   /// fragments, this many others nearest to each by that estimate and within odometry_radius,
   /// outside the sequence window: how LiDAR mapping finds revisits while the drift is small.
   /// On synthetic drives (benchmarks/results/loop_closure) 3 of these registered 77 % of the
-  /// revisits, 6 mean-FPFH candidates 31 % with 2.5 times the registrations.
+  /// revisits, 6 mean-FPFH candidates 37 % with 2.5 times the registrations.
   int odometry_candidates = 0;
   double odometry_radius = 30.0; ///< metres between the estimated positions
 };

@@ -145,6 +145,15 @@ TEST_CASE("multi-way registration: bad inputs get a clear error", "[multiway]")
   multiway.setParameters(p);
   CHECK_FALSE(multiway.compute());
   CHECK(multiway.getResult().message.find("information_distance_factor") != std::string::npos);
+
+  for (const double scale : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    pcl::registration::DGRMultiwayParameters q;
+    q.odometry_refinement.enabled = true;
+    q.odometry_refinement.information_scale = scale;
+    multiway.setParameters(q);
+    CHECK_FALSE(multiway.compute());
+    CHECK(multiway.getResult().message.find("information_scale") != std::string::npos);
+  }
 }
 
 TEST_CASE("multi-way registration: the candidate pairs follow the policy", "[multiway]")

@@ -222,6 +222,11 @@ bool DGRMultiwayRegistration<PointT>::compute()
       !(parameters_.pairs.odometry_radius > 0))
     return fail("invalid multi-way parameters: the information distance, the minimum edge correspondences, the "
                 "sequence window and the odometry radius must be positive, the other counts non-negative");
+  if (!(parameters_.odometry_refinement.information_scale > 0) ||
+      !std::isfinite(parameters_.odometry_refinement.information_scale))
+    return fail("invalid multi-way parameters: odometry_refinement.information_scale must be positive and finite, "
+                "got " +
+                std::to_string(parameters_.odometry_refinement.information_scale));
   if (parameters_.graph.max_correspondence_distance !=
       pcl_dgr::multiway::PoseGraphOptions{}.max_correspondence_distance)
     return fail("invalid multi-way parameters: graph.max_correspondence_distance follows the voxel; set "

@@ -57,19 +57,35 @@ target_include_directories(pcl_dgr SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(pcl_dgr PUBLIC
   pcl_common pcl_kdtree pcl_search pcl_sample_consensus)
 
-# The trained default model is embedded in the library (and installed beside it), so that
-# DGRRegistration works the moment it is built.
+# The trained default models are embedded in the library (and installed beside it), so that
+# DGRRegistration and FCGFEstimation work the moment they are built.
+function(pcl_dgr_embed_model file symbol what definition)
+  set(PCL_DGR_EMBED_FILE "${file}")
+  set(PCL_DGR_EMBED_SYMBOL "${symbol}")
+  set(PCL_DGR_EMBED_WHAT "${what}")
+  set(generated ${CMAKE_CURRENT_BINARY_DIR}/${symbol}.c)
+  configure_file(src/registration/embedded_model.c.in ${generated} @ONLY)
+  set_source_files_properties(${generated} PROPERTIES OBJECT_DEPENDS "${file}")
+  target_sources(pcl_dgr PRIVATE ${generated})
+  target_compile_definitions(pcl_dgr PRIVATE ${definition})
+  install(FILES "${file}" DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_dgr/models)
+  message(STATUS "pcl_dgr: embedding ${file}")
+endfunction()
 set(PCL_DGR_DEFAULT_MODEL "${PROJECT_SOURCE_DIR}/models/default_inlier_model.pdgr" CACHE FILEPATH
     "Model file embedded as the default 6D inlier network")
 if(EXISTS "${PCL_DGR_DEFAULT_MODEL}")
-  configure_file(src/registration/embedded_model.c.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_model.c @ONLY)
-  set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_model.c PROPERTIES OBJECT_DEPENDS "${PCL_DGR_DEFAULT_MODEL}")
-  target_sources(pcl_dgr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/embedded_model.c)
-  target_compile_definitions(pcl_dgr PRIVATE PCL_DGR_HAVE_EMBEDDED_MODEL)
-  install(FILES "${PCL_DGR_DEFAULT_MODEL}" DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_dgr/models)
-  message(STATUS "pcl_dgr: embedding ${PCL_DGR_DEFAULT_MODEL}")
+  pcl_dgr_embed_model("${PCL_DGR_DEFAULT_MODEL}" pcl_dgr_embedded_model "the 6D inlier network"
+                      PCL_DGR_HAVE_EMBEDDED_MODEL)
 else()
   message(WARNING "pcl_dgr: no default model at ${PCL_DGR_DEFAULT_MODEL}; DGRRegistration will use the safeguard only")
+endif()
+set(PCL_DGR_FCGF_MODEL "${PROJECT_SOURCE_DIR}/models/default_fcgf_model.pdgr" CACHE FILEPATH
+    "Model file embedded as the FCGF descriptor network")
+if(EXISTS "${PCL_DGR_FCGF_MODEL}")
+  pcl_dgr_embed_model("${PCL_DGR_FCGF_MODEL}" pcl_dgr_embedded_fcgf_model "the FCGF descriptor network"
+                      PCL_DGR_HAVE_EMBEDDED_FCGF_MODEL)
+else()
+  message(STATUS "pcl_dgr: no FCGF model at ${PCL_DGR_FCGF_MODEL}; FCGFEstimation needs setModel()")
 endif()
 
 # The training component: synthetic data, the trainer, the optimisers.

@@ -52,6 +52,11 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   // clang-format off
   if (name == "voxel_size") P.voxel_size = num();
   else if (name == "front_end.downsample") P.front_end.downsample = flag();
+  else if (name == "front_end.descriptor") {
+    if (v == "fpfh") P.front_end.descriptor = frontend::Descriptor::Fpfh;
+    else if (v == "fcgf") P.front_end.descriptor = frontend::Descriptor::Fcgf;
+    else throw std::invalid_argument("front_end.descriptor must be 'fpfh' or 'fcgf'");
+  }
   else if (name == "front_end.normal_radius_factor") P.front_end.normal_radius_factor = num();
   else if (name == "front_end.feature_radius_factor") P.front_end.feature_radius_factor = num();
   else if (name == "front_end.normal_orientation") {

@@ -2,6 +2,8 @@
 set(PCL_DGR_FRONTEND_SOURCES
   src/frontend/cloud_scale.cpp
   src/frontend/dominant_plane.cpp
+  src/frontend/fcgf_estimation.cpp
+  src/frontend/fcgf_features.cpp
   src/frontend/fpfh_features.cpp
   src/frontend/feature_matching.cpp
   src/frontend/nearest_descriptor.cpp

@@ -84,6 +84,7 @@ frontend::FrontEndOptions DGRParameters::frontEndOptions() const
 {
   frontend::FrontEndOptions o;
   o.voxel_size = voxel_size;
+  o.descriptor = front_end.descriptor;
   o.normal_radius_factor = front_end.normal_radius_factor;
   o.feature_radius_factor = front_end.feature_radius_factor;
   o.downsample = front_end.downsample;

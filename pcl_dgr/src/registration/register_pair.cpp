@@ -276,6 +276,26 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     } catch (const std::exception& e) {
       return fail(result, e.what());
     }
+  } else if (P.front_end.descriptor == fe::Descriptor::Fcgf) {
+    const fe::FcgfNetwork::Ptr fcgf = context.fcgf ? context.fcgf : fe::FcgfNetwork::embedded();
+    if (!fcgf)
+      return fail(result, "FCGF descriptors asked for, but this build ships no FCGF model and none was given");
+    try {
+      {
+        ScopedStageTimer t(result.timings, "features_source");
+        src_desc = fcgf->describe(src_voxels, voxel);
+      }
+      {
+        ScopedStageTimer t(result.timings, "features_target");
+        tgt_desc = fcgf->describe(tgt_voxels, voxel);
+      }
+      ScopedStageTimer t(result.timings, "normals"); // the confidence's constraint analysis needs them
+      tgt_normals = fe::voxelNormals(tgt_voxels, P.front_end.normal_radius_factor * voxel);
+    } catch (const std::exception& e) {
+      return fail(result, std::string("FCGF failed: ") + e.what());
+    }
+    src_valid.assign(src_voxels.size(), 1);
+    tgt_valid.assign(tgt_voxels.size(), 1);
   } else {
     const fe::FpfhOptions fo = P.frontEndOptions().fpfh();
     const auto inputNormals = [&](const PairCloud& cloud, const pcl::Indices& rows) {

@@ -3,6 +3,7 @@
 /// it. Training builds its correspondences through the same function so that the network sees
 /// exactly what inference gives it.
 
+#include <pcl_dgr/frontend/fcgf_features.h>
 #include <pcl_dgr/frontend/feature_matching.h>
 #include <pcl_dgr/frontend/fpfh_features.h>
 
@@ -21,6 +22,7 @@ namespace frontend {
 /// @brief Settings of the front end (from DGRParameters::frontEndOptions()).
 struct FrontEndOptions {
   double voxel_size = 0.05;
+  Descriptor descriptor = Descriptor::Fpfh;
   double normal_radius_factor = 2.0;
   double feature_radius_factor = 5.0;
   bool downsample = true;
@@ -56,6 +58,10 @@ struct FrontEndOptions {
       s << " match_search=" << static_cast<int>(match_search) << " match_eps=" << match_approximate_eps;
     if (exclude_dominant_plane)
       s << " exclude_dominant_plane=" << dominant_plane_distance_factor;
+    if (descriptor == Descriptor::Fcgf) {
+      const FcgfNetwork::Ptr fcgf = FcgfNetwork::embedded();
+      s << " descriptor=fcgf:" << (fcgf ? fcgf->metadata().trainingValue("wall_seconds", "?") : "none");
+    }
     return s.str();
   }
   MatchOptions matching() const
@@ -71,9 +77,9 @@ struct FrontEndOptions {
 /// @brief One cloud after the front end.
 template <typename PointT>
 struct FrontEndCloud {
-  pcl::Indices kept;                            ///< input indices of the voxel points
-  typename pcl::PointCloud<PointT>::Ptr voxels; ///< the kept points
-  pcl::PointCloud<pcl::FPFHSignature33>::Ptr features;
+  pcl::Indices kept;                                   ///< input indices of the voxel points
+  typename pcl::PointCloud<PointT>::Ptr voxels;        ///< the kept points
+  pcl::PointCloud<pcl::FPFHSignature33>::Ptr features; ///< FPFH only (null with FCGF)
   FeatureMatrix descriptors;
   std::vector<char> valid;
 };

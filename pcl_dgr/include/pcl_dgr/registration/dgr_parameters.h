@@ -51,6 +51,9 @@ struct FrontEndParameters {
   /// voxelised at voxel_size and must be used point for point (benchmarks feeding every method
   /// the same points); non-finite points are still dropped.
   bool downsample = true;
+  /// What describes the voxels when the caller gives no features: FPFH, or FCGF from the model
+  /// shipped in the library (or PairContext::fcgf).
+  frontend::Descriptor descriptor = frontend::Descriptor::Fpfh;
   double normal_radius_factor = 2.0;  ///< normals radius = factor x voxel (0.10 m indoors)
   double feature_radius_factor = 5.0; ///< FPFH radius = factor x voxel (0.25 m indoors)
   /// How normal signs are decided for FPFH; the default does not depend on the frame of the clouds.

@@ -2,6 +2,7 @@
 /// @file pcl::DGRRegistration: Deep Global Registration as a pcl::Registration.
 
 #include <pcl_dgr/core/inlier_weighting.h>
+#include <pcl_dgr/frontend/fcgf_signature.h>
 #include <pcl_dgr/registration/dgr_parameters.h>
 #include <pcl_dgr/registration/dgr_result.h>
 #include <pcl_dgr/registration/register_pair.h>
@@ -246,6 +247,10 @@ extern template class PCL_DGR_INSTANTIATION
     pcl::DGRRegistration<pcl::PointXYZRGB, pcl::PointXYZRGB, pcl::FPFHSignature33>;
 extern template class PCL_DGR_INSTANTIATION
     pcl::DGRRegistration<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33>;
+extern template class PCL_DGR_INSTANTIATION pcl::DGRRegistration<pcl::PointXYZ, pcl::PointXYZ, pcl::FCGFSignature32>;
+extern template class PCL_DGR_INSTANTIATION
+    pcl::DGRRegistration<pcl::PointNormal, pcl::PointNormal, pcl::FCGFSignature32>;
+extern template class PCL_DGR_INSTANTIATION pcl::KdTreeFLANN<pcl::FCGFSignature32>;
 #endif
 
 PCL_DGR_API_END

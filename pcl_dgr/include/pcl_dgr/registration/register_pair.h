@@ -6,6 +6,7 @@
 
 #include <pcl_dgr/core/dgr_solver.h>
 #include <pcl_dgr/core/inlier_weighting.h>
+#include <pcl_dgr/frontend/fcgf_features.h>
 #include <pcl_dgr/frontend/feature_matching.h>
 #include <pcl_dgr/frontend/point_view.h>
 #include <pcl_dgr/registration/dgr_parameters.h>
@@ -64,6 +65,8 @@ struct PairContext {
   /// rule): the one with more point inliers is kept.
   Eigen::Matrix4d guess = Eigen::Matrix4d::Identity();
   PrerejectiveSafeguard prerejective;
+  /// The FCGF network when `front_end.descriptor` is FCGF; null: the one shipped in the library.
+  frontend::FcgfNetwork::Ptr fcgf;
 };
 
 /// @brief Registers `source` onto `target` (p_target = T p_source).

@@ -4,6 +4,8 @@
 
 #include <pcl/common/point_tests.h>
 
+#include <stdexcept>
+
 namespace pcl_dgr {
 namespace frontend {
 
@@ -25,6 +27,18 @@ FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::Const
   FrontEndCloud<PointT> out;
   out.kept = options.downsample ? voxelDownsampleIndices(*cloud, options.voxel_size) : finiteIndices(*cloud);
   out.voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*cloud, out.kept);
+  if (options.descriptor == Descriptor::Fcgf) {
+    const FcgfNetwork::Ptr fcgf = FcgfNetwork::embedded();
+    if (!fcgf)
+      throw std::runtime_error("FCGF descriptors asked for, but this build ships no FCGF model");
+    std::vector<Eigen::Vector3f> points;
+    points.reserve(out.voxels->size());
+    for (const PointT& p : *out.voxels)
+      points.push_back(p.getVector3fMap());
+    out.descriptors = fcgf->describe(points, options.voxel_size);
+    out.valid.assign(points.size(), 1);
+    return out;
+  }
   out.features = computeFpfh<PointT>(out.voxels, options.fpfh(), &out.valid, &out.descriptors);
   return out;
 }

@@ -250,7 +250,11 @@ void PCL_DGR_CLASS::computeTransformation(PointCloudSource& output, const Matrix
   if (target_features_ && target_features_->size() != target_->size())
     return fail("mismatched feature count: " + std::to_string(target_features_->size()) + " target features for " +
                 std::to_string(target_->size()) + " target points");
-  if constexpr (!std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
+  if constexpr (std::is_same_v<FeatureT, pcl::FCGFSignature32>) {
+    if (!source_features_ && !target_features_ && P.front_end.descriptor != pcl_dgr::frontend::Descriptor::Fcgf)
+      return fail("no FCGF features given: call setSourceFeatures() and setTargetFeatures() (pcl::FCGFEstimation), "
+                  "or set front_end.descriptor to FCGF");
+  } else if constexpr (!std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
     if (!source_features_ && !target_features_)
       return fail("descriptors of this type cannot be computed internally: call setSourceFeatures() and "
                   "setTargetFeatures()");
@@ -306,24 +310,37 @@ pcl_dgr::core::SafeguardOutcome PCL_DGR_CLASS::prerejective(const pcl_dgr::Prere
   const auto select = [](const pcl::PointCloud<PointSource>& points, const FeatureCloudConstPtr& features,
                          const pcl_dgr::frontend::FeatureMatrix& descriptors, const pcl::Indices& rows,
                          const std::vector<char>& ok, PointCloudSource& out_points, FeatureCloud& out_features) {
+    (void)descriptors;
     for (std::size_t i = 0; i < rows.size(); ++i)
       if (ok[i]) {
         out_points.push_back(points[static_cast<std::size_t>(rows[i])]);
         if (features) {
           out_features.push_back((*features)[static_cast<std::size_t>(rows[i])]);
-        } else if constexpr (std::is_same_v<FeatureT, pcl::FPFHSignature33>) {
+        } else if constexpr (std::is_same_v<FeatureT, pcl::FPFHSignature33> ||
+                             std::is_same_v<FeatureT, pcl::FCGFSignature32>) {
+          // Descriptors the pipeline computed: copied only into a type of their length.
+          constexpr int dims = static_cast<int>(sizeof(FeatureT::histogram) / sizeof(float));
+          if (descriptors.cols() != dims)
+            return false;
           FeatureT f;
-          std::copy_n(descriptors.row(static_cast<Eigen::Index>(i)).data(), 33, f.histogram);
+          std::copy_n(descriptors.row(static_cast<Eigen::Index>(i)).data(), dims, f.histogram);
           out_features.push_back(f);
         }
       }
+    return out_features.size() == out_points.size();
   };
   auto s = pcl::make_shared<PointCloudSource>();
   auto t = pcl::make_shared<PointCloudSource>();
   auto sf = pcl::make_shared<FeatureCloud>();
   auto tf = pcl::make_shared<FeatureCloud>();
-  select(*input_, source_features_, request.source_descriptors, request.source_points, request.source_valid, *s, *sf);
-  select(*target_, target_features_, request.target_descriptors, request.target_points, request.target_valid, *t, *tf);
+  if (!select(*input_, source_features_, request.source_descriptors, request.source_points, request.source_valid, *s,
+              *sf) ||
+      !select(*target_, target_features_, request.target_descriptors, request.target_points, request.target_valid, *t,
+              *tf)) {
+    out.message = "the prerejective safeguard matches descriptors of the class's feature type, and the descriptors "
+                  "the front end computed are of another length (front_end.descriptor and FeatureT disagree)";
+    return out;
+  }
   pcl::SampleConsensusPrerejective<PointSource, PointSource, FeatureT> sac;
   sac.setInputSource(s);
   sac.setSourceFeatures(sf);

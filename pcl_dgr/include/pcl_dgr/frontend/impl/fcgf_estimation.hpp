@@ -1,0 +1,112 @@
+#pragma once
+
+#include <pcl_dgr/frontend/fcgf_estimation.h>
+#include <pcl_dgr/frontend/voxel_downsample.h>
+
+#include <pcl/common/point_tests.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace pcl {
+
+template <typename PointInT, typename PointOutT>
+FCGFEstimation<PointInT, PointOutT>::FCGFEstimation() : network_(pcl_dgr::frontend::FcgfNetwork::embedded())
+{
+  feature_name_ = "FCGFEstimation";
+}
+
+template <typename PointInT, typename PointOutT>
+void FCGFEstimation<PointInT, PointOutT>::setModel(const pcl_dgr::frontend::FcgfNetwork::Ptr& network)
+{
+  network_ = network;
+}
+
+template <typename PointInT, typename PointOutT>
+bool FCGFEstimation<PointInT, PointOutT>::initCompute()
+{
+  if (!PCLBase<PointInT>::initCompute()) {
+    PCL_ERROR("[pcl::%s::initCompute] Init failed.\n", feature_name_.c_str());
+    return false;
+  }
+  if (input_->empty()) {
+    PCL_ERROR("[pcl::%s::compute] input_ is empty!\n", feature_name_.c_str());
+    this->deinitCompute();
+    return false;
+  }
+  if (!surface_) {
+    fake_surface_ = true;
+    surface_ = input_;
+  }
+  if (!network_) {
+    PCL_ERROR("[pcl::%s::compute] no model: this build ships none, give one with setModel()\n", feature_name_.c_str());
+    this->deinitCompute();
+    return false;
+  }
+  if (!(voxel_size_ > 0.0) || !std::isfinite(voxel_size_)) {
+    PCL_ERROR("[pcl::%s::compute] the voxel size must be positive, got %g\n", feature_name_.c_str(), voxel_size_);
+    this->deinitCompute();
+    return false;
+  }
+  return true;
+}
+
+template <typename PointInT, typename PointOutT>
+void FCGFEstimation<PointInT, PointOutT>::computeFeature(PointCloudOut& output)
+{
+  constexpr int kDims = static_cast<int>(sizeof(PointOutT::histogram) / sizeof(float));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  output.is_dense = true;
+  const auto setInvalid = [&](PointOutT& out) {
+    for (int d = 0; d < kDims; ++d)
+      out.histogram[d] = nan;
+    output.is_dense = false;
+  };
+  if (network_->dimensions() != kDims) {
+    PCL_ERROR("[pcl::%s::compute] the model gives %d-d descriptors, the output type holds %d\n", feature_name_.c_str(),
+              network_->dimensions(), kDims);
+    for (auto& p : output.points)
+      setInvalid(p);
+    return;
+  }
+  // The surface's voxels, as DGR's front end keeps them: the first finite point of each.
+  const pcl::Indices kept = pcl_dgr::frontend::voxelDownsampleIndices(*surface_, voxel_size_);
+  std::vector<Eigen::Vector3f> voxels;
+  voxels.reserve(kept.size());
+  for (const auto i : kept)
+    voxels.push_back((*surface_)[static_cast<std::size_t>(i)].getVector3fMap());
+  pcl_dgr::frontend::FeatureMatrix descriptors;
+  try {
+    descriptors = network_->describe(voxels, voxel_size_);
+  } catch (const std::exception& e) {
+    PCL_ERROR("[pcl::%s::compute] %s\n", feature_name_.c_str(), e.what());
+    for (auto& p : output.points)
+      setInvalid(p);
+    return;
+  }
+  const auto key = [this](const Eigen::Vector3f& p) {
+    const auto c = [this](float x) { return static_cast<std::int64_t>(std::floor(x / voxel_size_)) + (1 << 20); };
+    return (c(p.x()) << 42) | (c(p.y()) << 21) | c(p.z());
+  };
+  std::unordered_map<std::int64_t, Eigen::Index> row_of_voxel;
+  row_of_voxel.reserve(voxels.size() * 2);
+  for (std::size_t r = 0; r < voxels.size(); ++r)
+    row_of_voxel.emplace(key(voxels[r]), static_cast<Eigen::Index>(r));
+  for (std::size_t k = 0; k < indices_->size(); ++k) {
+    const PointInT& q = (*input_)[static_cast<std::size_t>((*indices_)[k])];
+    PointOutT& out = output[k];
+    const auto it = pcl::isFinite(q) ? row_of_voxel.find(key(q.getVector3fMap())) : row_of_voxel.end();
+    if (it == row_of_voxel.end()) {
+      setInvalid(out);
+      continue;
+    }
+    for (int d = 0; d < kDims; ++d)
+      out.histogram[d] = descriptors(it->second, d);
+  }
+}
+
+} // namespace pcl
+
+#define PCL_INSTANTIATE_FCGFEstimation(T, OutT) template class PCL_DGR_INSTANTIATION pcl::FCGFEstimation<T, OutT>;

@@ -1,0 +1,89 @@
+#include <pcl_dgr/frontend/fcgf_features.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#ifdef PCL_DGR_HAVE_EMBEDDED_FCGF_MODEL
+extern "C" const unsigned char pcl_dgr_embedded_fcgf_model_begin[];
+extern "C" const unsigned char pcl_dgr_embedded_fcgf_model_end[];
+#endif
+
+namespace pcl_dgr {
+namespace frontend {
+
+VoxelTensor buildVoxelTensor(const std::vector<Eigen::Vector3f>& points, double voxel_size)
+{
+  if (!(voxel_size > 0.0) || !std::isfinite(voxel_size))
+    throw std::invalid_argument("voxel size must be a positive number");
+  std::vector<std::int32_t> coords(3 * points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      const double c = std::floor(static_cast<double>(points[i][d]) / voxel_size);
+      if (!std::isfinite(c) || std::abs(c) > sparse::kMaxAbsCoordinate)
+        throw std::invalid_argument("a point is not finite or too far from the origin for the voxel grid");
+      coords[3 * i + static_cast<std::size_t>(d)] = static_cast<std::int32_t>(c);
+    }
+  VoxelTensor out;
+  sparse::Deduplication dedup = sparse::deduplicateCoordinates(3, coords);
+  out.row_of = std::move(dedup.unique_index);
+  out.tensor = sparse::SparseTensor::withOnes(3, dedup.coordinates, 1);
+  return out;
+}
+
+FcgfNetwork::FcgfNetwork(sparse::ModelFile model) : model_(std::move(model))
+{
+  const sparse::ModelMetadata& m = model_.metadata();
+  const sparse::ResUNetConfig& a = m.architecture;
+  if (a.dimension != 3 || a.in_channels != 1 || a.out_channels < 1 || !a.normalize_output)
+    throw sparse::ModelFileError("not an FCGF descriptor network: architecture has D=" + std::to_string(a.dimension) +
+                                 ", " + std::to_string(a.in_channels) + " input and " +
+                                 std::to_string(a.out_channels) + " output channels" +
+                                 (a.normalize_output ? "" : ", unnormalised output") +
+                                 " (expected 3, 1, >= 1, normalised)");
+  if (m.input_feature_type != "ones")
+    throw sparse::ModelFileError("unsupported input feature type '" + m.input_feature_type + "' (expected 'ones')");
+}
+
+FcgfNetwork::Ptr FcgfNetwork::load(const std::string& path)
+{
+  sparse::LoadOptions o;
+  o.expected_dimension = 3;
+  return std::make_shared<const FcgfNetwork>(sparse::ModelFile::load(path, o));
+}
+
+FcgfNetwork::Ptr FcgfNetwork::fromMemory(const void* data, std::size_t size, bool static_buffer)
+{
+  sparse::LoadOptions o;
+  o.expected_dimension = 3;
+  o.buffer_outlives_network = static_buffer;
+  return std::make_shared<const FcgfNetwork>(sparse::ModelFile::loadFromMemory(data, size, o));
+}
+
+FcgfNetwork::Ptr FcgfNetwork::embedded()
+{
+#ifdef PCL_DGR_HAVE_EMBEDDED_FCGF_MODEL
+  // Loaded once: the weights stay in the library's read-only data.
+  static const Ptr network =
+      fromMemory(pcl_dgr_embedded_fcgf_model_begin,
+                 static_cast<std::size_t>(pcl_dgr_embedded_fcgf_model_end - pcl_dgr_embedded_fcgf_model_begin), true);
+  return network;
+#else
+  return nullptr;
+#endif
+}
+
+FeatureMatrix FcgfNetwork::describe(const std::vector<Eigen::Vector3f>& points, double voxel_size) const
+{
+  FeatureMatrix out(static_cast<Eigen::Index>(points.size()), dimensions());
+  if (points.empty())
+    return out;
+  const VoxelTensor in = buildVoxelTensor(points, voxel_size);
+  const sparse::SparseTensor y = model_.network()->infer(in.tensor);
+  const sparse::FeatureMatrix& f = y.features();
+  for (std::size_t i = 0; i < points.size(); ++i)
+    out.row(static_cast<Eigen::Index>(i)) = f.row(in.row_of[i]);
+  return out;
+}
+
+} // namespace frontend
+} // namespace pcl_dgr

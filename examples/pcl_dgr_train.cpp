@@ -5,6 +5,7 @@
 #include <pcl_dgr/registration/dgr_parameters.h>
 #include <pcl_dgr/synth/dataset.h>
 #include <pcl_dgr/train/correspondence_dataset.h>
+#include <pcl_dgr/train/feature_trainer.h>
 #include <pcl_dgr/train/trainer.h>
 #include <pcl_dgr/version.h>
 
@@ -27,10 +28,16 @@ namespace train = pcl_dgr::train;
 namespace {
 
 const char* kUsage = R"(Usage: pcl_dgr_train --out DIR [data] [training options]
+       pcl_dgr_train --features fcgf --out DIR [data] [training options]
 
 Trains the 6D inlier network on putative FPFH correspondences built by the inference front end
 (voxel size, FPFH radii, nearest neighbour), with the reference's losses (BCE + weighted
 Procrustes) and augmentation (whole-sphere rotations, random scale), and writes DIR/model.pdgr.
+
+With --features fcgf it trains the FCGF descriptor network instead (a 3D ResUNet, 32-d normalised
+output) with the hardest-contrastive loss on pairs of overlapping clouds, each cloud turned over
+the whole sphere and both scaled by 0.8-1.2 every step; its data are --synthetic-pairs (overlap
+above 30 %) and --pairs, its validation --validation-pairs (feature-match recall at 10 cm / 5 %).
 
 Training data (any combination; at least one):
   --synthetic-pairs N     generate N synthetic indoor pairs (overlap 10-90 %) in memory
@@ -63,6 +70,8 @@ Training:
   --max-correspondences N random subset per pair and step (default 6000; 0: all)
   --bn-recalibration N    average BN statistics over N training pairs after each epoch (default 200; 0: off)
   --voxel METRES          voxel size (default 0.05)
+  --features NAME         what is trained: inlier (default, the 6D network) or fcgf (descriptors)
+  --positives N           fcgf: positive voxel pairs per cloud pair and step (default 1024)
   --front-end NAME        the preset whose front end builds the correspondences: indoor (default) or
                           outdoor (DGRParameters::outdoor(): the dominant plane kept out of matching)
   --seed S                seed of initialisation, order and augmentation (default 0)
@@ -87,6 +96,144 @@ std::string fixed(double v, int digits)
   std::ostringstream s;
   s << std::fixed << std::setprecision(digits) << v;
   return s.str();
+}
+
+int trainFeatures(const Args& args, int argc, char** argv, const fs::path& out_dir, bool quiet)
+{
+  const auto t_start = std::chrono::steady_clock::now();
+  for (const char* inlier_only :
+       {"cache", "validation-cache", "3dmatch", "scan-crops", "resume", "init", "balanced-bce", "procrustes-weight",
+        "max-correspondences", "front-end", "validation-synthetic", "pairs-scale"})
+    if (args.has(inlier_only))
+      throw UsageError(std::string("--") + inlier_only +
+                       " trains the inlier network; it does not apply to --features fcgf");
+  train::FeatureTrainOptions opt;
+  opt.voxel_size = args.getDouble("voxel", 0.05);
+  if (args.has("preset")) {
+    const std::string preset = args.get("preset");
+    if (preset == "exact")
+      opt.architecture = pcl_dgr::sparse::ResUNetConfig::exactResUNetBN2C(3, 1, 32, 7);
+    else if (preset != "default")
+      throw UsageError("--features fcgf: --preset must be 'default' or 'exact' (ResUNetBN2C, conv1 7)");
+  }
+  if (args.has("architecture")) {
+    try {
+      opt.architecture = pcl_dgr::sparse::ResUNetConfig::fromString(args.get("architecture"));
+      opt.architecture.validate();
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--architecture: ") + e.what());
+    }
+  }
+  opt.epochs = static_cast<int>(args.getInt("epochs", 10));
+  opt.steps_per_epoch = static_cast<int>(args.getInt("steps-per-epoch", 100));
+  opt.batch_size = static_cast<int>(args.getInt("batch", 2));
+  opt.optimizer = args.get("optimizer", "sgd");
+  opt.learning_rate = args.getDouble("lr", opt.optimizer == "adam" ? 1e-3 : 0.1);
+  opt.learning_rate_decay = args.getDouble("lr-decay", 0.99);
+  opt.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
+  opt.batch_norm_recalibration = static_cast<int>(args.getInt("bn-recalibration", 100));
+  opt.positives_per_pair = static_cast<int>(args.getInt("positives", 1024));
+  if (opt.epochs < 1 || opt.batch_size < 1 || opt.steps_per_epoch < 1 || opt.positives_per_pair < 1)
+    throw UsageError("--epochs, --steps-per-epoch, --batch and --positives must be positive");
+  if (!(opt.voxel_size > 0.0))
+    throw UsageError("--voxel must be positive");
+  // Clouds are thinned once to a quarter voxel: each step re-voxelises them after its rotation.
+  const double thinning = opt.voxel_size / 4;
+
+  std::vector<train::FeaturePair> training;
+  std::vector<std::string> sources;
+  const int synth_pairs = static_cast<int>(args.getInt("synthetic-pairs", 0));
+  if (synth_pairs > 0) {
+    const std::uint64_t synth_seed = static_cast<std::uint64_t>(args.getInt("synthetic-seed", 1));
+    pcl_dgr::synth::DatasetParams sp;
+    sp.num_pairs = synth_pairs;
+    sp.num_scenes = static_cast<int>(args.getInt("synthetic-scenes", 20));
+    sp.min_overlap = 0.3;
+    ProgressBar bar(1, "synthetic data", !quiet);
+    const pcl_dgr::synth::Dataset data = pcl_dgr::synth::generateDataset(
+        sp, synth_seed, [&](const std::string& stage, std::size_t done, std::size_t total) {
+          if (stage == "fragments")
+            bar.update(0, stage + " " + std::to_string(done) + "/" + std::to_string(total));
+        });
+    bar.finish();
+    auto pairs = train::featurePairsFromSynthetic(data, 0.3, thinning);
+    training.insert(training.end(), pairs.begin(), pairs.end());
+    sources.push_back("synthetic " + std::to_string(pairs.size()) + " pairs / " + std::to_string(sp.num_scenes) +
+                      " scenes, seed " + std::to_string(synth_seed));
+  }
+  for (const auto& f : allValues(argc, argv, "pairs")) {
+    auto pairs = train::loadFeaturePairs(pcl_dgr::io::readPairList(f), thinning);
+    training.insert(training.end(), pairs.begin(), pairs.end());
+    sources.push_back(f);
+  }
+  if (training.empty())
+    throw UsageError("no training data: give --synthetic-pairs or --pairs");
+  std::vector<train::FeaturePair> validation;
+  for (const auto& f : allValues(argc, argv, "validation-pairs")) {
+    auto pairs = train::loadFeaturePairs(pcl_dgr::io::readPairList(f), 0.0);
+    validation.insert(validation.end(), pairs.begin(), pairs.end());
+  }
+  std::cerr << "training pairs: " << training.size() << ", validation: " << validation.size() << "\n"
+            << "network: " << opt.architecture.toString() << " (" << opt.architecture.parameterCount()
+            << " parameters)\n";
+
+  train::FeatureTrainer trainer(opt, std::move(training));
+  trainer.initialise();
+  std::ofstream log(out_dir / "training_log.csv");
+  log << "epoch,lr,steps,loss,positive,negative,seconds,val_inlier_ratio,val_feature_match_recall,val_seconds_per_"
+         "cloud\n";
+  train::FeatureEvaluation last;
+  while (trainer.completedEpochs() < opt.epochs) {
+    ProgressBar bar(static_cast<std::size_t>(opt.steps_per_epoch),
+                    "epoch " + std::to_string(trainer.completedEpochs() + 1) + "/" + std::to_string(opt.epochs),
+                    !quiet);
+    const train::FeatureEpochReport r = trainer.runEpoch(validation, [&](int s, int, double loss) {
+      bar.update(static_cast<std::size_t>(s), "loss " + fixed(loss, 4));
+    });
+    bar.finish();
+    last = r.validation;
+    std::cerr << "epoch " << r.epoch << ": loss " << fixed(r.loss, 4) << " (positive " << fixed(r.positive, 4)
+              << ", negative " << fixed(r.negative, 4) << "), lr " << r.learning_rate << ", " << fixed(r.seconds, 0)
+              << " s";
+    if (r.validation.pairs)
+      std::cerr << " | val: inlier ratio " << fixed(100 * r.validation.mean_inlier_ratio, 1) << " %, FMR "
+                << fixed(100 * r.validation.feature_match_recall, 1) << " %, "
+                << fixed(1000 * r.validation.seconds_per_cloud, 1) << " ms per cloud";
+    std::cerr << "\n";
+    log << r.epoch << ',' << r.learning_rate << ',' << r.steps << ',' << r.loss << ',' << r.positive << ','
+        << r.negative << ',' << r.seconds << ',' << r.validation.mean_inlier_ratio << ','
+        << r.validation.feature_match_recall << ',' << r.validation.seconds_per_cloud << '\n';
+    log.flush();
+    trainer.saveModel((out_dir / "checkpoint.pdgr").string(),
+                      {{"features", "fcgf"}, {"checkpoint_epoch", std::to_string(r.epoch)}});
+  }
+  std::ostringstream sources_text;
+  for (std::size_t i = 0; i < sources.size(); ++i)
+    sources_text << (i ? "; " : "") << sources[i];
+  const double total = seconds(t_start);
+  const std::string model_path = (out_dir / "model.pdgr").string();
+  trainer.saveModel(model_path, {{"features", "fcgf"},
+                                 {"pcl_dgr_version", pcl_dgr::version()},
+                                 {"data", sources_text.str()},
+                                 {"epochs", std::to_string(opt.epochs)},
+                                 {"steps_per_epoch", std::to_string(opt.steps_per_epoch)},
+                                 {"batch_size", std::to_string(opt.batch_size)},
+                                 {"optimizer", opt.optimizer},
+                                 {"learning_rate", std::to_string(opt.learning_rate)},
+                                 {"seed", std::to_string(opt.seed)},
+                                 {"wall_seconds", fixed(total, 0)},
+                                 {"validation_feature_match_recall", fixed(last.feature_match_recall, 4)},
+                                 {"validation_inlier_ratio", fixed(last.mean_inlier_ratio, 4)}});
+  if (args.has("json")) {
+    JsonObject o;
+    o.str("model", model_path).num("seconds", total).num("epochs", opt.epochs);
+    o.num("validation_inlier_ratio", last.mean_inlier_ratio)
+        .num("validation_feature_match_recall", last.feature_match_recall);
+    std::cout << o.dump() << "\n";
+  } else {
+    std::cout << "wrote " << model_path << " after " << fixed(total / 60.0, 1) << " min\n";
+  }
+  return kOk;
 }
 
 } // namespace
@@ -124,7 +271,9 @@ int main(int argc, char** argv)
                      "voxel",
                      "front-end",
                      "seed",
-                     "threads"});
+                     "threads",
+                     "features",
+                     "positives"});
     const bool quiet = args.has("quiet");
     if (args.has("help")) {
       std::cout << kUsage;
@@ -140,6 +289,11 @@ int main(int argc, char** argv)
       omp_set_num_threads(static_cast<int>(args.getInt("threads", 1)));
 #endif
     const auto t_start = std::chrono::steady_clock::now();
+    const std::string features = args.get("features", "inlier");
+    if (features == "fcgf")
+      return trainFeatures(args, argc, argv, out_dir, quiet);
+    if (features != "inlier")
+      throw UsageError("--features must be 'inlier' or 'fcgf'");
 
     train::TrainOptions opt;
     opt.voxel_size = args.getDouble("voxel", 0.05);

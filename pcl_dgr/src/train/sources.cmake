@@ -5,4 +5,5 @@ set(PCL_DGR_TRAIN_SOURCES
   src/train/classifier_metrics.cpp
   src/train/confidence_calibration.cpp
   src/train/trainer.cpp
+  src/train/feature_trainer.cpp
 )

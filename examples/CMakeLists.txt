@@ -20,6 +20,9 @@ target_link_libraries(pcl_dgr_train PRIVATE pcl_dgr_training)
 pcl_dgr_add_tool(pcl_dgr_benchmark pcl_dgr_benchmark.cpp benchmark/benchmark_data.cpp
   benchmark/benchmark_methods.cpp benchmark/benchmark_report.cpp benchmark/benchmark_open3d.cpp
   benchmark/benchmark_from_files.cpp)
+# Descriptors side by side (FPFH, FCGF): feature-match recall, inlier ratio, registration recall.
+pcl_dgr_add_tool(pcl_dgr_feature_benchmark pcl_dgr_feature_benchmark.cpp benchmark/benchmark_data.cpp)
+target_link_libraries(pcl_dgr_feature_benchmark PRIVATE pcl_dgr_training)
 # Plots need Debian's python3-matplotlib, which belongs to /usr/bin/python3: prefer it to any other
 # python3 on the PATH (pyenv, venvs).
 find_program(PCL_DGR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -43,10 +43,13 @@ set(PCL_DGR_WARNINGS -Wall -Wextra)
 # GCC 12 reports -Warray-bounds inside Eigen's SSE loads wherever PCL's TransformationEstimationSVD
 # (pulled in by ICP and SampleConsensusPrerejective) is instantiated: a known false positive of that
 # compiler (Eigen reads a Vector3f through a masked 16-byte packet). Only the translation units that
-# instantiate it are exempted, by name, so the warning stays on everywhere else.
+# instantiate it are exempted, by name, so the warning stays on everywhere else. Its instantiation
+# over 32-d FCGF descriptors adds a -Wuse-after-free of the same kind: every frame of the report is
+# Eigen's own inlined storage code ((Matrix3f * MatrixXf - MatrixXf).squaredNorm()).
 function(pcl_dgr_allow_eigen_svd_false_positive)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12)
-    set_source_files_properties(${ARGN} DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+    set_source_files_properties(${ARGN} DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} PROPERTIES COMPILE_OPTIONS
+                                "-Wno-array-bounds;-Wno-use-after-free")
   endif()
 endfunction()
 if(PCL_DGR_SANITIZE)

@@ -97,14 +97,8 @@ std::shared_ptr<const PreparedCloud> CloudCache::get(const std::string& path, co
 Eigen::Matrix4d randomMotion(std::uint64_t seed, std::uint64_t pair_index, int k, double max_translation)
 {
   pcl_dgr::core::CounterRng rng(seed, pair_index * 1000003ull + static_cast<std::uint64_t>(k));
-  auto gauss = [&]() {
-    const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-  };
-  Eigen::Quaterniond q(gauss(), gauss(), gauss(), gauss()); // uniform on SO(3) once normalised
-  q.normalize();
   Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
-  M.topLeftCorner<3, 3>() = q.toRotationMatrix();
+  M.topLeftCorner<3, 3>() = pcl_dgr::core::uniformRotation(rng);
   for (int d = 0; d < 3; ++d)
     M(d, 3) = max_translation * (2.0 * rng.uniform() - 1.0);
   return M;

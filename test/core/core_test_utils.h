@@ -53,12 +53,7 @@ inline pcl_dgr::core::RigidTransform randomTransform(pcl_dgr::core::CounterRng& 
   return T;
 }
 
-/// Gaussian sample by Box-Muller (deterministic across standard libraries).
-inline double gaussian(pcl_dgr::core::CounterRng& rng)
-{
-  const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
+using pcl_dgr::core::gaussian;
 
 struct Problem {
   Eigen::Matrix3Xd source, target;

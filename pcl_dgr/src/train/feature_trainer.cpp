@@ -23,18 +23,7 @@ namespace train {
 
 namespace {
 
-double gaussian(core::CounterRng& rng)
-{
-  const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
-
-Eigen::Matrix3d uniformRotation(core::CounterRng& rng)
-{
-  Eigen::Quaterniond q(gaussian(rng), gaussian(rng), gaussian(rng), gaussian(rng));
-  q.normalize();
-  return q.toRotationMatrix();
-}
+using core::uniformRotation;
 
 std::vector<Eigen::Vector3f> voxelPoints(const std::vector<Eigen::Vector3f>& points, double voxel)
 {
@@ -213,14 +202,12 @@ sparse::ResUNetConfig defaultFcgfArchitecture()
   return c;
 }
 
-ContrastiveLoss hardestContrastiveLoss(const sparse::FeatureMatrix& source, const sparse::FeatureMatrix& target,
-                                       const std::vector<std::pair<int, int>>& positives,
-                                       const std::vector<int>& source_candidates,
-                                       const std::vector<int>& target_candidates,
-                                       const std::function<bool(int, int)>& excluded,
-                                       const std::function<bool(int, int)>& excluded_reverse, double positive_margin,
-                                       double negative_margin, sparse::FeatureMatrix& source_grad,
-                                       sparse::FeatureMatrix& target_grad)
+ContrastiveLoss
+hardestContrastiveLoss(const sparse::FeatureMatrix& source, const sparse::FeatureMatrix& target,
+                       const std::vector<std::pair<int, int>>& positives, const std::vector<int>& source_candidates,
+                       const std::vector<int>& target_candidates, const std::function<bool(int, int)>& excluded,
+                       const std::function<bool(int, int)>& excluded_reverse, double positive_margin,
+                       double negative_margin, sparse::FeatureMatrix& source_grad, sparse::FeatureMatrix& target_grad)
 {
   ContrastiveLoss out;
   source_grad = sparse::FeatureMatrix::Zero(source.rows(), source.cols());
@@ -357,8 +344,8 @@ FeatureTrainer::Item FeatureTrainer::prepare(const FeaturePair& pair, std::uint6
   const CellIndex target_cells(item.target, v);
   const double radius = options_.positive_radius_factor * v;
   for (std::size_t i = 0; i < item.source.size(); ++i) {
-    const Eigen::Vector3d q =
-        item.ground_truth.topLeftCorner<3, 3>() * item.source[i].cast<double>() + item.ground_truth.topRightCorner<3, 1>();
+    const Eigen::Vector3d q = item.ground_truth.topLeftCorner<3, 3>() * item.source[i].cast<double>() +
+                              item.ground_truth.topRightCorner<3, 1>();
     const int j = target_cells.nearest(q, radius);
     if (j >= 0)
       item.positives.emplace_back(static_cast<int>(i), j);
@@ -373,8 +360,8 @@ FeatureTrainer::Item FeatureTrainer::prepare(const FeaturePair& pair, std::uint6
   return item;
 }
 
-double FeatureTrainer::trainStep(const std::vector<const FeaturePair*>& batch, std::uint64_t stream,
-                                 double* positive, double* negative)
+double FeatureTrainer::trainStep(const std::vector<const FeaturePair*>& batch, std::uint64_t stream, double* positive,
+                                 double* negative)
 {
   std::vector<Item> items;
   for (std::size_t b = 0; b < batch.size(); ++b)
@@ -433,13 +420,13 @@ double FeatureTrainer::trainStep(const std::vector<const FeaturePair*>& batch, s
 void FeatureTrainer::recalibrateBatchNorm(int count)
 {
   for (int k = 0; k < count; ++k) {
-    const Item item =
-        prepare(training_[static_cast<std::size_t>(k) % training_.size()], 0xBA7C5000ull + static_cast<std::uint64_t>(k));
+    const Item item = prepare(training_[static_cast<std::size_t>(k) % training_.size()],
+                              0xBA7C5000ull + static_cast<std::uint64_t>(k));
     network_->setBatchNormMomentum(static_cast<float>(1.0 / (k + 1)));
     std::vector<std::int64_t> first_row;
-    network_->forward(sparse::SparseTensor::withOnes(3, batchCoordinates(std::vector<Item>{item}, options_.voxel_size,
-                                                                          first_row)),
-                      true);
+    network_->forward(
+        sparse::SparseTensor::withOnes(3, batchCoordinates(std::vector<Item>{item}, options_.voxel_size, first_row)),
+        true);
     network_->releaseTape();
   }
   network_->setBatchNormMomentum(options_.architecture.bn_momentum);

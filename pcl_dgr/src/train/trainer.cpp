@@ -21,18 +21,7 @@ namespace train {
 
 namespace {
 
-double gaussian(core::CounterRng& rng)
-{
-  const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
-
-Eigen::Matrix3d uniformRotation(core::CounterRng& rng)
-{
-  Eigen::Quaterniond q(gaussian(rng), gaussian(rng), gaussian(rng), gaussian(rng));
-  q.normalize();
-  return q.toRotationMatrix();
-}
+using core::uniformRotation;
 
 // x' = s (R x + t) and y' = s y give p_tgt' = T' p_src' with R' = R_T R^T, t' = s (t_T - R' t).
 void moveSource(Eigen::Matrix3Xd& src, Eigen::Matrix3Xd& tgt, Eigen::Matrix4d& gt, const Eigen::Matrix3d& R,

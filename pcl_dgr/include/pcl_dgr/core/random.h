@@ -4,6 +4,10 @@
 
 #include <pcl_dgr/splitmix64.h>
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <pcl_dgr/export.h>
 
@@ -42,6 +46,21 @@ public:
 private:
   std::uint64_t state_;
 };
+
+/// @brief A standard normal draw (Box-Muller, one of the pair).
+inline double gaussian(CounterRng& rng)
+{
+  const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+/// @brief A rotation drawn uniformly over SO(3): a normalised quaternion of four normal draws.
+inline Eigen::Matrix3d uniformRotation(CounterRng& rng)
+{
+  Eigen::Quaterniond q(gaussian(rng), gaussian(rng), gaussian(rng), gaussian(rng));
+  q.normalize();
+  return q.toRotationMatrix();
+}
 
 } // namespace core
 } // namespace pcl_dgr

@@ -155,8 +155,8 @@ int main(int argc, char** argv)
     for (const auto& d : descriptors)
       if (d != "fpfh" && d != "fcgf")
         throw UsageError("--descriptors: '" + d + "' is neither fpfh nor fcgf");
-    fe::FcgfNetwork::Ptr fcgf = args.has("fcgf-model") ? fe::FcgfNetwork::load(args.get("fcgf-model"))
-                                                       : fe::FcgfNetwork::embedded();
+    fe::FcgfNetwork::Ptr fcgf =
+        args.has("fcgf-model") ? fe::FcgfNetwork::load(args.get("fcgf-model")) : fe::FcgfNetwork::embedded();
     if (!fcgf && std::count(descriptors.begin(), descriptors.end(), "fcgf"))
       throw UsageError("this build ships no FCGF model: give --fcgf-model FILE or --descriptors fpfh");
 
@@ -211,8 +211,7 @@ int main(int argc, char** argv)
           std::vector<float> d2(1);
           for (const auto& p : src) {
             const Eigen::Vector3f q = R * p + t;
-            if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, nn, d2) == 1 &&
-                d2[0] < 2.25 * voxel * voxel)
+            if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, nn, d2) == 1 && d2[0] < 2.25 * voxel * voxel)
               ++overlapping;
           }
           const double overlap = src.empty() ? 0.0 : static_cast<double>(overlapping) / src.size();
@@ -304,8 +303,8 @@ int main(int argc, char** argv)
       md << "| " << r.input << " | " << r.bin << " | " << r.descriptor << " | " << r.problems << " | "
          << fixed(100 * ir, 1) << " % | " << fixed(100 * fmr, 1) << " % | "
          << (r.registered ? fixed(100 * rr, 1) + " %" : "-") << " | "
-         << (r.registered ? std::to_string(r.converged) + " (" + std::to_string(r.wrong_converged) + ")" : "-")
-         << " | " << fixed(median(r.ms_per_cloud), 1) << " |\n";
+         << (r.registered ? std::to_string(r.converged) + " (" + std::to_string(r.wrong_converged) + ")" : "-") << " | "
+         << fixed(median(r.ms_per_cloud), 1) << " |\n";
       JsonObject o;
       o.str("input", r.input).str("overlap", r.bin).str("descriptor", r.descriptor).num("problems", r.problems);
       o.num("inlier_ratio", ir).num("feature_match_recall", fmr).num("registration_recall", rr);
@@ -314,8 +313,7 @@ int main(int argc, char** argv)
       summary.push_back(o.dump());
     }
     std::ofstream(out / "results.md") << "Voxel " << voxel << " m, tau1 " << tau1 << " m, tau2 " << tau2
-                                      << ", motions per source: unmoved + " << rotations << " (seed " << seed
-                                      << ")\n\n"
+                                      << ", motions per source: unmoved + " << rotations << " (seed " << seed << ")\n\n"
                                       << md.str();
     std::ofstream(out / "results.csv") << csv.str();
     if (args.has("json")) {
@@ -323,8 +321,7 @@ int main(int argc, char** argv)
       for (std::size_t i = 0; i < summary.size(); ++i)
         std::cout << (i ? ", " : "") << summary[i];
       std::cout << "]\n";
-    }
-    else
+    } else
       std::cout << md.str();
     return kOk;
   });

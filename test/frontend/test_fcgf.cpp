@@ -57,8 +57,8 @@ TEST_CASE("FCGF network: one unit descriptor per point, shared within a voxel", 
 {
   const FcgfNetwork::Ptr net = seededNetwork();
   REQUIRE(net->dimensions() == 32);
-  const std::vector<Eigen::Vector3f> points = {{0.01f, 0.01f, 0.01f}, {0.04f, 0.02f, 0.03f}, {0.3f, 0.1f, 0.0f},
-                                               {-0.2f, 0.4f, 0.1f}, {0.5f, -0.1f, 0.2f}};
+  const std::vector<Eigen::Vector3f> points = {
+      {0.01f, 0.01f, 0.01f}, {0.04f, 0.02f, 0.03f}, {0.3f, 0.1f, 0.0f}, {-0.2f, 0.4f, 0.1f}, {0.5f, -0.1f, 0.2f}};
   const FeatureMatrix d = net->describe(points, 0.05);
   REQUIRE(d.rows() == 5);
   for (Eigen::Index r = 0; r < d.rows(); ++r)

@@ -36,9 +36,8 @@ FcgfNetwork::FcgfNetwork(sparse::ModelFile model) : model_(std::move(model))
   const sparse::ResUNetConfig& a = m.architecture;
   if (a.dimension != 3 || a.in_channels != 1 || a.out_channels < 1 || !a.normalize_output)
     throw sparse::ModelFileError("not an FCGF descriptor network: architecture has D=" + std::to_string(a.dimension) +
-                                 ", " + std::to_string(a.in_channels) + " input and " +
-                                 std::to_string(a.out_channels) + " output channels" +
-                                 (a.normalize_output ? "" : ", unnormalised output") +
+                                 ", " + std::to_string(a.in_channels) + " input and " + std::to_string(a.out_channels) +
+                                 " output channels" + (a.normalize_output ? "" : ", unnormalised output") +
                                  " (expected 3, 1, >= 1, normalised)");
   if (m.input_feature_type != "ones")
     throw sparse::ModelFileError("unsupported input feature type '" + m.input_feature_type + "' (expected 'ones')");

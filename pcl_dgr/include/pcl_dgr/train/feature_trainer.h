@@ -70,8 +70,8 @@ struct FeatureTrainOptions {
 /// @brief Descriptor quality on a set of pairs (features after a seeded motion of the source).
 struct FeatureEvaluation {
   int pairs = 0;
-  double mean_inlier_ratio = 0.0;     ///< nearest-descriptor matches within tau1 under the truth
-  double feature_match_recall = 0.0;  ///< pairs whose inlier ratio exceeds tau2
+  double mean_inlier_ratio = 0.0;    ///< nearest-descriptor matches within tau1 under the truth
+  double feature_match_recall = 0.0; ///< pairs whose inlier ratio exceeds tau2
   double seconds_per_cloud = 0.0;
 };
 
@@ -94,14 +94,12 @@ using FeatureStepProgress = std::function<void(int step, int steps, double mean_
 struct ContrastiveLoss {
   double loss = 0.0, positive = 0.0, negative = 0.0;
 };
-ContrastiveLoss hardestContrastiveLoss(const sparse::FeatureMatrix& source, const sparse::FeatureMatrix& target,
-                                       const std::vector<std::pair<int, int>>& positives,
-                                       const std::vector<int>& source_candidates,
-                                       const std::vector<int>& target_candidates,
-                                       const std::function<bool(int, int)>& excluded,
-                                       const std::function<bool(int, int)>& excluded_reverse,
-                                       double positive_margin, double negative_margin,
-                                       sparse::FeatureMatrix& source_grad, sparse::FeatureMatrix& target_grad);
+ContrastiveLoss
+hardestContrastiveLoss(const sparse::FeatureMatrix& source, const sparse::FeatureMatrix& target,
+                       const std::vector<std::pair<int, int>>& positives, const std::vector<int>& source_candidates,
+                       const std::vector<int>& target_candidates, const std::function<bool(int, int)>& excluded,
+                       const std::function<bool(int, int)>& excluded_reverse, double positive_margin,
+                       double negative_margin, sparse::FeatureMatrix& source_grad, sparse::FeatureMatrix& target_grad);
 
 /// @brief Trains one FCGF network. Deterministic for a seed, the data and the thread count.
 class FeatureTrainer {

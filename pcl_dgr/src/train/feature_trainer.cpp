@@ -1,5 +1,6 @@
 #include <pcl_dgr/train/feature_trainer.h>
 
+#include <pcl_dgr/core/radius_grid.h>
 #include <pcl_dgr/core/random.h>
 #include <pcl_dgr/frontend/fcgf_features.h>
 #include <pcl_dgr/frontend/feature_matching.h>
@@ -42,59 +43,6 @@ Eigen::Vector3d centroid(const std::vector<Eigen::Vector3f>& points)
     c += p.cast<double>();
   return points.empty() ? c : Eigen::Vector3d(c / static_cast<double>(points.size()));
 }
-
-std::int64_t cellKey(std::int64_t x, std::int64_t y, std::int64_t z)
-{
-  return ((x + (1 << 20)) << 42) | ((y + (1 << 20)) << 21) | (z + (1 << 20));
-}
-
-// Hash of a voxelised cloud's cells: the nearest point within a radius of at most one voxel.
-class CellIndex {
-public:
-  CellIndex(const std::vector<Eigen::Vector3f>& points, double voxel) : points_(points), voxel_(voxel)
-  {
-    cells_.reserve(points.size() * 2);
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      const Eigen::Vector3f& p = points[i];
-      cells_[key(p.cast<double>())].push_back(static_cast<int>(i));
-    }
-  }
-  int nearest(const Eigen::Vector3d& q, double radius) const
-  {
-    const std::int64_t cx = static_cast<std::int64_t>(std::floor(q.x() / voxel_)),
-                       cy = static_cast<std::int64_t>(std::floor(q.y() / voxel_)),
-                       cz = static_cast<std::int64_t>(std::floor(q.z() / voxel_));
-    const int reach = static_cast<int>(std::ceil(radius / voxel_));
-    int best = -1;
-    double best_d2 = radius * radius;
-    for (int dx = -reach; dx <= reach; ++dx)
-      for (int dy = -reach; dy <= reach; ++dy)
-        for (int dz = -reach; dz <= reach; ++dz) {
-          const auto it = cells_.find(cellKey(cx + dx, cy + dy, cz + dz));
-          if (it == cells_.end())
-            continue;
-          for (const int j : it->second) {
-            const double d2 = (points_[static_cast<std::size_t>(j)].cast<double>() - q).squaredNorm();
-            if (d2 < best_d2) {
-              best_d2 = d2;
-              best = j;
-            }
-          }
-        }
-    return best;
-  }
-
-private:
-  std::int64_t key(const Eigen::Vector3d& p) const
-  {
-    return cellKey(static_cast<std::int64_t>(std::floor(p.x() / voxel_)),
-                   static_cast<std::int64_t>(std::floor(p.y() / voxel_)),
-                   static_cast<std::int64_t>(std::floor(p.z() / voxel_)));
-  }
-  const std::vector<Eigen::Vector3f>& points_;
-  double voxel_;
-  std::unordered_map<std::int64_t, std::vector<int>> cells_;
-};
 
 std::vector<int> sampleRows(int n, int count, core::CounterRng& rng)
 {
@@ -341,12 +289,14 @@ FeatureTrainer::Item FeatureTrainer::prepare(const FeaturePair& pair, std::uint6
   item.ground_truth.topLeftCorner<3, 3>() = R1 * RT * R0.transpose();
   item.ground_truth.topRightCorner<3, 1>() =
       -item.ground_truth.topLeftCorner<3, 3>() * t0 + s * (R1 * (RT * m0 + tT - m1)) + t1;
-  const CellIndex target_cells(item.target, v);
-  const double radius = options_.positive_radius_factor * v;
+  Eigen::Matrix3Xd target_points(3, static_cast<Eigen::Index>(item.target.size()));
+  for (std::size_t j = 0; j < item.target.size(); ++j)
+    target_points.col(static_cast<Eigen::Index>(j)) = item.target[j].cast<double>();
+  const core::RadiusGrid target_grid(target_points, options_.positive_radius_factor * v);
   for (std::size_t i = 0; i < item.source.size(); ++i) {
     const Eigen::Vector3d q = item.ground_truth.topLeftCorner<3, 3>() * item.source[i].cast<double>() +
                               item.ground_truth.topRightCorner<3, 1>();
-    const int j = target_cells.nearest(q, radius);
+    const int j = target_grid.nearest(q);
     if (j >= 0)
       item.positives.emplace_back(static_cast<int>(i), j);
   }

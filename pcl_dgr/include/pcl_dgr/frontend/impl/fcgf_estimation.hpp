@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-#include <unordered_map>
 
 namespace pcl {
 
@@ -86,24 +85,33 @@ void FCGFEstimation<PointInT, PointOutT>::computeFeature(PointCloudOut& output)
       setInvalid(p);
     return;
   }
-  const auto key = [this](const Eigen::Vector3f& p) {
-    const auto c = [this](float x) { return static_cast<std::int64_t>(std::floor(x / voxel_size_)) + (1 << 20); };
-    return (c(p.x()) << 42) | (c(p.y()) << 21) | c(p.z());
-  };
-  std::unordered_map<std::int64_t, Eigen::Index> row_of_voxel;
-  row_of_voxel.reserve(voxels.size() * 2);
-  for (std::size_t r = 0; r < voxels.size(); ++r)
-    row_of_voxel.emplace(key(voxels[r]), static_cast<Eigen::Index>(r));
+  // Each query's voxel, looked up among the surface's voxels (rows of the descriptors).
+  const pcl_dgr::frontend::VoxelTensor surface_voxels = pcl_dgr::frontend::buildVoxelTensor(voxels, voxel_size_);
+  const pcl_dgr::sparse::CoordinateSet& cells = surface_voxels.tensor.coordinates();
+  std::vector<Eigen::Index> voxel_of_cell(static_cast<std::size_t>(cells.size()), -1);
+  for (std::size_t i = voxels.size(); i-- > 0;) // the first voxel of each cell
+    voxel_of_cell[static_cast<std::size_t>(surface_voxels.row_of[i])] = static_cast<Eigen::Index>(i);
   for (std::size_t k = 0; k < indices_->size(); ++k) {
     const PointInT& q = (*input_)[static_cast<std::size_t>((*indices_)[k])];
     PointOutT& out = output[k];
-    const auto it = pcl::isFinite(q) ? row_of_voxel.find(key(q.getVector3fMap())) : row_of_voxel.end();
-    if (it == row_of_voxel.end()) {
+    std::int64_t cell_row = -1;
+    if (pcl::isFinite(q)) {
+      std::int32_t c[3];
+      bool in_range = true;
+      for (int d = 0; d < 3; ++d) {
+        const double f = std::floor(static_cast<double>(q.data[d]) / voxel_size_);
+        in_range = in_range && std::abs(f) <= pcl_dgr::sparse::kMaxAbsCoordinate;
+        c[d] = in_range ? static_cast<std::int32_t>(f) : 0;
+      }
+      cell_row = in_range ? cells.find(c) : -1;
+    }
+    if (cell_row < 0) {
       setInvalid(out);
       continue;
     }
+    const Eigen::Index row = voxel_of_cell[static_cast<std::size_t>(cell_row)];
     for (int d = 0; d < kDims; ++d)
-      out.histogram[d] = descriptors(it->second, d);
+      out.histogram[d] = descriptors(row, d);
   }
 }
 

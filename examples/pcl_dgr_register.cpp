@@ -33,6 +33,7 @@ Options:
   --preset NAME        automatic (default: the voxel read off the clouds, from their point spacing
                        and size, 5 cm when near it), indoor (5 cm voxels) or outdoor (30 cm)
   --voxel METRES       voxel size (overrides the preset; every radius scales with it; 0: automatic)
+  --descriptor NAME    fpfh (default) | fcgf (the learned descriptors of the shipped FCGF model)
   --weighting NAME     default | none | uniform | oracle (oracle needs a ground truth)
   --safeguard NAME     guided_ransac (default: guided by the network) | correspondence_ransac (the
                        reference: 80 000 uniform hypotheses) | prerejective
@@ -65,8 +66,8 @@ int main(int argc, char** argv)
 {
   return runMain("pcl_dgr_register", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "json", "no-safeguard", "no-icp", "mutual", "quiet", "version"},
-                    {"preset", "voxel", "weighting", "safeguard", "refinement", "seed", "threads", "gt", "gt-pairs",
-                     "save-aligned"});
+                    {"preset", "voxel", "descriptor", "weighting", "safeguard", "refinement", "seed", "threads", "gt",
+                     "gt-pairs", "save-aligned"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -93,6 +94,11 @@ int main(int argc, char** argv)
       throw UsageError("--refinement must be 'adam', 'irls' or 'none'");
     params.icp.enabled = !args.has("no-icp");
     params.front_end.mutual_filter = args.has("mutual");
+    const std::string descriptor = args.get("descriptor", "fpfh");
+    if (descriptor == "fcgf")
+      params.front_end.descriptor = pcl_dgr::frontend::Descriptor::Fcgf;
+    else if (descriptor != "fpfh")
+      throw UsageError("--descriptor must be 'fpfh' or 'fcgf'");
     params.seed = static_cast<std::uint64_t>(args.getInt("seed", 0));
     params.threads = static_cast<int>(args.getInt("threads", 0));
     try {

@@ -57,18 +57,20 @@ Validation (reported each epoch, never trained on):
   --validation-synthetic N    N held-out synthetic pairs from other rooms (seed + 1000)
   --validation-cache FILE     reuse (or create) a cache of those held-out synthetic pairs
 Training:
-  --preset NAME           network: small (default, the shipped model's), compact or exact (ResUNetBN2C)
+  --preset NAME           network: small (default, the shipped model's), compact or exact (ResUNetBN2C);
+                          with --features fcgf: default (BN2C at half width on the finer levels, conv1 5)
+                          or exact (ResUNetBN2C, conv1 7)
   --architecture TEXT     a custom network, as ResUNetConfig::toString() writes it (overrides --preset)
   --epochs E              (default 10)
-  --steps-per-epoch N     optimiser steps per epoch (default: one pass)
-  --batch B               pairs per optimiser step (default 4)
+  --steps-per-epoch N     optimiser steps per epoch (default: one pass; fcgf: 100)
+  --batch B               pairs per optimiser step (default 4; fcgf: 2)
   --optimizer NAME        sgd (reference: momentum 0.8, weight decay 1e-4) or adam
   --lr X                  learning rate (default 0.1 for sgd, 1e-3 for adam)
   --lr-decay G            per-epoch decay (default 0.99)
   --balanced-bce          average the class means (default: the reference's plain BCE)
   --procrustes-weight W   weight of the Procrustes loss (default 1)
   --max-correspondences N random subset per pair and step (default 6000; 0: all)
-  --bn-recalibration N    average BN statistics over N training pairs after each epoch (default 200; 0: off)
+  --bn-recalibration N    average BN statistics over N training pairs after each epoch (default 200, fcgf 100; 0: off)
   --voxel METRES          voxel size (default 0.05)
   --features NAME         what is trained: inlier (default, the 6D network) or fcgf (descriptors)
   --positives N           fcgf: positive voxel pairs per cloud pair and step (default 1024)

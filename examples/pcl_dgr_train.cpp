@@ -100,6 +100,18 @@ std::string fixed(double v, int digits)
   return s.str();
 }
 
+// --architecture TEXT, as ResUNetConfig::toString() writes it.
+pcl_dgr::sparse::ResUNetConfig architectureOption(const Args& args)
+{
+  try {
+    pcl_dgr::sparse::ResUNetConfig c = pcl_dgr::sparse::ResUNetConfig::fromString(args.get("architecture"));
+    c.validate();
+    return c;
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--architecture: ") + e.what());
+  }
+}
+
 int trainFeatures(const Args& args, int argc, char** argv, const fs::path& out_dir, bool quiet)
 {
   const auto t_start = std::chrono::steady_clock::now();
@@ -118,14 +130,8 @@ int trainFeatures(const Args& args, int argc, char** argv, const fs::path& out_d
     else if (preset != "default")
       throw UsageError("--features fcgf: --preset must be 'default' or 'exact' (ResUNetBN2C, conv1 7)");
   }
-  if (args.has("architecture")) {
-    try {
-      opt.architecture = pcl_dgr::sparse::ResUNetConfig::fromString(args.get("architecture"));
-      opt.architecture.validate();
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(std::string("--architecture: ") + e.what());
-    }
-  }
+  if (args.has("architecture"))
+    opt.architecture = architectureOption(args);
   opt.epochs = static_cast<int>(args.getInt("epochs", 10));
   opt.steps_per_epoch = static_cast<int>(args.getInt("steps-per-epoch", 100));
   opt.batch_size = static_cast<int>(args.getInt("batch", 2));
@@ -308,14 +314,8 @@ int main(int argc, char** argv)
       opt.architecture = pcl_dgr::sparse::ResUNetConfig::exactResUNetBN2C(6, 1, 1, 3);
     else
       throw UsageError("--preset must be 'small', 'compact' or 'exact'");
-    if (args.has("architecture")) {
-      try {
-        opt.architecture = pcl_dgr::sparse::ResUNetConfig::fromString(args.get("architecture"));
-        opt.architecture.validate();
-      } catch (const std::invalid_argument& e) {
-        throw UsageError(std::string("--architecture: ") + e.what());
-      }
-    }
+    if (args.has("architecture"))
+      opt.architecture = architectureOption(args);
     opt.epochs = static_cast<int>(args.getInt("epochs", 10));
     opt.steps_per_epoch = static_cast<int>(args.getInt("steps-per-epoch", 0));
     opt.batch_size = static_cast<int>(args.getInt("batch", 4));

@@ -77,6 +77,18 @@ void forAllElements(const std::vector<Parameter*>& params, const std::vector<cha
 }
 } // namespace
 
+bool gradientsFinite(const std::vector<Parameter*>& params)
+{
+  for (Parameter* p : params)
+    if (p->hasGrad()) {
+      const float* g = p->grad();
+      for (int64_t i = 0; i < p->numel(); ++i)
+        if (!std::isfinite(g[i]))
+          return false;
+    }
+  return true;
+}
+
 Optimizer::Optimizer(std::vector<Parameter*> params, double lr)
     : params_(std::move(params)), lr_(lr), state_(params_.size()), steps_(params_.size(), 0)
 {

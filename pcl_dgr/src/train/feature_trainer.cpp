@@ -356,14 +356,8 @@ double FeatureTrainer::trainStep(const std::vector<const FeaturePair*>& batch, s
   }
   network_->backward(grad);
   network_->releaseTape();
-  for (sparse::Parameter* p : network_->parameters())
-    if (p->hasGrad()) {
-      const float* g = p->grad();
-      for (std::int64_t i = 0; i < p->numel(); ++i)
-        if (!std::isfinite(g[i]))
-          return loss_sum;
-    }
-  optimizer_->step();
+  if (sparse::gradientsFinite(network_->parameters()))
+    optimizer_->step();
   return loss_sum;
 }
 

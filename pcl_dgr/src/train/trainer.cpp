@@ -192,14 +192,8 @@ double Trainer::trainStep(const std::vector<const CorrespondenceSet*>& batch, st
       ++*valid;
     }
   }
-  for (sparse::Parameter* p : network_->parameters())
-    if (p->hasGrad()) {
-      const float* g = p->grad();
-      for (std::int64_t i = 0; i < p->numel(); ++i)
-        if (!std::isfinite(g[i]))
-          return loss_sum; // skip the update, as the reference does for a non-finite gradient
-    }
-  optimizer_->step();
+  if (sparse::gradientsFinite(network_->parameters()))
+    optimizer_->step();
   return loss_sum;
 }
 

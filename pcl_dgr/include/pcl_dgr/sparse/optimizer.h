@@ -52,6 +52,10 @@ protected:
   std::vector<int64_t> steps_;                         ///< per-parameter step count
 };
 
+/// @brief True when every gradient of @p params is finite: an update from a non-finite gradient
+/// is skipped, as the reference skips it.
+bool gradientsFinite(const std::vector<Parameter*>& params);
+
 /// @brief torch.optim.SGD: g = grad + wd * p; buf = momentum * buf + (1 - dampening) * g (buf = g at
 /// the first step); p -= lr * (nesterov ? g + momentum * buf : buf).
 class SGD : public Optimizer {

@@ -71,14 +71,20 @@ FcgfNetwork::Ptr FcgfNetwork::embedded()
 #endif
 }
 
+FeatureMatrix FcgfNetwork::describe(const VoxelTensor& voxels) const
+{
+  if (voxels.tensor.isNull() || voxels.tensor.size() == 0)
+    return FeatureMatrix(0, dimensions());
+  return model_.network()->infer(voxels.tensor).features();
+}
+
 FeatureMatrix FcgfNetwork::describe(const std::vector<Eigen::Vector3f>& points, double voxel_size) const
 {
   FeatureMatrix out(static_cast<Eigen::Index>(points.size()), dimensions());
   if (points.empty())
     return out;
   const VoxelTensor in = buildVoxelTensor(points, voxel_size);
-  const sparse::SparseTensor y = model_.network()->infer(in.tensor);
-  const sparse::FeatureMatrix& f = y.features();
+  const FeatureMatrix f = describe(in);
   for (std::size_t i = 0; i < points.size(); ++i)
     out.row(static_cast<Eigen::Index>(i)) = f.row(in.row_of[i]);
   return out;

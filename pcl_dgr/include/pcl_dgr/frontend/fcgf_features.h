@@ -61,6 +61,8 @@ public:
 
   /// @brief One unit-length descriptor per point (row i for points[i]) at @p voxel_size.
   FeatureMatrix describe(const std::vector<Eigen::Vector3f>& points, double voxel_size) const;
+  /// @brief One descriptor per row of @p voxels' tensor (per distinct voxel).
+  FeatureMatrix describe(const VoxelTensor& voxels) const;
 
 private:
   sparse::ModelFile model_;

@@ -76,21 +76,24 @@ void FCGFEstimation<PointInT, PointOutT>::computeFeature(PointCloudOut& output)
   voxels.reserve(kept.size());
   for (const auto i : kept)
     voxels.push_back((*surface_)[static_cast<std::size_t>(i)].getVector3fMap());
-  pcl_dgr::frontend::FeatureMatrix descriptors;
+  if (voxels.empty()) { // no finite surface point: no query has a voxel
+    for (auto& p : output.points)
+      setInvalid(p);
+    return;
+  }
+  // One tensor of the surface's voxels: described at once, and looked up for every query point.
+  pcl_dgr::frontend::VoxelTensor surface_voxels;
+  pcl_dgr::frontend::FeatureMatrix descriptors; // one row per tensor row
   try {
-    descriptors = network_->describe(voxels, voxel_size_);
+    surface_voxels = pcl_dgr::frontend::buildVoxelTensor(voxels, voxel_size_);
+    descriptors = network_->describe(surface_voxels);
   } catch (const std::exception& e) {
     PCL_ERROR("[pcl::%s::compute] %s\n", feature_name_.c_str(), e.what());
     for (auto& p : output.points)
       setInvalid(p);
     return;
   }
-  // Each query's voxel, looked up among the surface's voxels (rows of the descriptors).
-  const pcl_dgr::frontend::VoxelTensor surface_voxels = pcl_dgr::frontend::buildVoxelTensor(voxels, voxel_size_);
   const pcl_dgr::sparse::CoordinateSet& cells = surface_voxels.tensor.coordinates();
-  std::vector<Eigen::Index> voxel_of_cell(static_cast<std::size_t>(cells.size()), -1);
-  for (std::size_t i = voxels.size(); i-- > 0;) // the first voxel of each cell
-    voxel_of_cell[static_cast<std::size_t>(surface_voxels.row_of[i])] = static_cast<Eigen::Index>(i);
   for (std::size_t k = 0; k < indices_->size(); ++k) {
     const PointInT& q = (*input_)[static_cast<std::size_t>((*indices_)[k])];
     PointOutT& out = output[k];
@@ -109,9 +112,8 @@ void FCGFEstimation<PointInT, PointOutT>::computeFeature(PointCloudOut& output)
       setInvalid(out);
       continue;
     }
-    const Eigen::Index row = voxel_of_cell[static_cast<std::size_t>(cell_row)];
     for (int d = 0; d < kDims; ++d)
-      out.histogram[d] = descriptors(row, d);
+      out.histogram[d] = descriptors(cell_row, d);
   }
 }
 

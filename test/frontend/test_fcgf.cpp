@@ -4,6 +4,7 @@
 
 #include <pcl_dgr/frontend/fcgf_estimation.h>
 #include <pcl_dgr/frontend/fcgf_features.h>
+#include <pcl_dgr/frontend/front_end.h>
 #include <pcl_dgr/io/point_cloud_io.h>
 #include <pcl_dgr/registration/dgr_registration.h>
 #include <pcl_dgr/sparse/model_file.h>
@@ -22,15 +23,16 @@ using namespace pcl_dgr::frontend;
 namespace {
 
 // A small seeded FCGF-shaped network written to a file: the wrapper's contract, not its training.
-FcgfNetwork::Ptr seededNetwork()
+FcgfNetwork::Ptr seededNetwork(std::uint64_t seed = 7)
 {
   pcl_dgr::sparse::ResUNetConfig c = pcl_dgr::sparse::ResUNetConfig::compact(3, 1, 32, 3);
   c.normalize_output = true;
   pcl_dgr::sparse::ResUNet net(c);
-  net.initialize(7);
+  net.initialize(seed);
   pcl_dgr::sparse::ModelMetadata m;
   m.voxel_size = 0.05;
-  const auto path = std::filesystem::temp_directory_path() / "pcl_dgr_test_fcgf_seeded.pdgr";
+  const auto path =
+      std::filesystem::temp_directory_path() / ("pcl_dgr_test_fcgf_seeded_" + std::to_string(seed) + ".pdgr");
   pcl_dgr::sparse::ModelFile::save(path.string(), net, m);
   return FcgfNetwork::load(path.string());
 }
@@ -68,6 +70,35 @@ TEST_CASE("FCGF network: one unit descriptor per point, shared within a voxel", 
   std::vector<Eigen::Vector3f> bad = points;
   bad[2].x() = std::numeric_limits<float>::quiet_NaN();
   CHECK_THROWS_AS(net->describe(bad, 0.05), std::invalid_argument);
+}
+
+TEST_CASE("The front end describes with the FCGF model it is given and stamps its weights", "[frontend][fcgf]")
+{
+  const FcgfNetwork::Ptr a = seededNetwork(7), b = seededNetwork(8);
+  CHECK(a->checksum() != b->checksum());
+  CHECK(a->checksum() == seededNetwork(7)->checksum());
+
+  auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int i = 0; i < 400; ++i)
+    cloud->push_back(pcl::PointXYZ(0.01f * static_cast<float>(i % 20), 0.013f * static_cast<float>(i / 20),
+                                   0.002f * static_cast<float>(i % 7)));
+  FrontEndOptions options;
+  options.descriptor = Descriptor::Fcgf;
+  options.voxel_size = 0.02;
+  options.fcgf = a;
+  const FrontEndCloud<pcl::PointXYZ> with_a = prepareCloud<pcl::PointXYZ>(cloud, options);
+  const std::string stamp_a = options.signature();
+  options.fcgf = b;
+  const FrontEndCloud<pcl::PointXYZ> with_b = prepareCloud<pcl::PointXYZ>(cloud, options);
+  CHECK(options.signature() != stamp_a);
+
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : *with_a.voxels)
+    points.push_back(p.getVector3fMap());
+  REQUIRE(with_a.descriptors.rows() == static_cast<Eigen::Index>(points.size()));
+  CHECK((with_a.descriptors - a->describe(points, 0.02)).norm() == 0.0f);
+  CHECK((with_b.descriptors - b->describe(points, 0.02)).norm() == 0.0f);
+  CHECK((with_a.descriptors - with_b.descriptors).norm() > 0.1f);
 }
 
 TEST_CASE("FCGFEstimation is a pcl::Feature: input, search surface, indices, NaN where no voxel", "[frontend][fcgf]")

@@ -183,6 +183,7 @@ struct Layout {
   ModelMetadata meta;
   std::vector<TensorEntry> tensors;
   uint64_t file_size = 0;
+  uint64_t header_checksum = 0;
 };
 
 std::string shapeString(const std::vector<int64_t>& s)
@@ -234,6 +235,7 @@ Layout parseLayout(const uint8_t* base, uint64_t size, uint64_t actual_file_size
     throw ModelFileError("model file: truncated (tensor table beyond the available bytes)");
   Layout out;
   out.file_size = file_size;
+  out.header_checksum = header_checksum;
   out.tensors.resize(count);
   for (uint32_t i = 0; i < count; ++i) {
     TensorEntry& e = out.tensors[i];
@@ -446,6 +448,7 @@ ModelFile ModelFile::loadFromMemory(const void* data, size_t size, const LoadOpt
   checkExpectations(layout.meta, options);
   ModelFile mf;
   mf.metadata_ = layout.meta;
+  mf.checksum_ = layout.header_checksum;
   std::shared_ptr<void> in_place;
   if (options.buffer_outlives_network && reinterpret_cast<std::uintptr_t>(base) % alignof(float) == 0)
     in_place = std::shared_ptr<void>(const_cast<uint8_t*>(base), [](void*) {});
@@ -507,6 +510,7 @@ ModelFile ModelFile::load(const std::string& path, const LoadOptions& options)
     checkExpectations(layout.meta, options);
     ModelFile mf;
     mf.metadata_ = layout.meta;
+    mf.checksum_ = layout.header_checksum;
     mf.network_ = buildNetwork(layout, base, size, owner, options);
     mf.mapped_ = mapped;
     return mf;

@@ -57,6 +57,8 @@ public:
   /// where the clouds span as many voxels as its training clouds did.
   double trainedVoxelSize() const { return model_.metadata().voxel_size; }
   const sparse::ModelMetadata& metadata() const { return model_.metadata(); }
+  /// @brief Identifies the weights (sparse::ModelFile::checksum()).
+  std::uint64_t checksum() const { return model_.checksum(); }
   const sparse::ResUNet& network() const { return *model_.network(); }
 
   /// @brief One unit-length descriptor per point (row i for points[i]) at @p voxel_size.

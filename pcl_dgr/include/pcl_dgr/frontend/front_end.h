@@ -34,7 +34,11 @@ struct FrontEndOptions {
   bool exclude_dominant_plane = false;
   double dominant_plane_distance_factor = 1.0;
   unsigned int threads = 0;
+  /// The FCGF model when descriptor is Fcgf; null: the one shipped in the library.
+  FcgfNetwork::Ptr fcgf;
 
+  /// @brief The FCGF model prepareCloud() uses: fcgf, else the shipped one (null when neither).
+  FcgfNetwork::Ptr fcgfNetwork() const { return fcgf ? fcgf : FcgfNetwork::embedded(); }
   FpfhOptions fpfh() const
   {
     FpfhOptions o;
@@ -59,8 +63,12 @@ struct FrontEndOptions {
     if (exclude_dominant_plane)
       s << " exclude_dominant_plane=" << dominant_plane_distance_factor;
     if (descriptor == Descriptor::Fcgf) {
-      const FcgfNetwork::Ptr fcgf = FcgfNetwork::embedded();
-      s << " descriptor=fcgf:" << (fcgf ? fcgf->metadata().trainingValue("wall_seconds", "?") : "none");
+      const FcgfNetwork::Ptr model = fcgfNetwork();
+      s << " descriptor=fcgf:";
+      if (model)
+        s << std::hex << model->checksum() << std::dec;
+      else
+        s << "none";
     }
     return s.str();
   }

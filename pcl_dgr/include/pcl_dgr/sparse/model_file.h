@@ -82,11 +82,15 @@ public:
   const std::shared_ptr<ResUNet>& network() const { return network_; }
   /// @brief True when weights are memory-mapped.
   bool isMapped() const { return mapped_; }
+  /// @brief Identifies the model's content: the header checksum covers the metadata and the tensor
+  /// table, which holds every tensor's data checksum, so two files with different weights differ here.
+  uint64_t checksum() const { return checksum_; }
 
 private:
   ModelMetadata metadata_;
   std::shared_ptr<ResUNet> network_;
   bool mapped_ = false;
+  uint64_t checksum_ = 0;
 };
 
 } // namespace sparse

@@ -28,9 +28,9 @@ FrontEndCloud<PointT> prepareCloud(const typename pcl::PointCloud<PointT>::Const
   out.kept = options.downsample ? voxelDownsampleIndices(*cloud, options.voxel_size) : finiteIndices(*cloud);
   out.voxels = pcl::make_shared<pcl::PointCloud<PointT>>(*cloud, out.kept);
   if (options.descriptor == Descriptor::Fcgf) {
-    const FcgfNetwork::Ptr fcgf = FcgfNetwork::embedded();
+    const FcgfNetwork::Ptr fcgf = options.fcgfNetwork();
     if (!fcgf)
-      throw std::runtime_error("FCGF descriptors asked for, but this build ships no FCGF model");
+      throw std::runtime_error("FCGF descriptors asked for, but none was given and this build ships no FCGF model");
     std::vector<Eigen::Vector3f> points;
     points.reserve(out.voxels->size());
     for (const PointT& p : *out.voxels)

@@ -3,6 +3,8 @@
 // Tools exit with 0 on success, 1 on a runtime failure, 2 on a usage error, 3 when a registration
 // ran but did not converge.
 
+#include "process_heap.h"
+
 #include <pcl_dgr/version.h>
 
 #include <Eigen/Core>
@@ -43,10 +45,12 @@ inline bool printVersionIfAsked(const char* tool, int argc, char** argv)
 /// @brief Runs a tool's body under the one policy of every tool: `--version` prints "TOOL VERSION"
 /// and exits with kOk before anything else; a UsageError prints "TOOL: message" and a hint to
 /// --help and exits with kUsageError, any other exception prints "TOOL: message" and exits with
-/// kRuntimeError. `body` returns the tool's exit code.
+/// kRuntimeError. `body` returns the tool's exit code. The heap is prepared for a short run first
+/// (prepareHeapForShortRun()).
 template <typename Body>
 int runMain(const char* tool, int argc, char** argv, Body&& body)
 {
+  prepareHeapForShortRun();
   if (printVersionIfAsked(tool, argc, argv))
     return kOk;
   try {

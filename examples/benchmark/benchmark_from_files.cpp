@@ -132,14 +132,12 @@ std::vector<ResultRow> runFromFiles(const std::vector<Problem>& problems, const 
       } else if (method == "dgr") {
         const auto src = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(source_path);
         const auto tgt = pcl_dgr::io::loadPointCloud<pcl::PointXYZ>(pr.target_path);
-        pcl_dgr::DGRParameters params = options.voxel_size > 0.0
-                                            ? pcl_dgr::DGRParameters::forVoxelSize(options.voxel_size)
-                                            : pcl_dgr::DGRParameters::automatic();
-        if (options.preset == "outdoor") {
-          params = pcl_dgr::DGRParameters::outdoor();
-          if (options.voxel_size > 0.0)
-            params.voxel_size = options.voxel_size;
-        }
+        // The parameters pcl_dgr_register builds from the same options (its preset, then --voxel),
+        // so that the two rows differ only by the process around them.
+        pcl_dgr::DGRParameters params =
+            pcl_dgr::DGRParameters::preset(options.preset == "outdoor" ? "outdoor" : "automatic");
+        if (options.voxel_size > 0.0)
+          params.voxel_size = options.voxel_size;
         params.seed = options.seed;
         params.threads = options.threads;
         pcl::DGRRegistration<pcl::PointXYZ> dgr(params);

@@ -144,6 +144,41 @@ std::vector<pcl::Indices> countPointInliers(const PairCloud& source, const PairC
 
 namespace {
 
+/// FCGF on both clouds. The network's layers on a 5k-voxel cloud gain little from a second thread
+/// (27 -> 20 ms per redkitchen cloud), so with two or more threads each cloud gets one of its own,
+/// timed together as the stage "features". One thread or many, the descriptors are the same.
+void describeBothClouds(const frontend::FcgfNetwork& fcgf, const std::vector<Eigen::Vector3f>& src_voxels,
+                        const std::vector<Eigen::Vector3f>& tgt_voxels, double voxel, frontend::FeatureMatrix& src_desc,
+                        frontend::FeatureMatrix& tgt_desc, core::StageTimings& timings)
+{
+#ifdef _OPENMP
+  if (omp_get_max_threads() >= 2) {
+    ScopedStageTimer t(timings, "features");
+    std::exception_ptr failure[2];
+#pragma omp parallel num_threads(2)
+    {
+      const int k = omp_get_thread_num();
+      try {
+        const ScopedOmpThreads alone(1);
+        (k == 0 ? src_desc : tgt_desc) = fcgf.describe(k == 0 ? src_voxels : tgt_voxels, voxel);
+      } catch (...) {
+        failure[k] = std::current_exception();
+      }
+    }
+    for (const std::exception_ptr& e : failure)
+      if (e)
+        std::rethrow_exception(e);
+    return;
+  }
+#endif
+  {
+    ScopedStageTimer t(timings, "features_source");
+    src_desc = fcgf.describe(src_voxels, voxel);
+  }
+  ScopedStageTimer t(timings, "features_target");
+  tgt_desc = fcgf.describe(tgt_voxels, voxel);
+}
+
 DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairCloud& target,
                        const DGRParameters& parameters, const PairContext& context)
 {
@@ -281,14 +316,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     if (!fcgf)
       return fail(result, "FCGF descriptors asked for, but this build ships no FCGF model and none was given");
     try {
-      {
-        ScopedStageTimer t(result.timings, "features_source");
-        src_desc = fcgf->describe(src_voxels, voxel);
-      }
-      {
-        ScopedStageTimer t(result.timings, "features_target");
-        tgt_desc = fcgf->describe(tgt_voxels, voxel);
-      }
+      describeBothClouds(*fcgf, src_voxels, tgt_voxels, voxel, src_desc, tgt_desc, result.timings);
       ScopedStageTimer t(result.timings, "normals"); // the confidence's constraint analysis needs them
       tgt_normals = fe::voxelNormals(tgt_voxels, P.front_end.normal_radius_factor * voxel);
     } catch (const std::exception& e) {

@@ -32,31 +32,28 @@ CorrespondenceTensor buildCorrespondenceTensor(const Eigen::Matrix3Xd& source, c
   return out;
 }
 
+namespace {
+const sparse::ModelKind& inlierNetworkKind()
+{
+  static const sparse::ModelKind kind{"6D inlier network", 6, 1, 1, false, "ones"};
+  return kind;
+}
+} // namespace
+
 InlierNetwork::InlierNetwork(sparse::ModelFile model) : model_(std::move(model))
 {
-  const sparse::ModelMetadata& m = model_.metadata();
-  const sparse::ResUNetConfig& a = m.architecture;
-  if (a.dimension != 6 || a.in_channels != 1 || a.out_channels != 1)
-    throw sparse::ModelFileError("not a 6D inlier network: architecture has D=" + std::to_string(a.dimension) + ", " +
-                                 std::to_string(a.in_channels) + " input and " + std::to_string(a.out_channels) +
-                                 " output channels (expected 6, 1, 1)");
-  if (m.input_feature_type != "ones")
-    throw sparse::ModelFileError("unsupported input feature type '" + m.input_feature_type + "' (expected 'ones')");
+  inlierNetworkKind().check(model_.metadata());
 }
 
 InlierNetwork::Ptr InlierNetwork::load(const std::string& path)
 {
-  sparse::LoadOptions o;
-  o.expected_dimension = 6;
-  return std::make_shared<const InlierNetwork>(sparse::ModelFile::load(path, o));
+  return std::make_shared<const InlierNetwork>(sparse::ModelFile::load(path, inlierNetworkKind().loadOptions()));
 }
 
 InlierNetwork::Ptr InlierNetwork::fromMemory(const void* data, std::size_t size, bool static_buffer)
 {
-  sparse::LoadOptions o;
-  o.expected_dimension = 6;
-  o.buffer_outlives_network = static_buffer;
-  return std::make_shared<const InlierNetwork>(sparse::ModelFile::loadFromMemory(data, size, o));
+  return std::make_shared<const InlierNetwork>(
+      sparse::ModelFile::loadFromMemory(data, size, inlierNetworkKind().loadOptions(static_buffer)));
 }
 
 std::vector<float> InlierNetwork::logits(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,

@@ -30,32 +30,25 @@ VoxelTensor buildVoxelTensor(const std::vector<Eigen::Vector3f>& points, double 
   return out;
 }
 
-FcgfNetwork::FcgfNetwork(sparse::ModelFile model) : model_(std::move(model))
+namespace {
+const sparse::ModelKind& fcgfKind()
 {
-  const sparse::ModelMetadata& m = model_.metadata();
-  const sparse::ResUNetConfig& a = m.architecture;
-  if (a.dimension != 3 || a.in_channels != 1 || a.out_channels < 1 || !a.normalize_output)
-    throw sparse::ModelFileError("not an FCGF descriptor network: architecture has D=" + std::to_string(a.dimension) +
-                                 ", " + std::to_string(a.in_channels) + " input and " + std::to_string(a.out_channels) +
-                                 " output channels" + (a.normalize_output ? "" : ", unnormalised output") +
-                                 " (expected 3, 1, >= 1, normalised)");
-  if (m.input_feature_type != "ones")
-    throw sparse::ModelFileError("unsupported input feature type '" + m.input_feature_type + "' (expected 'ones')");
+  static const sparse::ModelKind kind{"FCGF descriptor network", 3, 1, 0, true, "ones"};
+  return kind;
 }
+} // namespace
+
+FcgfNetwork::FcgfNetwork(sparse::ModelFile model) : model_(std::move(model)) { fcgfKind().check(model_.metadata()); }
 
 FcgfNetwork::Ptr FcgfNetwork::load(const std::string& path)
 {
-  sparse::LoadOptions o;
-  o.expected_dimension = 3;
-  return std::make_shared<const FcgfNetwork>(sparse::ModelFile::load(path, o));
+  return std::make_shared<const FcgfNetwork>(sparse::ModelFile::load(path, fcgfKind().loadOptions()));
 }
 
 FcgfNetwork::Ptr FcgfNetwork::fromMemory(const void* data, std::size_t size, bool static_buffer)
 {
-  sparse::LoadOptions o;
-  o.expected_dimension = 3;
-  o.buffer_outlives_network = static_buffer;
-  return std::make_shared<const FcgfNetwork>(sparse::ModelFile::loadFromMemory(data, size, o));
+  return std::make_shared<const FcgfNetwork>(
+      sparse::ModelFile::loadFromMemory(data, size, fcgfKind().loadOptions(static_buffer)));
 }
 
 FcgfNetwork::Ptr FcgfNetwork::embedded()

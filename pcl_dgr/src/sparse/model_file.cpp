@@ -549,5 +549,29 @@ ModelMetadata ModelFile::readMetadata(const std::string& path)
   }
 }
 
+void ModelKind::check(const ModelMetadata& metadata) const
+{
+  const ResUNetConfig& a = metadata.architecture;
+  if (a.dimension != dimension || a.in_channels != in_channels || a.out_channels < 1 ||
+      (out_channels > 0 && a.out_channels != out_channels) || (normalized_output && !a.normalize_output))
+    throw ModelFileError("not a " + name + ": architecture has D=" + std::to_string(a.dimension) + ", " +
+                         std::to_string(a.in_channels) + " input and " + std::to_string(a.out_channels) +
+                         " output channels" + (a.normalize_output ? "" : ", unnormalised output") + " (expected " +
+                         std::to_string(dimension) + ", " + std::to_string(in_channels) + ", " +
+                         (out_channels > 0 ? std::to_string(out_channels) : std::string(">= 1")) +
+                         (normalized_output ? ", normalised)" : ")"));
+  if (metadata.input_feature_type != input_feature_type)
+    throw ModelFileError("unsupported input feature type '" + metadata.input_feature_type + "' (expected '" +
+                         input_feature_type + "')");
+}
+
+LoadOptions ModelKind::loadOptions(bool buffer_outlives_network) const
+{
+  LoadOptions o;
+  o.expected_dimension = dimension;
+  o.buffer_outlives_network = buffer_outlives_network;
+  return o;
+}
+
 } // namespace sparse
 } // namespace pcl_dgr

@@ -56,6 +56,22 @@ struct LoadOptions {
   bool buffer_outlives_network = false;
 };
 
+/// @brief What a wrapper around the engine asks of a model (the 6D inlier network, FCGF), checked
+/// once the metadata is read and before any weight is used.
+struct ModelKind {
+  std::string name;                        ///< e.g. "6D inlier network", for the error message
+  int dimension = 0;                       ///< D of the coordinates
+  int in_channels = 1;                     ///< input feature channels
+  int out_channels = 0;                    ///< 0: any number of output channels
+  bool normalized_output = false;          ///< the output must be L2-normalised
+  std::string input_feature_type = "ones"; ///< the input features the wrapper builds
+
+  /// @throws ModelFileError "not a NAME: ..." naming what differs.
+  void check(const ModelMetadata& metadata) const;
+  /// @brief Options that refuse a model of another dimension before its weights are read.
+  LoadOptions loadOptions(bool buffer_outlives_network = false) const;
+};
+
 /// @brief A loaded model: metadata and network (whose weights may live in the mapped file).
 class ModelFile {
 public:

@@ -114,6 +114,9 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   else if (name == "safeguard.compatibility.enabled") P.safeguard.compatibility.enabled = flag();
   else if (name == "safeguard.disjoint_consensus.alternatives") P.safeguard.disjoint_consensus.alternatives = integer();
   else if (name == "safeguard.disjoint_consensus.icp_iterations") P.safeguard.disjoint_consensus.icp_iterations = integer();
+  else if (name == "safeguard.second_opinion.alternatives") P.safeguard.second_opinion.alternatives = integer();
+  else if (name == "safeguard.second_opinion.hypotheses") P.safeguard.second_opinion.hypotheses = integer();
+  else if (name == "safeguard.second_opinion.min_log_odds_gain") P.safeguard.second_opinion.min_log_odds_gain = num();
   else if (name == "safeguard.compatibility.candidates") P.safeguard.compatibility.candidates = integer();
   else if (name == "safeguard.compatibility.seeds") P.safeguard.compatibility.seeds = integer();
   else if (name == "safeguard.compatibility.group_size") P.safeguard.compatibility.group_size = integer();

@@ -114,3 +114,29 @@ TEST_CASE("disjoint consensus is seeded, independent of the thread count, and fa
   CHECK_FALSE(none.ok);
   CHECK_FALSE(none.message.empty());
 }
+
+TEST_CASE("disjoint consensus can leave out the groups of poses found before and rank by a score", "[core]")
+{
+  const TwoGroups g = makeTwoGroups(4);
+  // Given the flipped pose as found, the one further search finds the true group (the landing
+  // ranks it; there is nothing else to rank).
+  DisjointConsensusOptions o = options(1);
+  o.found.push_back(g.flipped);
+  const SafeguardOutcome after =
+      disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, o);
+  REQUIRE(after.ok);
+  CHECK(near(after.transform, g.truth));
+
+  // A score replaces the landing: one that prefers the flipped pose makes it win among both groups.
+  DisjointConsensusOptions scored = options(3);
+  int calls = 0;
+  scored.score = [&](const RigidTransform& pose) {
+    ++calls;
+    return -(pose.translation - g.flipped.translation).norm();
+  };
+  const SafeguardOutcome flipped =
+      disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, scored);
+  REQUIRE(flipped.ok);
+  CHECK(near(flipped.transform, g.flipped, 0.1));
+  CHECK(calls >= 2);
+}

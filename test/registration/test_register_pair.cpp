@@ -168,3 +168,43 @@ TEST_CASE("A pose without the network's weights is scored by the out-of-domain c
   CHECK(without.confidence != network.predict(without.confidence_features));
   CHECK(rotationErrorDeg(without.transformation, p.truth) < 5.0);
 }
+
+TEST_CASE("The second opinion runs only for an untrusted pose and replaces it only by a more trusted one",
+          "[integration][confidence]")
+{
+  const Pair p = redkitchenPair();
+  const Eigen::Matrix3Xf source = p.source->getMatrixXfMap(3, 4, 0);
+  const Eigen::Matrix3Xf target = p.target->getMatrixXfMap(3, 4, 0);
+  pcl_dgr::PairCloud src, tgt;
+  src.points = {source.data(), 3, static_cast<std::size_t>(source.cols())};
+  tgt.points = {target.data(), 3, static_cast<std::size_t>(target.cols())};
+  const auto weighting = pcl_dgr::defaultWeighting();
+  pcl_dgr::PairContext context;
+  context.weighting = weighting.get();
+
+  pcl_dgr::DGRParameters on = pcl_dgr::DGRParameters::automatic(), off = on;
+  REQUIRE(on.safeguard.second_opinion.alternatives > 0);
+  off.safeguard.second_opinion.alternatives = 0;
+  // A trusted pose: no search, nothing changes.
+  const pcl_dgr::DGRResult trusted = pcl_dgr::registerPair(src, tgt, on, context);
+  REQUIRE(trusted.converged);
+  CHECK_FALSE(trusted.second_opinion);
+  CHECK(trusted.transformation == pcl_dgr::registerPair(src, tgt, off, context).transformation);
+
+  // Nothing trusted (min_confidence 1): the alternatives are searched; a replacement must be
+  // clearly more trusted than the pose it replaces, and a right pose stays right.
+  on.confidence.min_confidence = off.confidence.min_confidence = 1.0;
+  const pcl_dgr::DGRResult first = pcl_dgr::registerPair(src, tgt, off, context);
+  const pcl_dgr::DGRResult second = pcl_dgr::registerPair(src, tgt, on, context);
+  CHECK(second.timings.get("second_opinion") > 0.0);
+  if (second.second_opinion) {
+    CHECK(second.confidence > first.confidence);
+    CHECK(second.path == pcl_dgr::core::RegistrationPath::Safeguard);
+  } else {
+    CHECK(second.transformation == first.transformation);
+  }
+  CHECK(rotationErrorDeg(second.transformation, p.truth) < 5.0);
+
+  on.safeguard.second_opinion.hypotheses = 0;
+  CHECK(on.validate().find("second_opinion") != std::string::npos);
+}

@@ -3,6 +3,7 @@
 #include <pcl_dgr/core/random.h>
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 
 namespace pcl_dgr {
@@ -24,12 +25,19 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
       ranking.col(j) = source_points.col(j * source_points.cols() / m);
   }
   const double thr2 = options.ransac.inlier_threshold * options.ransac.inlier_threshold;
-  std::vector<int> remaining(static_cast<std::size_t>(source.cols()));
-  std::iota(remaining.begin(), remaining.end(), 0);
+  std::vector<int> remaining;
+  for (Eigen::Index j = 0; j < source.cols(); ++j) {
+    bool explained = false;
+    for (const RigidTransform& pose : options.found)
+      explained = explained || (pose.apply(source.col(j)) - target.col(j)).squaredNorm() < thr2;
+    if (!explained)
+      remaining.push_back(static_cast<int>(j));
+  }
   RansacOptions ro = options.ransac;
   ro.refine_on_inliers = true; // a 3-point pose is too rough to rank by landing
-  long long best_landed = -1;
-  for (int search = 0; search <= options.alternatives; ++search) {
+  double best_landed = -std::numeric_limits<double>::infinity();
+  const int first_search = options.found.empty() ? 0 : 1;
+  for (int search = first_search; search <= options.alternatives; ++search) {
     const Eigen::Index n = static_cast<Eigen::Index>(remaining.size());
     if (n < std::max(ro.sample_size, options.min_inliers))
       break;
@@ -50,7 +58,7 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
       break;
     // A group as large as the first is found by as many hypotheses as found the first; the
     // searches for smaller ones, on what is left, would otherwise run to the cap.
-    if (search == 0)
+    if (search == first_search)
       ro.max_hypotheses = std::max(1, std::min(ro.max_hypotheses, std::max(ro.min_hypotheses, r.hypotheses_generated)));
     RigidTransform pose = r.transform;
     if (options.icp.max_iterations > 0) {
@@ -58,10 +66,14 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
       if (icp.ok)
         pose = icp.transform;
     }
-    long long landed = 0;
-    RadiusGrid::Cursor cursor;
-    for (Eigen::Index k = 0; k < ranking.cols(); ++k)
-      landed += grid.nearest(pose.apply(ranking.col(k)), cursor) >= 0;
+    double landed = 0;
+    if (options.score) {
+      landed = options.score(pose);
+    } else {
+      RadiusGrid::Cursor cursor;
+      for (Eigen::Index k = 0; k < ranking.cols(); ++k)
+        landed += grid.nearest(pose.apply(ranking.col(k)), cursor) >= 0;
+    }
     if (landed > best_landed) {
       best_landed = landed;
       best.ok = true;

@@ -4,6 +4,7 @@
 #include <pcl_dgr/core/disjoint_consensus_safeguard.h>
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
+#include <pcl_dgr/core/registration_confidence.h>
 #include <pcl_dgr/core/stage_timer.h>
 #include <pcl_dgr/frontend/cloud_scale.h>
 #include <pcl_dgr/frontend/dominant_plane.h>
@@ -527,6 +528,8 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
     return fail(result, "no pose: " + solution.message);
 
   Eigen::Matrix4d T = solution.transform.matrix();
+  RegistrationPath path = solution.path; // the second opinion may replace a network-decided pose
+  std::string second_opinion_note;
   if (solution.converged) {
     // 6. Optional ICP on the downsampled clouds.
     if (P.icp.enabled && P.icp.max_iterations > 0) {
@@ -539,6 +542,68 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
       result.icp_iterations = icp.iterations;
       if (icp.ok)
         T = icp.transform.matrix();
+    }
+
+    // 6a. A second opinion when the pose is not trusted: the largest consistent group of matches
+    // is not always the true one (a repeated structure, a low overlap), so a few more groups,
+    // each from the matches no earlier pose explains, are refined and scored by the calibrated
+    // confidence. One of them replaces the pose only when it is clearly more trusted.
+    if (P.safeguard.second_opinion.alternatives > 0 && P.confidence.inlier_fraction <= 0.0) {
+      ScopedStageTimer t(result.timings, "second_opinion");
+      const double thr = P.inlier_threshold_factor * voxel;
+      Eigen::Matrix3Xd corr_src(3, static_cast<Eigen::Index>(matches.size())), corr_tgt(3, corr_src.cols());
+      for (std::size_t k = 0; k < matches.size(); ++k) {
+        corr_src.col(static_cast<Eigen::Index>(k)) = src_all.col(matches.source[k]);
+        corr_tgt.col(static_cast<Eigen::Index>(k)) = tgt_all.col(matches.target[k]);
+      }
+      // The model and threshold step 7 will use (weights present, enough voxels across).
+      const bool in_domain = !solution.weights.empty() && result.voxels_across >= P.confidence.min_voxels_across;
+      const core::ConfidenceModel& model = in_domain ? P.confidence.model : P.confidence.out_of_domain_model;
+      const double min_confidence = in_domain ? P.confidence.min_confidence : P.confidence.out_of_domain_min_confidence;
+      const auto confidenceAt = [&](const core::RigidTransform& pose, bool safeguard_path) {
+        return model.predict(core::measureConfidenceFeatures(src_all, tgt_all, tgt_normals, corr_src, corr_tgt,
+                                                             solution.weights, pose, thr, safeguard_path,
+                                                             result.voxels_across));
+      };
+      const double first = confidenceAt(core::RigidTransform::fromMatrix(T), path == RegistrationPath::Safeguard);
+      if (first < min_confidence) {
+        core::DisjointConsensusOptions second;
+        second.ransac = solver_options.ransac;
+        second.ransac.max_hypotheses = P.safeguard.second_opinion.hypotheses;
+        second.ransac.min_hypotheses = 0;
+        second.alternatives = P.safeguard.second_opinion.alternatives;
+        second.min_inliers = P.safeguard.min_inliers;
+        second.landing_threshold = P.inlierThreshold(voxel);
+        second.icp.max_correspondence_distance = P.icp.distance_factor * voxel;
+        second.icp.max_iterations = P.icp.enabled ? P.icp.max_iterations : 0;
+        second.max_ranking_points = 0; // ICP on the whole source, as step 6
+        double best = 0.0;
+        second.score = [&](const core::RigidTransform& pose) {
+          const double c = confidenceAt(pose, true);
+          best = std::max(best, c);
+          return c;
+        };
+        second.found.push_back(solution.transform);
+        std::vector<float> guide; // as the safeguard is guided: weights below the policy's threshold do not guide
+        for (const float w : solution.weights)
+          guide.push_back(w >= solver_options.policy.weight_threshold ? w : 0.0f);
+        const core::SafeguardOutcome alternative = core::disjointConsensusSafeguard(
+            src_pts, tgt_pts, guide.empty() ? nullptr : &guide, src_all, tgt_all, second);
+        const auto logOdds = [](double c) {
+          constexpr double kEps = 1e-12;
+          return std::log(std::max(c, kEps)) - std::log(std::max(1.0 - c, kEps));
+        };
+        if (alternative.ok && logOdds(best) > logOdds(first) + P.safeguard.second_opinion.min_log_odds_gain) {
+          T = alternative.transform.matrix();
+          path = RegistrationPath::Safeguard;
+          result.second_opinion = true;
+          std::ostringstream note;
+          note << "; the pose found was not trusted (confidence " << first << "): of "
+               << P.safeguard.second_opinion.alternatives << " more from disjoint consensus sets, one trusted at "
+               << best << " replaced it";
+          second_opinion_note = note.str();
+        }
+      }
     }
 
     // 6b. Coarse to fine: ICP on the working voxels, the voxel halved from level to level (a pose
@@ -609,7 +674,7 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   result.support_inliers = support;
   result.confidence_features =
       core::measureConfidenceFeatures(src_all, tgt_all, tgt_normals, corr_src, corr_tgt, solution.weights, final_pose,
-                                      thr, solution.path == RegistrationPath::Safeguard, result.voxels_across);
+                                      thr, path == RegistrationPath::Safeguard, result.voxels_across);
   result.inlier_ratio = result.confidence_features.inlier_ratio;
   result.overlap = result.confidence_features.fitness;
   const bool in_domain =
@@ -632,14 +697,14 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   const bool enough_inliers =
       static_cast<double>(result.inliers.size()) >= P.confidence.inlier_fraction * static_cast<double>(num_source);
   result.converged = supported && !degenerate && (caller_rule ? enough_inliers : confident);
-  result.path = from_guess ? RegistrationPath::Guess : solution.path;
+  result.path = from_guess ? RegistrationPath::Guess : path;
   result.transformation = T;
   result.message =
       weighting_note + (from_guess ? std::string(solution.converged ? "the initial guess has more inliers than "
                                                                       "the estimated pose: guess kept"
                                                                     : "no pose estimated (" + solution.message +
                                                                           "): the initial guess evaluated")
-                                   : solution.message);
+                                   : solution.message + second_opinion_note);
   if (!result.converged) {
     std::ostringstream why;
     if (degenerate)

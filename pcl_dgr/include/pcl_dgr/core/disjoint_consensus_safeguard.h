@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <vector>
 #include <pcl_dgr/export.h>
 
@@ -39,6 +40,11 @@ struct DisjointConsensusOptions {
   /// a share needs a sample, not every point, and the cost of ranking stops growing with the
   /// cloud (0: all points).
   int max_ranking_points = 4000;
+  /// When set, ranks the poses (after the ICP above) instead of the landing: higher is better.
+  std::function<double(const RigidTransform&)> score;
+  /// Poses found before: the correspondences they explain are out of every search, which then
+  /// looks for `alternatives` other groups only (no first search), and they are not candidates.
+  std::vector<RigidTransform> found;
 };
 
 /// @brief The first search is the default safeguard (correspondenceRansac, guided by `weights`

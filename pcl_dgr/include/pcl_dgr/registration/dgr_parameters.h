@@ -143,6 +143,18 @@ struct SafeguardParameters {
     int alternatives = 0;
     int icp_iterations = 3; ///< ICP on each pose before it is ranked (0: ranked as RANSAC left it)
   } disjoint_consensus;
+  /// When the pose found is not trusted (confidence below min_confidence, and no caller's inlier
+  /// fraction decides): this many more poses from disjoint consensus sets (the matches no earlier
+  /// pose explains), each refined by the final ICP and scored by the confidence model; the most
+  /// trusted replaces the pose when its log-odds exceed the pose's by min_log_odds_gain. On the
+  /// synthetic rooms at 10-30 % overlap 82 -> 90 of 160 right, on synthetic streets 73 -> 81 of 100,
+  /// none wrong converged (benchmarks/README.md, "Second opinion"). 0: off.
+  struct SecondOpinion {
+    int alternatives = 3;
+    int hypotheses = 10000; ///< RANSAC hypotheses per further search
+    /// A margin, so that a pose and an alternative the model cannot tell apart stay as they were.
+    double min_log_odds_gain = 1.0;
+  } second_opinion;
 };
 
 /// @brief The DGR path after the weighted Procrustes fit: consensus and robust refinement.

@@ -25,6 +25,9 @@ struct DGRResult {
   core::RegistrationPath path = core::RegistrationPath::None;
   Eigen::Matrix4d transformation = Eigen::Matrix4d::Identity(); ///< p_target = T p_source
   std::string message;                                          ///< why this path, or what failed
+  /// The pose found was not trusted and one of DGRParameters::safeguard.second_opinion's
+  /// alternatives, trusted clearly more, replaced it (path Safeguard, unless an initial guess won).
+  bool second_opinion = false;
 
   /// The working voxel: DGRParameters::voxel_size, or the one read off the clouds when it is 0.
   double voxel_size = 0.0;

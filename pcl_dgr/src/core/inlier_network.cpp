@@ -26,9 +26,7 @@ CorrespondenceTensor buildCorrespondenceTensor(const Eigen::Matrix3Xd& source, c
     }
   }
   CorrespondenceTensor out;
-  sparse::Deduplication dedup = sparse::deduplicateCoordinates(6, coords);
-  out.row_of = std::move(dedup.unique_index);
-  out.tensor = sparse::SparseTensor::withOnes(6, dedup.coordinates, 1);
+  out.tensor = sparse::onesOnDistinctRows(6, coords, out.row_of);
   return out;
 }
 

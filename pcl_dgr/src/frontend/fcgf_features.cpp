@@ -24,9 +24,7 @@ VoxelTensor buildVoxelTensor(const std::vector<Eigen::Vector3f>& points, double 
       coords[3 * i + static_cast<std::size_t>(d)] = static_cast<std::int32_t>(c);
     }
   VoxelTensor out;
-  sparse::Deduplication dedup = sparse::deduplicateCoordinates(3, coords);
-  out.row_of = std::move(dedup.unique_index);
-  out.tensor = sparse::SparseTensor::withOnes(3, dedup.coordinates, 1);
+  out.tensor = sparse::onesOnDistinctRows(3, coords, out.row_of);
   return out;
 }
 

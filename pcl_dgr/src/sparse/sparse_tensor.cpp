@@ -91,5 +91,12 @@ Deduplication deduplicateCoordinates(int dimension, const std::vector<int32_t>& 
   return out;
 }
 
+SparseTensor onesOnDistinctRows(int dimension, const std::vector<int32_t>& coords, std::vector<int64_t>& row_of)
+{
+  Deduplication dedup = deduplicateCoordinates(dimension, coords);
+  row_of = std::move(dedup.unique_index);
+  return SparseTensor::withOnes(dimension, dedup.coordinates, 1);
+}
+
 } // namespace sparse
 } // namespace pcl_dgr

@@ -78,6 +78,10 @@ struct Deduplication {
 /// network, then give input row i the output row @c unique_index[i].
 Deduplication deduplicateCoordinates(int dimension, const std::vector<int32_t>& coords);
 
+/// @brief The networks' input: 'ones' features on the distinct rows of @p coords, and for each
+/// input row the tensor row it became (@p row_of).
+SparseTensor onesOnDistinctRows(int dimension, const std::vector<int32_t>& coords, std::vector<int64_t>& row_of);
+
 } // namespace sparse
 } // namespace pcl_dgr
 

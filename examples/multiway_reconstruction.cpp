@@ -78,7 +78,7 @@ int main(int argc, char** argv)
 
     pcl::registration::DGRMultiwayRegistration<pcl::PointXYZ> multiway;
     pcl::registration::DGRMultiwayParameters params;
-    params.pairwise = pcl_dgr::DGRParameters::forVoxelSize(args.getDouble("voxel", 0.05));
+    params.pairwise = params.pairwiseFrom(pcl_dgr::DGRParameters::forVoxelSize(args.getDouble("voxel", 0.05)));
     params.pairwise.threads = static_cast<int>(args.getInt("threads", 0));
     multiway.setParameters(params);
     for (const std::string& f : files)

@@ -256,13 +256,7 @@ int main(int argc, char** argv)
     if (limit > 0 && static_cast<std::size_t>(limit) < problems.size())
       problems.resize(static_cast<std::size_t>(limit));
 
-    ParameterOverrides overrides;
-    for (const auto& kv : splitList(args.get("set"), ',')) {
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos)
-        throw UsageError("--set expects NAME=VALUE pairs, got '" + kv + "'");
-      overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
-    }
+    const ParameterOverrides overrides = pcl_dgr_cli::parameterAssignments(args.get("set"));
 
     // The voxel DGRRegistration would choose for each pair when given none (on the files as read;
     // the scale of a cloud does not change under a rigid motion), with --set's automatic_voxels_across

@@ -84,7 +84,7 @@ int main(int argc, char** argv)
     pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
 
     pcl::registration::DGRMultiwayParameters params;
-    params.pairwise = pcl_dgr::DGRParameters::preset(args.get("preset", "indoor"));
+    params.pairwise = params.pairwiseFrom(pcl_dgr::DGRParameters::preset(args.get("preset", "indoor")));
     params.pairwise.voxel_size = args.getDouble("voxel", params.pairwise.voxel_size);
     const std::string optimizer = args.get("optimizer", "robust");
     if (optimizer == "robust")

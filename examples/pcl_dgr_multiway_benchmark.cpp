@@ -3,6 +3,7 @@
 #include "benchmark/multiway_open3d.h"
 #include "common/cli.h"
 #include "common/multiway_support.h"
+#include "common/parameter_flags.h"
 
 #include <pcl_dgr/io/pair_list.h>
 #include <pcl_dgr/io/point_cloud_io.h>
@@ -51,6 +52,7 @@ Options:
                       registrations)
   --preset NAME       pairwise parameters: indoor (default) or outdoor (LiDAR streets, 0.3 m)
   --voxel METRES      voxel size (default: the preset's, 0.05 indoors)
+  --set K=V[,K=V...]  pairwise DGRParameters fields (e.g. safeguard.second_opinion.alternatives=0)
   --odometry          each scene's odometry.log enters the graph as certain edges
                       (addOdometryEdge), as a LiDAR or wheel odometry does in a mapping back end;
                       those pairs are not registered
@@ -264,7 +266,7 @@ int main(int argc, char** argv)
   return runMain("pcl_dgr_multiway_benchmark", argc, argv, [&]() -> int {
     const Args args(argc, argv, {"help", "redkitchen", "7scenes", "json", "quiet", "odometry", "refine-odometry"},
                     {"scene", "data", "methods", "voxel", "o3d-iterations", "seed", "threads", "out", "all-pairs-up-to",
-                     "window", "loop-candidates", "preset", "success", "odometry-candidates"});
+                     "window", "loop-candidates", "preset", "success", "odometry-candidates", "set"});
     if (args.has("help")) {
       std::cout << kUsage;
       return kOk;
@@ -287,12 +289,14 @@ int main(int argc, char** argv)
     }
     pcl_dgr::DGRParameters pairwise;
     try {
-      pairwise = pcl_dgr::DGRParameters::preset(args.get("preset", "indoor"));
+      pairwise = pcl::registration::DGRMultiwayParameters::pairwiseFrom(
+          pcl_dgr::DGRParameters::preset(args.get("preset", "indoor")));
     } catch (const std::invalid_argument& e) {
       throw UsageError(std::string("--preset: ") + e.what());
     }
     if (pairwise.voxel_size <= 0)
       throw UsageError("--preset: multi-way needs a preset with a fixed voxel (indoor or outdoor)");
+    pcl_dgr_cli::setParameters(pairwise, args.get("set"));
     const double voxel = args.getDouble("voxel", pairwise.voxel_size);
     pairwise.voxel_size = voxel;
     const std::string success = args.get("success", "3dmatch");

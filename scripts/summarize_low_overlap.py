@@ -6,8 +6,9 @@ prints markdown: recall, converged and wrong-but-converged per run; then, for ev
 oracle registers and the default does not, whether the true pose had more support than the
 estimate (the search missed it) or less (the scoring preferred a wrong pose).
 
-Usage: summarize_low_overlap.py [--no-oracle] OFF_DIR ON_DIR   (OFF_DIR holds the dgr and, unless
---no-oracle, the dgr_oracle rows)
+Usage: summarize_low_overlap.py [--no-oracle] [--names OFF,ON] OFF_DIR ON_DIR   (OFF_DIR holds the dgr
+and, unless --no-oracle, the dgr_oracle rows; --names labels the two runs, by default
+"dgr (default)" and "dgr + compatibility consensus")
 """
 import csv
 import statistics
@@ -29,13 +30,18 @@ def row(name, rows):
 
 args = sys.argv[1:]
 with_oracle = "--no-oracle" not in args
+names = ["dgr (default)", "dgr + compatibility consensus"]
+if "--names" in args:
+    i = args.index("--names")
+    names = args[i + 1].split(",")
+    del args[i : i + 2]
 off_dir, on_dir = [a for a in args if a != "--no-oracle"]
 default, on = load(off_dir, "dgr"), load(on_dir, "dgr")
 oracle = load(off_dir, "dgr_oracle") if with_oracle else []
 print("| run | problems | right | right and converged | wrong and converged | median time (s) |")
 print("|---|---|---|---|---|---|")
-row("dgr (default)", default)
-row("dgr + compatibility consensus", on)
+row(names[0], default)
+row(names[1], on)
 changed = sum(a["re_deg"] != b["re_deg"] for a, b in zip(default, on))
 if not with_oracle:
     print()
@@ -58,4 +64,4 @@ print()
 print(f"Oracle right, default wrong: {search + scoring} problems (median ground-truth inlier ratio "
       f"{100.0 * statistics.median(ratios) if ratios else 0.0:.2f} %): {search} where the true pose has more "
       f"support than the estimate (search), {scoring} where it has no more (scoring).")
-print(f"Gap default -> oracle: {gap} problems; compatibility consensus closes {closed}.")
+print(f"Gap {names[0]} -> oracle: {gap} problems; {names[1]} closes {closed}.")

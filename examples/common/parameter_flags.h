@@ -1,5 +1,7 @@
 #pragma once
 // DGRParameters by name, for the tools' name=value options: the one place that parses them.
+#include "cli.h"
+
 #include <pcl_dgr/registration/dgr_parameters.h>
 
 #include <cmath>
@@ -7,6 +9,8 @@
 #include <exception>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace pcl_dgr_cli {
 
@@ -117,6 +121,7 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   else if (name == "safeguard.second_opinion.alternatives") P.safeguard.second_opinion.alternatives = integer();
   else if (name == "safeguard.second_opinion.hypotheses") P.safeguard.second_opinion.hypotheses = integer();
   else if (name == "safeguard.second_opinion.min_log_odds_gain") P.safeguard.second_opinion.min_log_odds_gain = num();
+  else if (name == "safeguard.second_opinion.min_confidence") P.safeguard.second_opinion.min_confidence = num();
   else if (name == "safeguard.compatibility.candidates") P.safeguard.compatibility.candidates = integer();
   else if (name == "safeguard.compatibility.seeds") P.safeguard.compatibility.seeds = integer();
   else if (name == "safeguard.compatibility.group_size") P.safeguard.compatibility.group_size = integer();
@@ -149,6 +154,32 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   else if (name == "threads") P.threads = integer();
   else throw std::invalid_argument("unknown parameter '" + name + "'");
   // clang-format on
+}
+
+/// @brief The NAME=VALUE pairs of a --set list ("a=1,b=2"). @throws UsageError for an entry
+/// without '='.
+inline std::vector<std::pair<std::string, std::string>> parameterAssignments(const std::string& list)
+{
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& kv : splitList(list, ',')) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos)
+      throw UsageError("--set expects NAME=VALUE pairs, got '" + kv + "'");
+    out.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+  }
+  return out;
+}
+
+/// @brief Applies a --set list to @p P. @throws UsageError naming the bad entry.
+inline void setParameters(pcl_dgr::DGRParameters& P, const std::string& list)
+{
+  for (const auto& [name, value] : parameterAssignments(list)) {
+    try {
+      setParameter(P, name, value);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--set: ") + e.what());
+    }
+  }
 }
 
 } // namespace pcl_dgr_cli

@@ -234,7 +234,7 @@ TEST_CASE("multi-way registration: a LiDAR drive's loop closures take out the od
     }
   }
   auto p = multiway.getParameters();
-  p.pairwise = pcl_dgr::DGRParameters::outdoor();
+  p.pairwise = p.pairwiseFrom(pcl_dgr::DGRParameters::outdoor());
   p.pairwise.seed = 3;
   p.pairs.all_pairs_up_to = 0;
   p.pairs.sequence_window = 1;

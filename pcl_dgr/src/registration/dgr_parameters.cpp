@@ -152,8 +152,10 @@ std::string DGRParameters::validate() const
     return "safeguard.restarts must be at least 1";
   if (safeguard.second_opinion.alternatives < 0 || safeguard.second_opinion.hypotheses <= 0 ||
       !(safeguard.second_opinion.min_log_odds_gain >= 0.0) ||
-      !std::isfinite(safeguard.second_opinion.min_log_odds_gain))
-    return "safeguard.second_opinion needs alternatives >= 0, hypotheses > 0 and a finite min_log_odds_gain >= 0";
+      !std::isfinite(safeguard.second_opinion.min_log_odds_gain) ||
+      !(safeguard.second_opinion.min_confidence >= 0.0 && safeguard.second_opinion.min_confidence <= 1.0))
+    return "safeguard.second_opinion needs alternatives >= 0, hypotheses > 0, a finite min_log_odds_gain >= 0 and "
+           "min_confidence in [0, 1]";
   if (safeguard.disjoint_consensus.alternatives < 0 || safeguard.disjoint_consensus.icp_iterations < 0)
     return "safeguard.disjoint_consensus.alternatives and icp_iterations must be >= 0";
   if (safeguard.disjoint_consensus.alternatives > 0 && safeguard.correspondence_randomness > 1)

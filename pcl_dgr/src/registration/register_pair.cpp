@@ -569,13 +569,19 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
       if (first < min_confidence) {
         core::DisjointConsensusOptions second;
         second.ransac = solver_options.ransac;
-        second.ransac.max_hypotheses = P.safeguard.second_opinion.hypotheses;
+        // Each further search draws at most what the first search needed (a group as large as
+        // the first is found as fast; the search for a smaller one would otherwise run to the cap).
+        second.ransac.max_hypotheses =
+            solution.safeguard.hypotheses > 0
+                ? std::min(P.safeguard.second_opinion.hypotheses, std::max(1000, solution.safeguard.hypotheses))
+                : P.safeguard.second_opinion.hypotheses;
         second.ransac.min_hypotheses = 0;
         second.alternatives = P.safeguard.second_opinion.alternatives;
         second.min_inliers = P.safeguard.min_inliers;
         second.landing_threshold = P.inlierThreshold(voxel);
         second.icp.max_correspondence_distance = P.icp.distance_factor * voxel;
-        second.icp.max_iterations = P.icp.enabled ? P.icp.max_iterations : 0;
+        // Enough ICP to rank (the reference's 30); the winner gets the rest below.
+        second.icp.max_iterations = P.icp.enabled ? std::min(P.icp.max_iterations, 30) : 0;
         second.max_ranking_points = 0; // ICP on the whole source, as step 6
         double best = 0.0;
         second.score = [&](const core::RigidTransform& pose) {
@@ -595,6 +601,13 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
         };
         if (alternative.ok && logOdds(best) > logOdds(first) + P.safeguard.second_opinion.min_log_odds_gain) {
           T = alternative.transform.matrix();
+          if (P.icp.enabled && P.icp.max_iterations > second.icp.max_iterations) {
+            core::IcpOptions io = second.icp;
+            io.max_iterations = P.icp.max_iterations - second.icp.max_iterations;
+            const core::IcpResult icp = core::pointToPointIcp(src_all, tgt_all, alternative.transform, io);
+            if (icp.ok)
+              T = icp.transform.matrix();
+          }
           path = RegistrationPath::Safeguard;
           result.second_opinion = true;
           std::ostringstream note;
@@ -688,7 +701,9 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
   // gave one (SampleConsensusPrerejective's inlier fraction), else the calibrated confidence;
   // either way a pose needs support and a determined geometry.
   const bool caller_rule = P.confidence.inlier_fraction > 0.0;
-  const double min_confidence = in_domain ? P.confidence.min_confidence : P.confidence.out_of_domain_min_confidence;
+  double min_confidence = in_domain ? P.confidence.min_confidence : P.confidence.out_of_domain_min_confidence;
+  if (result.second_opinion && !from_guess)
+    min_confidence = std::max(min_confidence, P.safeguard.second_opinion.min_confidence);
   const bool confident = result.confidence >= min_confidence;
   const std::size_t global_voxels = std::min(src_keep.size(), tgt_keep.size());
   const bool enough_voxels = global_voxels >= static_cast<std::size_t>(P.confidence.min_support_voxels);
@@ -722,7 +737,9 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
           << result.inlier_threshold << " m of the target, below the inlier fraction " << P.confidence.inlier_fraction;
     if (!caller_rule && !confident)
       why << "; confidence " << result.confidence << " below "
-          << (in_domain ? "min_confidence " : "out_of_domain_min_confidence (no network weights or a coarse cloud) ")
+          << (result.second_opinion && !from_guess ? "the second opinion's min_confidence "
+              : in_domain                          ? "min_confidence "
+                          : "out_of_domain_min_confidence (no network weights or a coarse cloud) ")
           << min_confidence << " (inlier ratio " << result.inlier_ratio << ", overlap " << result.overlap
           << ", constraint " << result.confidence_features.constraint << ")";
     why << ": pose not trusted";

@@ -47,7 +47,18 @@ struct DGRMultiwayParameters {
   /// Each pairwise registration. Its `threads` is the team that registers pairs in parallel (each
   /// pair on one thread) and its `seed` the seed each pair's own is derived from, so that results
   /// do not depend on the thread count; `front_end.downsample` applies once per cloud, not per pair.
-  pcl_dgr::DGRParameters pairwise = pcl_dgr::DGRParameters::indoor();
+  pcl_dgr::DGRParameters pairwise = pairwiseFrom(pcl_dgr::DGRParameters::indoor());
+  /// @brief A pairwise preset as multi-way uses it: without the second opinion
+  /// (`safeguard.second_opinion`). Most pairs of a scan set do not overlap, and searching three
+  /// more groups for each of them took a 30-fragment room from 22.8 to 40 s for the same
+  /// trajectory (ATE 0.024 m either way; benchmarks/README.md, "Second opinion"). Where the pairs
+  /// are chosen to overlap (a LiDAR sequence's odometry candidates), the preset as it is may be
+  /// the better choice.
+  static pcl_dgr::DGRParameters pairwiseFrom(pcl_dgr::DGRParameters preset)
+  {
+    preset.safeguard.second_opinion.alternatives = 0;
+    return preset;
+  }
   MultiwayPairPolicy pairs;
   /// Correspondences of the information matrices: points closer than this factor x voxel after
   /// the pairwise pose (Open3D's multi-way tutorial: 1.5 voxels).

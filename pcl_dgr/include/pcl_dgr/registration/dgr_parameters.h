@@ -147,13 +147,17 @@ struct SafeguardParameters {
   /// fraction decides): this many more poses from disjoint consensus sets (the matches no earlier
   /// pose explains), each refined by the final ICP and scored by the confidence model; the most
   /// trusted replaces the pose when its log-odds exceed the pose's by min_log_odds_gain. On the
-  /// synthetic rooms at 10-30 % overlap 82 -> 90 of 160 right, on synthetic streets 73 -> 81 of 100,
+  /// synthetic rooms at 10-30 % overlap 82 -> 90 of 160 right, on synthetic streets 73 -> 79 of 100,
   /// none wrong converged (benchmarks/README.md, "Second opinion"). 0: off.
   struct SecondOpinion {
     int alternatives = 3;
     int hypotheses = 10000; ///< RANSAC hypotheses per further search
     /// A margin, so that a pose and an alternative the model cannot tell apart stay as they were.
-    double min_log_odds_gain = 1.0;
+    double min_log_odds_gain = 2.0;
+    /// The confidence a replacing pose needs to be reported converged (when above the usual
+    /// threshold): the best of several candidates is likelier to be a confident wrong one than a
+    /// single pose is (on synthetic rooms, a wrong pose at 0.91 was the most trusted of four).
+    double min_confidence = 0.95;
   } second_opinion;
 };
 

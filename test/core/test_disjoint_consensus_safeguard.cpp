@@ -140,3 +140,44 @@ TEST_CASE("disjoint consensus can leave out the groups of poses found before and
   CHECK(near(flipped.transform, g.flipped, 0.1));
   CHECK(calls >= 2);
 }
+
+TEST_CASE("disjoint consensus drops, unrefined, the poses that score below min_score_to_refine", "[core]")
+{
+  const TwoGroups g = makeTwoGroups(4);
+  const auto isTruth = [&](const RigidTransform& pose) {
+    return (pose.translation - g.truth.translation).norm() < 0.1;
+  };
+  int calls = 0;
+  DisjointConsensusOptions o = options(3);
+  o.score = [&](const RigidTransform& pose) {
+    ++calls;
+    return isTruth(pose) ? 1.0 : 0.2;
+  };
+  const SafeguardOutcome unscreened =
+      disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, o);
+  const int searches = calls; // one score per search's refined pose
+  REQUIRE(unscreened.ok);
+  REQUIRE(searches >= 2);
+  CHECK(isTruth(unscreened.transform));
+
+  // Every pose is scored as RANSAC left it; only the true one reaches the bar and is refined and
+  // scored again. The same poses and searches, so the same winner.
+  calls = 0;
+  o.min_score_to_refine = 0.5;
+  const SafeguardOutcome screened =
+      disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, o);
+  REQUIRE(screened.ok);
+  CHECK(calls == searches + 1);
+  CHECK(near(screened.transform, unscreened.transform, 1e-12));
+
+  // Above the bar, poses are ranked by their score as before.
+  o.score = [&](const RigidTransform& pose) { return isTruth(pose) ? 1.0 : 2.0; };
+  CHECK_FALSE(
+      isTruth(disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, o).transform));
+
+  // No pose worth refining: a clean failure, not a pose.
+  o.score = [](const RigidTransform&) { return 0.0; };
+  const SafeguardOutcome none = disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, o);
+  CHECK_FALSE(none.ok);
+  CHECK(none.message.find("worth refining") != std::string::npos);
+}

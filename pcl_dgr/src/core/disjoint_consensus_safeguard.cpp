@@ -3,7 +3,9 @@
 #include <pcl_dgr/core/random.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 
 namespace pcl_dgr {
@@ -16,7 +18,10 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
 {
   SafeguardOutcome best;
   best.method = "disjoint_consensus_ransac";
-  const RadiusGrid grid(target_points, options.landing_threshold);
+  // The landing is counted on a grid of the target, which a given score does not need.
+  std::unique_ptr<RadiusGrid> grid;
+  if (!options.score)
+    grid = std::make_unique<RadiusGrid>(target_points, options.landing_threshold);
   Eigen::Matrix3Xd ranking = source_points;
   if (options.max_ranking_points > 0 && source_points.cols() > options.max_ranking_points) {
     const Eigen::Index m = options.max_ranking_points;
@@ -61,23 +66,27 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
     if (search == first_search)
       ro.max_hypotheses = std::max(1, std::min(ro.max_hypotheses, std::max(ro.min_hypotheses, r.hypotheses_generated)));
     RigidTransform pose = r.transform;
-    if (options.icp.max_iterations > 0) {
-      const IcpResult icp = pointToPointIcp(ranking, target_points, pose, options.icp);
-      if (icp.ok)
-        pose = icp.transform;
-    }
-    double landed = 0;
-    if (options.score) {
-      landed = options.score(pose);
-    } else {
-      RadiusGrid::Cursor cursor;
-      for (Eigen::Index k = 0; k < ranking.cols(); ++k)
-        landed += grid.nearest(pose.apply(ranking.col(k)), cursor) >= 0;
-    }
-    if (landed > best_landed) {
-      best_landed = landed;
-      best.ok = true;
-      best.transform = pose;
+    const bool screened_out = options.score && std::isfinite(options.min_score_to_refine) &&
+                              options.score(pose) < options.min_score_to_refine;
+    if (!screened_out) {
+      if (options.icp.max_iterations > 0) {
+        const IcpResult icp = pointToPointIcp(ranking, target_points, pose, options.icp);
+        if (icp.ok)
+          pose = icp.transform;
+      }
+      double landed = 0;
+      if (options.score) {
+        landed = options.score(pose);
+      } else {
+        RadiusGrid::Cursor cursor;
+        for (Eigen::Index k = 0; k < ranking.cols(); ++k)
+          landed += grid->nearest(pose.apply(ranking.col(k)), cursor) >= 0;
+      }
+      if (landed > best_landed) {
+        best_landed = landed;
+        best.ok = true;
+        best.transform = pose;
+      }
     }
     // What this search's pose explains (as RANSAC left it) is out of the next search.
     std::vector<int> rest;
@@ -87,7 +96,7 @@ SafeguardOutcome disjointConsensusSafeguard(const Eigen::Matrix3Xd& source, cons
     remaining.swap(rest);
   }
   if (!best.ok) {
-    best.message = "RANSAC found no hypothesis supported by enough correspondences";
+    best.message = "RANSAC found no pose supported by enough correspondences (and worth refining)";
     return best;
   }
   for (Eigen::Index k = 0; k < source.cols(); ++k)

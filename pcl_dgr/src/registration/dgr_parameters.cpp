@@ -1,6 +1,7 @@
 #include <pcl_dgr/registration/dgr_parameters.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace pcl_dgr {
@@ -55,6 +56,10 @@ DGRParameters DGRParameters::outdoor()
   p.safeguard.disjoint_consensus.alternatives = 3;
   p.safeguard.disjoint_consensus.icp_iterations = 3;
   p.safeguard.guided.min_hypotheses = 5000;
+  // A street's poses from a search are rough at 30 cm: its ICP lifted some that went on to win
+  // by 18-26 in log-odds, so the second opinion refines every pose (screen_log_odds 4 lost one
+  // right pose of 100 on the synthetic streets).
+  p.safeguard.second_opinion.screen_log_odds = std::numeric_limits<double>::infinity();
   // Calibrated on streets (core::ConfidenceModel::outdoorModel()); 0.90: on held-out streets the
   // converged poses were 95 % right, the others all within 0.65 m (benchmarks/results/outdoor).
   p.confidence.model = core::ConfidenceModel::outdoorModel();
@@ -152,10 +157,10 @@ std::string DGRParameters::validate() const
     return "safeguard.restarts must be at least 1";
   if (safeguard.second_opinion.alternatives < 0 || safeguard.second_opinion.hypotheses <= 0 ||
       !(safeguard.second_opinion.min_log_odds_gain >= 0.0) ||
-      !std::isfinite(safeguard.second_opinion.min_log_odds_gain) ||
+      !std::isfinite(safeguard.second_opinion.min_log_odds_gain) || !(safeguard.second_opinion.screen_log_odds >= 0.0) ||
       !(safeguard.second_opinion.min_confidence >= 0.0 && safeguard.second_opinion.min_confidence <= 1.0))
-    return "safeguard.second_opinion needs alternatives >= 0, hypotheses > 0, a finite min_log_odds_gain >= 0 and "
-           "min_confidence in [0, 1]";
+    return "safeguard.second_opinion needs alternatives >= 0, hypotheses > 0, a finite min_log_odds_gain >= 0, "
+           "screen_log_odds >= 0 and min_confidence in [0, 1]";
   if (safeguard.disjoint_consensus.alternatives < 0 || safeguard.disjoint_consensus.icp_iterations < 0)
     return "safeguard.disjoint_consensus.alternatives and icp_iterations must be >= 0";
   if (safeguard.disjoint_consensus.alternatives > 0 && safeguard.correspondence_randomness > 1)

@@ -583,23 +583,22 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
         // Enough ICP to rank (the reference's 30); the winner gets the rest below.
         second.icp.max_iterations = P.icp.enabled ? std::min(P.icp.max_iterations, 30) : 0;
         second.max_ranking_points = 0; // ICP on the whole source, as step 6
-        double best = 0.0;
-        second.score = [&](const core::RigidTransform& pose) {
-          const double c = confidenceAt(pose, true);
-          best = std::max(best, c);
-          return c;
+        const auto logOdds = [](double c) {
+          constexpr double kEps = 1e-12;
+          return std::log(std::max(c, kEps)) - std::log(std::max(1.0 - c, kEps));
         };
+        const double needed = logOdds(first) + P.safeguard.second_opinion.min_log_odds_gain;
+        second.score = [&](const core::RigidTransform& pose) { return confidenceAt(pose, true); };
+        if (std::isfinite(P.safeguard.second_opinion.screen_log_odds))
+          second.min_score_to_refine = 1.0 / (1.0 + std::exp(P.safeguard.second_opinion.screen_log_odds - needed));
         second.found.push_back(solution.transform);
         std::vector<float> guide; // as the safeguard is guided: weights below the policy's threshold do not guide
         for (const float w : solution.weights)
           guide.push_back(w >= solver_options.policy.weight_threshold ? w : 0.0f);
         const core::SafeguardOutcome alternative = core::disjointConsensusSafeguard(
             src_pts, tgt_pts, guide.empty() ? nullptr : &guide, src_all, tgt_all, second);
-        const auto logOdds = [](double c) {
-          constexpr double kEps = 1e-12;
-          return std::log(std::max(c, kEps)) - std::log(std::max(1.0 - c, kEps));
-        };
-        if (alternative.ok && logOdds(best) > logOdds(first) + P.safeguard.second_opinion.min_log_odds_gain) {
+        const double best = alternative.ok ? confidenceAt(alternative.transform, true) : 0.0;
+        if (alternative.ok && logOdds(best) > needed) {
           T = alternative.transform.matrix();
           if (P.icp.enabled && P.icp.max_iterations > second.icp.max_iterations) {
             core::IcpOptions io = second.icp;

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include <functional>
+#include <limits>
 #include <vector>
 #include <pcl_dgr/export.h>
 
@@ -42,6 +43,10 @@ struct DisjointConsensusOptions {
   int max_ranking_points = 4000;
   /// When set, ranks the poses (after the ICP above) instead of the landing: higher is better.
   std::function<double(const RigidTransform&)> score;
+  /// With `score`: a pose scoring below this as RANSAC left it is neither refined nor ranked. The
+  /// ICP is most of a search's cost, and a pose far below the score it would need does not climb
+  /// to it (-infinity: every pose is refined).
+  double min_score_to_refine = -std::numeric_limits<double>::infinity();
   /// Poses found before: the correspondences they explain are out of every search, which then
   /// looks for `alternatives` other groups only (no first search), and they are not candidates.
   std::vector<RigidTransform> found;

@@ -154,6 +154,13 @@ struct SafeguardParameters {
     int hypotheses = 10000; ///< RANSAC hypotheses per further search
     /// A margin, so that a pose and an alternative the model cannot tell apart stay as they were.
     double min_log_odds_gain = 2.0;
+    /// A further pose is refined and ranked only if, as its search left it, its log-odds are
+    /// within this of what it would need (the pose's + min_log_odds_gain); the others are dropped
+    /// unrefined. On the second-opinion benchmark no pose that went on to replace one started more
+    /// than 2.1 below, and the refinement of those dropped at 4 was half the ICP
+    /// (benchmarks/README.md, "Second opinion"). Infinity: every pose is refined (the outdoor
+    /// preset, where a street's rough poses gain far more in their ICP).
+    double screen_log_odds = 4.0;
     /// The confidence a replacing pose needs to be reported converged (when above the usual
     /// threshold): the best of several candidates is likelier to be a confident wrong one than a
     /// single pose is (on synthetic rooms, a wrong pose at 0.91 was the most trusted of four).

@@ -144,22 +144,16 @@ struct Reader {
       throw ModelFileError(std::string("model file: truncated or corrupt ") + what + " (needs " + std::to_string(n) +
                            " more bytes at offset " + std::to_string(pos) + ")");
   }
-  uint32_t u32()
+  template <typename T> T scalar()
   {
-    need(4);
-    uint32_t v;
-    std::memcpy(&v, base + pos, 4);
-    pos += 4;
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, base + pos, sizeof(T));
+    pos += sizeof(T);
     return v;
   }
-  uint64_t u64()
-  {
-    need(8);
-    uint64_t v;
-    std::memcpy(&v, base + pos, 8);
-    pos += 8;
-    return v;
-  }
+  uint32_t u32() { return scalar<uint32_t>(); }
+  uint64_t u64() { return scalar<uint64_t>(); }
   std::string str(uint32_t max_len)
   {
     const uint32_t n = u32();

@@ -219,14 +219,22 @@ bool ResUNetConfig::operator==(const ResUNetConfig& o) const
          normalize_output == o.normalize_output && bn_eps == o.bn_eps && bn_momentum == o.bn_momentum;
 }
 
-ResUNetConfig ResUNetConfig::exactResUNetBN2C(int dimension, int in_channels, int out_channels, int conv1_kernel)
+namespace {
+ResUNetConfig namedConfig(const char* name, int dimension, int in_channels, int out_channels, int conv1_kernel)
 {
   ResUNetConfig c;
-  c.name = "ResUNetBN2C";
+  c.name = name;
   c.dimension = dimension;
   c.in_channels = in_channels;
   c.out_channels = out_channels;
   c.conv1_kernel = conv1_kernel;
+  return c;
+}
+} // namespace
+
+ResUNetConfig ResUNetConfig::exactResUNetBN2C(int dimension, int in_channels, int out_channels, int conv1_kernel)
+{
+  ResUNetConfig c = namedConfig("ResUNetBN2C", dimension, in_channels, out_channels, conv1_kernel);
   c.encoder_channels = {32, 64, 128, 256};
   c.decoder_channels = {64, 64, 64, 128};
   c.block_kernels = {3, 3, 3, 3};
@@ -238,12 +246,7 @@ ResUNetConfig ResUNetConfig::exactResUNetBN2C(int dimension, int in_channels, in
 
 ResUNetConfig ResUNetConfig::compact(int dimension, int in_channels, int out_channels, int conv1_kernel)
 {
-  ResUNetConfig c;
-  c.name = "compact";
-  c.dimension = dimension;
-  c.in_channels = in_channels;
-  c.out_channels = out_channels;
-  c.conv1_kernel = conv1_kernel;
+  ResUNetConfig c = namedConfig("compact", dimension, in_channels, out_channels, conv1_kernel);
   // Measured on 6-D correspondence sets (docs/sparse_engine.md): with 90-97 % outliers the stride-8
   // neighbourhoods are dense (about 40 neighbours per point against 1-4 at strides 1-4), so the
   // coarsest level uses pointwise blocks; its context comes from the 3^D strided and transposed

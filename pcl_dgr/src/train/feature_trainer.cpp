@@ -386,11 +386,8 @@ FeatureEpochReport FeatureTrainer::runEpoch(const std::vector<FeaturePair>& vali
   report.epoch = completed_epochs_ + 1;
   report.learning_rate = options_.learning_rate * std::pow(options_.learning_rate_decay, completed_epochs_);
   optimizer_->setLearningRate(report.learning_rate);
-  std::vector<std::size_t> order(training_.size());
-  std::iota(order.begin(), order.end(), 0);
   core::CounterRng rng(options_.seed, static_cast<std::uint64_t>(report.epoch));
-  for (std::size_t i = order.size(); i > 1; --i)
-    std::swap(order[i - 1], order[rng.uniformIndex(i)]);
+  const std::vector<std::size_t> order = core::shuffledIndices(training_.size(), rng);
   const std::size_t bs = static_cast<std::size_t>(options_.batch_size);
   network_->setTraining(true);
   double loss = 0.0, pos = 0.0, neg = 0.0;

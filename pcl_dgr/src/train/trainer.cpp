@@ -207,12 +207,9 @@ EpochReport Trainer::runEpoch(const std::vector<CorrespondenceSet>& validation, 
   report.learning_rate = options_.learning_rate * std::pow(options_.learning_rate_decay, completed_epochs_);
   optimizer_->setLearningRate(report.learning_rate);
 
-  // A fresh seeded order every epoch (Fisher-Yates with the counter RNG).
-  std::vector<std::size_t> order(training_.size());
-  std::iota(order.begin(), order.end(), 0);
+  // A fresh seeded order every epoch.
   core::CounterRng rng(options_.seed, static_cast<std::uint64_t>(report.epoch));
-  for (std::size_t i = order.size(); i > 1; --i)
-    std::swap(order[i - 1], order[rng.uniformIndex(i)]);
+  const std::vector<std::size_t> order = core::shuffledIndices(training_.size(), rng);
   const std::size_t bs = static_cast<std::size_t>(options_.batch_size);
   const int steps =
       options_.steps_per_epoch > 0 ? options_.steps_per_epoch : static_cast<int>((training_.size() + bs - 1) / bs);

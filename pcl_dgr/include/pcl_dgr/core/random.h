@@ -8,7 +8,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <numeric>
+#include <utility>
+#include <vector>
 #include <pcl_dgr/export.h>
 
 PCL_DGR_API_BEGIN
@@ -60,6 +64,17 @@ inline Eigen::Matrix3d uniformRotation(CounterRng& rng)
   Eigen::Quaterniond q(gaussian(rng), gaussian(rng), gaussian(rng), gaussian(rng));
   q.normalize();
   return q.toRotationMatrix();
+}
+
+/// @brief 0, 1, ..., n - 1 in an order drawn uniformly (Fisher-Yates): an epoch's order of the
+/// training items, fixed by the generator's (seed, counter).
+inline std::vector<std::size_t> shuffledIndices(std::size_t n, CounterRng& rng)
+{
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  for (std::size_t i = n; i > 1; --i)
+    std::swap(order[i - 1], order[rng.uniformIndex(i)]);
+  return order;
 }
 
 } // namespace core

@@ -177,7 +177,8 @@ TEST_CASE("disjoint consensus drops, unrefined, the poses that score below min_s
 
   // No pose worth refining: a clean failure, not a pose.
   o.score = [](const RigidTransform&) { return 0.0; };
-  const SafeguardOutcome none = disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, o);
+  const SafeguardOutcome none =
+      disjointConsensusSafeguard(g.source, g.target, nullptr, g.cloud_source, g.cloud_target, o);
   CHECK_FALSE(none.ok);
   CHECK(none.message.find("worth refining") != std::string::npos);
 }

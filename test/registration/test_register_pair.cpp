@@ -205,6 +205,18 @@ TEST_CASE("The second opinion runs only for an untrusted pose and replaces it on
   }
   CHECK(rotationErrorDeg(second.transformation, p.truth) < 5.0);
 
+  // Screening off refines every further pose; the screen only drops poses that could not win.
+  pcl_dgr::DGRParameters unscreened = on;
+  unscreened.safeguard.second_opinion.screen_log_odds = std::numeric_limits<double>::infinity();
+  REQUIRE(unscreened.validate().empty());
+  const pcl_dgr::DGRResult all = pcl_dgr::registerPair(src, tgt, unscreened, context);
+  CHECK(all.second_opinion == second.second_opinion);
+  CHECK(all.transformation.isApprox(second.transformation, 1e-9));
+  CHECK(std::isinf(pcl_dgr::DGRParameters::outdoor().safeguard.second_opinion.screen_log_odds));
+
+  on.safeguard.second_opinion.screen_log_odds = -1.0;
+  CHECK(on.validate().find("screen_log_odds") != std::string::npos);
+  on.safeguard.second_opinion.screen_log_odds = 4.0;
   on.safeguard.second_opinion.hypotheses = 0;
   CHECK(on.validate().find("second_opinion") != std::string::npos);
 }

@@ -157,7 +157,8 @@ std::string DGRParameters::validate() const
     return "safeguard.restarts must be at least 1";
   if (safeguard.second_opinion.alternatives < 0 || safeguard.second_opinion.hypotheses <= 0 ||
       !(safeguard.second_opinion.min_log_odds_gain >= 0.0) ||
-      !std::isfinite(safeguard.second_opinion.min_log_odds_gain) || !(safeguard.second_opinion.screen_log_odds >= 0.0) ||
+      !std::isfinite(safeguard.second_opinion.min_log_odds_gain) ||
+      !(safeguard.second_opinion.screen_log_odds >= 0.0) ||
       !(safeguard.second_opinion.min_confidence >= 0.0 && safeguard.second_opinion.min_confidence <= 1.0))
     return "safeguard.second_opinion needs alternatives >= 0, hypotheses > 0, a finite min_log_odds_gain >= 0, "
            "screen_log_odds >= 0 and min_confidence in [0, 1]";

@@ -144,7 +144,8 @@ struct Reader {
       throw ModelFileError(std::string("model file: truncated or corrupt ") + what + " (needs " + std::to_string(n) +
                            " more bytes at offset " + std::to_string(pos) + ")");
   }
-  template <typename T> T scalar()
+  template <typename T>
+  T scalar()
   {
     need(sizeof(T));
     T v;

@@ -1,5 +1,7 @@
 #include <pcl_dgr/core/radius_grid.h>
 
+#include "../cell_hash.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -19,13 +21,7 @@ std::int64_t cellIndex(double v, double size)
 
 } // namespace
 
-std::uint64_t RadiusGrid::hash(const Cell& c)
-{
-  std::uint64_t h = static_cast<std::uint64_t>(c.x) * 0x9E3779B97F4A7C15ull;
-  h ^= static_cast<std::uint64_t>(c.y) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
-  h ^= static_cast<std::uint64_t>(c.z) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
-  return h ^ (h >> 29);
-}
+std::uint64_t RadiusGrid::hash(const Cell& c) { return pcl_dgr::detail::hashCell3(c.x, c.y, c.z); }
 
 RadiusGrid::RadiusGrid(const Eigen::Matrix3Xd& points, double radius) : radius_(radius)
 {

@@ -1,5 +1,6 @@
 #include <pcl_dgr/frontend/radius_neighbourhoods.h>
 
+#include "../cell_hash.h"
 #include "../cpu_features.h"
 
 #include <algorithm>
@@ -24,13 +25,7 @@ struct Cell {
   bool operator<(const Cell& o) const { return x != o.x ? x < o.x : (y != o.y ? y < o.y : z < o.z); }
 };
 
-std::uint64_t hashCell(const Cell& c)
-{
-  std::uint64_t h = static_cast<std::uint64_t>(c.x) * 0x9E3779B97F4A7C15ull;
-  h ^= static_cast<std::uint64_t>(c.y) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
-  h ^= static_cast<std::uint64_t>(c.z) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
-  return h ^ (h >> 31);
-}
+std::uint64_t hashCell(const Cell& c) { return pcl_dgr::detail::hashCell3(c.x, c.y, c.z); }
 
 // Occupied cells in an open-addressing table; each holds a range of the cell-sorted point order.
 class CellTable {

@@ -29,14 +29,7 @@ public:
   {}
 
   /// @brief Next raw 64-bit value.
-  std::uint64_t next()
-  {
-    state_ += 0x9E3779B97F4A7C15ull;
-    std::uint64_t z = state_;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
+  std::uint64_t next() { return splitMix64Next(state_); }
 
   /// @brief Uniform integer in [0, n) by multiply-shift (bias below 2^-32 for n < 2^32).
   std::uint64_t uniformIndex(std::uint64_t n)

@@ -122,6 +122,7 @@ inline void setParameter(pcl_dgr::DGRParameters& P, const std::string& name, con
   else if (name == "safeguard.second_opinion.hypotheses") P.safeguard.second_opinion.hypotheses = integer();
   else if (name == "safeguard.second_opinion.min_log_odds_gain") P.safeguard.second_opinion.min_log_odds_gain = num();
   else if (name == "safeguard.second_opinion.screen_log_odds") P.safeguard.second_opinion.screen_log_odds = num();
+  else if (name == "safeguard.second_opinion.compatibility") P.safeguard.second_opinion.compatibility = flag();
   else if (name == "safeguard.second_opinion.min_confidence") P.safeguard.second_opinion.min_confidence = num();
   else if (name == "safeguard.compatibility.candidates") P.safeguard.compatibility.candidates = integer();
   else if (name == "safeguard.compatibility.seeds") P.safeguard.compatibility.seeds = integer();

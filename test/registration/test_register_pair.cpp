@@ -214,6 +214,16 @@ TEST_CASE("The second opinion runs only for an untrusted pose and replaces it on
   CHECK(all.transformation.isApprox(second.transformation, 1e-9));
   CHECK(std::isinf(pcl_dgr::DGRParameters::outdoor().safeguard.second_opinion.screen_log_odds));
 
+  // One more candidate from compatibility consensus (on outdoors): judged as the others, so a
+  // right pose stays right, and it is chosen only when more trusted.
+  CHECK(pcl_dgr::DGRParameters::outdoor().safeguard.second_opinion.compatibility);
+  CHECK_FALSE(on.safeguard.second_opinion.compatibility);
+  pcl_dgr::DGRParameters with_compatibility = on;
+  with_compatibility.safeguard.second_opinion.compatibility = true;
+  const pcl_dgr::DGRResult compatible = pcl_dgr::registerPair(src, tgt, with_compatibility, context);
+  CHECK(rotationErrorDeg(compatible.transformation, p.truth) < 5.0);
+  CHECK(compatible.confidence >= second.confidence - 1e-12);
+
   on.safeguard.second_opinion.screen_log_odds = -1.0;
   CHECK(on.validate().find("screen_log_odds") != std::string::npos);
   on.safeguard.second_opinion.screen_log_odds = 4.0;

@@ -60,6 +60,9 @@ DGRParameters DGRParameters::outdoor()
   // by 18-26 in log-odds, so the second opinion refines every pose (screen_log_odds 4 lost one
   // right pose of 100 on the synthetic streets).
   p.safeguard.second_opinion.screen_log_odds = std::numeric_limits<double>::infinity();
+  // Pairs of matches that keep their distances find some true groups the searches miss: with one
+  // compatibility-consensus pose more, 79 -> 81 of 100 right (seed 9001), 169 -> 173 of 200.
+  p.safeguard.second_opinion.compatibility = true;
   // Calibrated on streets (core::ConfidenceModel::outdoorModel()); 0.90: on held-out streets the
   // converged poses were 95 % right, the others all within 0.65 m (benchmarks/results/outdoor).
   p.confidence.model = core::ConfidenceModel::outdoorModel();

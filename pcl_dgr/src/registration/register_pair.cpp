@@ -1,6 +1,7 @@
 #include <pcl_dgr/registration/register_pair.h>
 
 #include <pcl_dgr/core/candidate_pool_safeguard.h>
+#include <pcl_dgr/core/compatibility_consensus.h>
 #include <pcl_dgr/core/disjoint_consensus_safeguard.h>
 #include <pcl_dgr/core/point_to_point_icp.h>
 #include <pcl_dgr/core/radius_grid.h>
@@ -595,9 +596,29 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
         std::vector<float> guide; // as the safeguard is guided: weights below the policy's threshold do not guide
         for (const float w : solution.weights)
           guide.push_back(w >= solver_options.policy.weight_threshold ? w : 0.0f);
-        const core::SafeguardOutcome alternative = core::disjointConsensusSafeguard(
+        core::SafeguardOutcome alternative = core::disjointConsensusSafeguard(
             src_pts, tgt_pts, guide.empty() ? nullptr : &guide, src_all, tgt_all, second);
-        const double best = alternative.ok ? confidenceAt(alternative.transform, true) : 0.0;
+        double best = alternative.ok ? confidenceAt(alternative.transform, true) : 0.0;
+        // Compatibility consensus proposes one more pose, from pairs of matches that keep their
+        // distance rather than from samples, judged the same way.
+        bool by_compatibility = false;
+        if (P.safeguard.second_opinion.compatibility) {
+          const core::CompatibilityConsensusResult cc = core::compatibilityConsensus(
+              src_pts, tgt_pts, solver_options.compatibility, guide.empty() ? nullptr : &guide);
+          if (cc.ok && confidenceAt(cc.transform, true) >= second.min_score_to_refine) {
+            core::RigidTransform pose = cc.transform;
+            const core::IcpResult icp = core::pointToPointIcp(src_all, tgt_all, pose, second.icp);
+            if (icp.ok)
+              pose = icp.transform;
+            const double c = confidenceAt(pose, true);
+            if (c > best) {
+              best = c;
+              alternative.ok = true;
+              alternative.transform = pose;
+              by_compatibility = true;
+            }
+          }
+        }
         if (alternative.ok && logOdds(best) > needed) {
           T = alternative.transform.matrix();
           if (P.icp.enabled && P.icp.max_iterations > second.icp.max_iterations) {
@@ -611,8 +632,9 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
           result.second_opinion = true;
           std::ostringstream note;
           note << "; the pose found was not trusted (confidence " << first << "): of "
-               << P.safeguard.second_opinion.alternatives << " more from disjoint consensus sets, one trusted at "
-               << best << " replaced it";
+               << P.safeguard.second_opinion.alternatives << " more from disjoint consensus sets"
+               << (P.safeguard.second_opinion.compatibility ? " and one from compatibility consensus" : "") << ", "
+               << (by_compatibility ? "the last" : "one") << ", trusted at " << best << ", replaced it";
           second_opinion_note = note.str();
         }
       }

@@ -161,6 +161,11 @@ struct SafeguardParameters {
     /// (benchmarks/README.md, "Second opinion"). Infinity: every pose is refined (the outdoor
     /// preset, where a street's rough poses gain far more in their ICP).
     double screen_log_odds = 4.0;
+    /// One more pose, from compatibility consensus (safeguard.compatibility's settings), screened,
+    /// refined and judged as the others. On in the outdoor preset: on synthetic streets 79 -> 81
+    /// of 100 right (seed 9001) and 169 -> 173 of 200 (seed 4242), none more wrong converged; on
+    /// rooms and objects it changed no count and cost 10-20 % (benchmarks/README.md, "Second opinion").
+    bool compatibility = false;
     /// The confidence a replacing pose needs to be reported converged (when above the usual
     /// threshold): the best of several candidates is likelier to be a confident wrong one than a
     /// single pose is (on synthetic rooms, a wrong pose at 0.91 was the most trusted of four).

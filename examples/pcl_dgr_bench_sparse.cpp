@@ -67,6 +67,7 @@ struct Options {
   int max_repeats = 50;
   uint64_t seed = 7;
   bool json = false;
+  bool quiet = false; ///< no progress lines on stderr
   bool stats = false;
   bool retain_memory = true;
   std::string isa; // "", "generic"
@@ -98,6 +99,7 @@ void usage(std::ostream& o)
        "  --no-retain-memory    do not call pcl_dgr::sparse::retainFreedMemory() (glibc returns freed\n"
        "                        memory to the system; each forward then pays fresh page faults)\n"
        "  --json                print JSON instead of a Markdown table\n"
+       "  --quiet               no progress lines on stderr (errors only)\n"
        "  --version             print the version\n"
        "  --help                this text\n\n"
        "OpenMP threads wait passively (OMP_WAIT_POLICY=passive) unless OMP_WAIT_POLICY is set.\n"
@@ -161,6 +163,7 @@ Options parseArgs(const pcl_dgr_cli::Args& args)
   o.retain_memory = !args.has("no-retain-memory");
   o.stats = args.has("stats");
   o.json = args.has("json");
+  o.quiet = args.has("quiet") || o.json;
   for (int n : o.sizes)
     if (n < 10 || n > 2000000)
       throw std::invalid_argument("sizes must be in 10..2000000");
@@ -510,7 +513,7 @@ sp::ResUNetConfig presetConfig(const std::string& preset)
 int main(int argc, char** argv)
 {
   return pcl_dgr_cli::runMain("pcl_dgr_bench_sparse", argc, argv, [&]() -> int {
-    const pcl_dgr_cli::Args args(argc, argv, {"help", "no-retain-memory", "stats", "json"},
+    const pcl_dgr_cli::Args args(argc, argv, {"help", "no-retain-memory", "stats", "json", "quiet"},
                                  {"data-dir", "scan", "voxel", "sizes", "outlier-rates", "threads", "presets",
                                   "exact-max-size", "train-max-size", "exact-train-max", "min-seconds", "tmp-dir",
                                   "seed", "isa"});
@@ -558,7 +561,7 @@ int main(int argc, char** argv)
         if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
           scan.emplace_back(p.x, p.y, p.z);
       const std::vector<Eigen::Vector3d> scan_vox = voxelise(scan, o.voxel);
-      if (!o.json)
+      if (!o.quiet)
         std::cerr << "scan: " << scan.size() << " points, " << scan_vox.size() << " voxels at " << o.voxel << " m\n";
 
       std::vector<CorrespondenceSet> sets;
@@ -586,7 +589,7 @@ int main(int argc, char** argv)
           cleanup();
           return kExitFailure;
         }
-        if (!o.json)
+        if (!o.quiet)
           std::cerr << preset << ": " << made.params << " parameters, model file " << path << "\n";
         for (int threads : o.threads) {
           for (const CorrespondenceSet& set : sets) {
@@ -600,7 +603,7 @@ int main(int argc, char** argv)
               cleanup();
               return kExitFailure;
             }
-            if (!o.json)
+            if (!o.quiet)
               std::cerr << "  " << preset << " N=" << set.n << " outliers=" << set.outlier_rate
                         << " threads=" << threads << ": forward " << r.forward_ms << " ms\n";
             results.push_back(r);

@@ -25,6 +25,22 @@ Pair redkitchenPair()
   return {moved(*rawCloud(pair.source_path), motion), rawCloud(pair.target_path), pair.ground_truth * motion.inverse()};
 }
 
+// The pair's points in Eigen matrices (3 x N, column-major: packed x, y, z) and registerPair's
+// views of them: no PCL type in sight. Not copyable, as the views point into the matrices.
+struct PackedPair {
+  explicit PackedPair(const Pair& p)
+      : source(p.source->getMatrixXfMap(3, 4, 0)), target(p.target->getMatrixXfMap(3, 4, 0))
+  {
+    src.points = {source.data(), 3, static_cast<std::size_t>(source.cols())};
+    tgt.points = {target.data(), 3, static_cast<std::size_t>(target.cols())};
+  }
+  PackedPair(const PackedPair&) = delete;
+  PackedPair& operator=(const PackedPair&) = delete;
+
+  const Eigen::Matrix3Xf source, target;
+  pcl_dgr::PairCloud src, tgt;
+};
+
 } // namespace
 
 TEST_CASE("registerPair on packed arrays gives DGRRegistration's pose on the PCL clouds", "[integration][3dmatch]")
@@ -37,12 +53,8 @@ TEST_CASE("registerPair on packed arrays gives DGRRegistration's pose on the PCL
   dgr.align(aligned);
   REQUIRE(dgr.hasConverged());
 
-  // The points in an Eigen matrix (3 x N, column-major: packed x, y, z), no PCL type in sight.
-  const Eigen::Matrix3Xf source = p.source->getMatrixXfMap(3, 4, 0);
-  const Eigen::Matrix3Xf target = p.target->getMatrixXfMap(3, 4, 0);
-  pcl_dgr::PairCloud src, tgt;
-  src.points = {source.data(), 3, static_cast<std::size_t>(source.cols())};
-  tgt.points = {target.data(), 3, static_cast<std::size_t>(target.cols())};
+  const PackedPair packed(p);
+  const pcl_dgr::PairCloud &src = packed.src, &tgt = packed.tgt;
   const auto weighting = pcl_dgr::defaultWeighting();
   pcl_dgr::PairContext context;
   context.weighting = weighting.get();
@@ -144,11 +156,8 @@ TEST_CASE("A pose without the network's weights is scored by the out-of-domain c
           "[integration][confidence]")
 {
   const Pair p = redkitchenPair();
-  const Eigen::Matrix3Xf source = p.source->getMatrixXfMap(3, 4, 0);
-  const Eigen::Matrix3Xf target = p.target->getMatrixXfMap(3, 4, 0);
-  pcl_dgr::PairCloud src, tgt;
-  src.points = {source.data(), 3, static_cast<std::size_t>(source.cols())};
-  tgt.points = {target.data(), 3, static_cast<std::size_t>(target.cols())};
+  const PackedPair packed(p);
+  const pcl_dgr::PairCloud &src = packed.src, &tgt = packed.tgt;
   const pcl_dgr::DGRParameters parameters = pcl_dgr::DGRParameters::automatic();
   const auto network = pcl_dgr::core::ConfidenceModel::defaultModel();
   const auto out_of_domain = pcl_dgr::core::ConfidenceModel::outOfDomainModel();
@@ -173,11 +182,8 @@ TEST_CASE("The second opinion runs only for an untrusted pose and replaces it on
           "[integration][confidence]")
 {
   const Pair p = redkitchenPair();
-  const Eigen::Matrix3Xf source = p.source->getMatrixXfMap(3, 4, 0);
-  const Eigen::Matrix3Xf target = p.target->getMatrixXfMap(3, 4, 0);
-  pcl_dgr::PairCloud src, tgt;
-  src.points = {source.data(), 3, static_cast<std::size_t>(source.cols())};
-  tgt.points = {target.data(), 3, static_cast<std::size_t>(target.cols())};
+  const PackedPair packed(p);
+  const pcl_dgr::PairCloud &src = packed.src, &tgt = packed.tgt;
   const auto weighting = pcl_dgr::defaultWeighting();
   pcl_dgr::PairContext context;
   context.weighting = weighting.get();

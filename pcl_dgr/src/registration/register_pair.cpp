@@ -605,7 +605,9 @@ DGRResult& runPipeline(DGRResult& result, const PairCloud& source, const PairClo
         if (P.safeguard.second_opinion.compatibility) {
           const core::CompatibilityConsensusResult cc = core::compatibilityConsensus(
               src_pts, tgt_pts, solver_options.compatibility, guide.empty() ? nullptr : &guide);
-          if (cc.ok && confidenceAt(cc.transform, true) >= second.min_score_to_refine) {
+          const bool screened_out = std::isfinite(second.min_score_to_refine) &&
+                                    confidenceAt(cc.transform, true) < second.min_score_to_refine;
+          if (cc.ok && !screened_out) {
             core::RigidTransform pose = cc.transform;
             const core::IcpResult icp = core::pointToPointIcp(src_all, tgt_all, pose, second.icp);
             if (icp.ok)
